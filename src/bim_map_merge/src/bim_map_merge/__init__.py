@@ -1,0 +1,1 @@
+"""bim_map_merge core library (pure Python, no rospy)."""

@@ -1,0 +1,15 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(birs_msgs)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs nav_msgs actionlib_msgs)
+
+add_message_files(FILES
+  Room.msg Door.msg SemanticStep.msg SemanticMap.msg Equipment.msg UwbRange.msg
+  MapChange.msg Weights.msg)
+add_service_files(FILES
+  PlanSemanticPath.srv GetBuilding.srv GetWeights.srv SetWeights.srv SetRoomAttributes.srv
+  RegisterEquipment.srv MarkVisited.srv GetMapChanges.srv SaveMap.srv StartSurvey.srv)
+add_action_files(FILES NavigateToRoom.action)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs actionlib_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs nav_msgs actionlib_msgs)

@@ -1,0 +1,9 @@
+# A piece of equipment located on site (UWB tag) or known from the model.
+string id                  # tag / anchor id, e.g. "id34"
+string name
+string room_id             # GlobalId of the room containing it ("" if none)
+geometry_msgs/Point position   # map frame, metres
+float64[4] covariance_xy   # 2x2 row-major position covariance, m^2
+uint32 n_ranges            # number of ranges used by the estimate (0 if not measured)
+string source              # "uwb", "ifc" or "manual"
+time stamp                 # when it was located

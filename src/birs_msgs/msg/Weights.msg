@@ -1,0 +1,18 @@
+# Weights and thresholds of the semantic planner (paper defaults in brackets).
+# Room weight W_V = w_m + w_a + w_s + w_h; door weight W_E = push or pull.
+float64 material_curtain_wall   # w_m, room bounded by a curtain wall [12]
+float64 material_other          # w_m, otherwise [4]
+float64 area_small              # w_a, area < area_small_below_m2 [2]
+float64 area_medium             # w_a, area_small_below_m2 <= area <= area_large_above_m2 [8]
+float64 area_large              # w_a, area > area_large_above_m2 [12]
+float64 area_small_below_m2     # [50]
+float64 area_large_above_m2     # [100]
+float64 scan_recent             # w_s, scanned < scan_recent_below_days ago [10]
+float64 scan_medium             # w_s, scan_recent_below_days <= age <= scan_old_above_days [6]
+float64 scan_old                # w_s, older than scan_old_above_days or never [0]
+float64 scan_recent_below_days  # [7]
+float64 scan_old_above_days     # [14]
+float64 hazard_high             # w_h, hazard "high" [500]
+float64 hazard_low              # w_h, hazard "low" [0]
+float64 door_push               # W_E, door pushed (swings into the room entered) or no swing [2]
+float64 door_pull               # W_E, door pulled [6]

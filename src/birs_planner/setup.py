@@ -1,0 +1,5 @@
+# Installed by catkin_python_setup(); do not run directly.
+from setuptools import setup
+from catkin_pkg.python_setup import generate_distutils_setup
+
+setup(**generate_distutils_setup(packages=["birs_planner", "birs_planner.bim"], package_dir={"": "src"}))

@@ -1,0 +1,1 @@
+"""birs_planner core library (pure Python, no rospy)."""

@@ -1,0 +1,509 @@
+"""Read the building model from an IFC file (IFC2X3, IFC4, IFC4X3) with ifcopenshell.
+
+What becomes what:
+
+* every ``IfcSpace`` -> a :class:`Room` (footprint = union of its triangulated body projected
+  on the floor; centre = centroid, or a point inside when the centroid falls outside; area
+  from a quantity set's NetFloorArea/GrossFloorArea, else the footprint);
+* every ``IfcDoor`` -> a :class:`Door` (centre of its body; swing direction = +Y axis of its
+  ObjectPlacement in world coordinates; OperationType from the door, else its type/style);
+* walls, curtain walls, plates, members, windows, doors, columns, furniture, proxies
+  -> :class:`Element` with material names, a material class and the world-space mesh.
+  ``IfcCurtainWall``, and walls/plates whose material name contains glass/glazing,
+  count as curtain walls.
+
+Which rooms a door joins: the spaces that name the door in ``IfcRelSpaceBoundary``; where
+that gives fewer than two, the rooms containing a point a short step either side of the door
+along its Y axis. The +Y side is the room the door swings into. A side with no room is
+:data:`OUTSIDE`; the planner only routes through "outside" when no indoor route exists.
+
+Which walls bound a room: ``IfcRelSpaceBoundary`` where the model has any for that room, else
+geometry (the wall's footprint runs along the room's outline for at least 0.5 m).
+
+Site knowledge from ``Pset_BIRS`` on IfcSpace: ``LastScanDate`` (ISO date), ``HazardLevel``
+(none/low/high), ``ConstructionActivity`` (text). Missing means never scanned / no hazard.
+"""
+import datetime as _dt
+import multiprocessing
+import os
+import re
+
+import numpy as np
+
+from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey,
+                    parse_time, polygon_area, unit)
+
+SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X1", "IFC4X2", "IFC4X3")
+
+#: IFC classes kept as physical elements (subtypes included), with their category.
+ELEMENT_CLASSES = (
+    ("IfcCurtainWall", "curtain_wall"),
+    ("IfcWall", "wall"),
+    ("IfcPlate", "other"),
+    ("IfcMember", "other"),
+    ("IfcWindow", "window"),
+    ("IfcDoor", "door"),
+    ("IfcColumn", "column"),
+    ("IfcFurnishingElement", "furniture"),
+    ("IfcBuildingElementProxy", "other"),
+    ("IfcRailing", "other"),
+    ("IfcStair", "other"),
+    ("IfcStairFlight", "other"),
+    ("IfcRamp", "other"),
+    ("IfcRampFlight", "other"),
+)
+
+_GLASS = re.compile(r"glass|glaz|verre|vitr|glas\b|glas[^s]", re.IGNORECASE)
+_CONCRETE = re.compile(r"concrete|b[eé]ton|masonry|ma[cç]onnerie|brick|block|cmu|stone|ziegel|mauer|"
+                       r"kalksand|porenbeton|leichtbeton|stahlbeton|cement", re.IGNORECASE)
+_DRYWALL = re.compile(r"gypsum|drywall|plaster|gyp|gips|placo|stud|partition|metal stud", re.IGNORECASE)
+
+#: Steps (m) tried either side of a door along its Y axis to find the room there.
+DOOR_PROBE_STEPS = (0.3, 0.5, 0.8, 1.2)
+#: A wall bounds a room when its footprint (grown by this tolerance, m) covers at least
+#: WALL_CONTACT_MIN_M of the room's outline.
+WALL_CONTACT_TOL_M = 0.15
+WALL_CONTACT_MIN_M = 0.5
+
+
+def material_class_of(category, materials):
+    """Material class for the BIM grid from the element category and its material names."""
+    if category in ("curtain_wall", "window"):
+        return "glass"
+    if category == "door":
+        return "door"
+    if category == "furniture":
+        return "furniture"
+    text = " ".join(materials)
+    if _GLASS.search(text):
+        return "glass"
+    if _CONCRETE.search(text):
+        return "concrete"
+    if _DRYWALL.search(text):
+        return "drywall"
+    return "other"
+
+
+# -- file checks -------------------------------------------------------------------------
+_VALID_ESCAPE = re.compile(r"\\\\|\\X\\[0-9A-Fa-f]{2}|\\X[024]\\|\\S\\.|\\P[A-I]?\\|\\")
+
+
+def _repair_escapes(text):
+    """Double lone backslashes inside STEP strings (some exporters write them raw)."""
+    count = 0
+
+    def fix(m):
+        nonlocal count
+        if m.group(0) == "\\":
+            count += 1
+            return "\\\\"
+        return m.group(0)
+    return _VALID_ESCAPE.sub(fix, text), count
+
+
+def _check_step_file(path):
+    """Cheap checks with precise messages before handing the file to ifcopenshell."""
+    if not os.path.exists(path):
+        raise BuildingError(f"{path}: no such file")
+    if os.path.isdir(path):
+        raise BuildingError(f"{path}: is a directory, expected an IFC file")
+    size = os.path.getsize(path)
+    if size == 0:
+        raise BuildingError(f"{path}: empty file, expected an IFC (ISO-10303-21) file")
+    with open(path, "rb") as f:
+        head = f.read(4096)
+        f.seek(max(0, size - 4096))
+        tail = f.read()
+    if not head.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"ISO-10303-21;"):
+        raise BuildingError(f"{path}: not an IFC file (no ISO-10303-21 header; IFC-XML and IFC-ZIP "
+                            "are not supported)")
+    if b"END-ISO-10303-21;" not in tail:
+        raise BuildingError(f"{path}: truncated IFC file (no END-ISO-10303-21; trailer)")
+    m = re.search(rb"FILE_SCHEMA\s*\(\s*\(\s*'([^']*)'", head)
+    if not m:
+        raise BuildingError(f"{path}: malformed IFC header (no FILE_SCHEMA)")
+    schema = m.group(1).decode("ascii", "replace").upper()
+    if not schema.startswith(SUPPORTED_SCHEMAS):
+        raise BuildingError(f"{path}: unsupported schema {schema!r} (supported: IFC2X3, IFC4, IFC4X3)")
+    return schema
+
+
+def open_ifc(path):
+    """Open with ifcopenshell; returns (file, warnings). BuildingError on any failure."""
+    import ifcopenshell
+    _check_step_file(path)
+    warnings = []
+    try:
+        return ifcopenshell.open(path), warnings
+    except Exception as exc:  # ifcopenshell raises its own Error/RuntimeError types
+        first_error = _last_ifc_log_error() or str(exc)
+    # Second chance for a known exporter defect; anything else is a malformed file.
+    with open(path, "r", encoding="utf-8", errors="surrogateescape") as f:
+        text, fixed = _repair_escapes(f.read())
+    if fixed:
+        try:
+            model = ifcopenshell.file.from_string(text)
+            warnings.append(f"{path}: repaired {fixed} invalid backslash escape(s) in strings")
+            return model, warnings
+        except Exception:
+            first_error = _last_ifc_log_error() or first_error
+    raise BuildingError(f"{path}: malformed IFC file: {first_error}")
+
+
+def _last_ifc_log_error():
+    import ifcopenshell
+    try:
+        lines = [ln for ln in ifcopenshell.get_log().splitlines() if "[Error]" in ln]
+    except Exception:
+        return ""
+    return re.sub(r"^\[Error\] \[[^\]]*\] ", "", lines[-1]).strip() if lines else ""
+
+
+# -- geometry ------------------------------------------------------------------------------
+def _triangulate(model, products, threads=None, progress=None):
+    """GlobalId -> Mesh in world coordinates (metres), openings subtracted."""
+    import ifcopenshell.geom
+    settings = ifcopenshell.geom.settings()
+    settings.set("use-world-coords", True)
+    meshes = {}
+    if not products:
+        return meshes
+    threads = threads or max(1, min(4, multiprocessing.cpu_count()))
+    iterator = ifcopenshell.geom.iterator(settings, model, threads, include=products)
+    total = len(products)
+    if not iterator.initialize():
+        return meshes
+    done = 0
+    while True:
+        shape = iterator.get()
+        verts = np.asarray(shape.geometry.verts, dtype=np.float64)
+        faces = np.asarray(shape.geometry.faces, dtype=np.int64)
+        if verts.size and faces.size:
+            meshes[shape.guid] = Mesh(verts, faces)
+        done += 1
+        if progress and (done % 200 == 0):
+            progress(f"triangulated {done}/{total} products")
+        if not iterator.next():
+            break
+    return meshes
+
+
+def _footprint(mesh):
+    """Union of the mesh triangles projected on XY (shapely Polygon/MultiPolygon or None)."""
+    from shapely.geometry import Polygon
+    from shapely.ops import unary_union
+    tris = mesh.triangles()[:, :, :2]
+    a = tris[:, 1] - tris[:, 0]
+    b = tris[:, 2] - tris[:, 0]
+    area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    tris = tris[area > 1e-6]
+    if not len(tris):
+        return None
+    shape = unary_union([Polygon(t) for t in tris]).buffer(0)
+    return None if shape.is_empty else shape
+
+
+def _largest_polygon(shape):
+    if shape is None:
+        return None
+    if shape.geom_type == "Polygon":
+        return shape
+    polys = [g for g in getattr(shape, "geoms", []) if g.geom_type == "Polygon"]
+    return max(polys, key=lambda p: p.area) if polys else None
+
+
+# -- attribute helpers -------------------------------------------------------------------------
+def _storey_of(product, cache):
+    """The IfcBuildingStorey above a product through containment/aggregation/nesting."""
+    import ifcopenshell.util.element as ue
+    key = product.id()
+    if key in cache:
+        return cache[key]
+    result = None
+    node, seen = product, set()
+    while node is not None and node.id() not in seen:
+        seen.add(node.id())
+        if node.is_a("IfcBuildingStorey"):
+            result = node
+            break
+        parent = ue.get_container(node) or ue.get_aggregate(node) or ue.get_nest(node)
+        if parent is None and node.is_a("IfcOpeningElement"):
+            voids = getattr(node, "VoidsElements", None)
+            parent = voids[0].RelatingBuildingElement if voids else None
+        node = parent
+    cache[key] = result
+    return result
+
+
+def _materials(element):
+    import ifcopenshell.util.element as ue
+    try:
+        mats = ue.get_materials(element, should_inherit=True)
+    except Exception:
+        mats = []
+    names = []
+    for m in mats:
+        name = (getattr(m, "Name", None) or getattr(m, "Category", None) or "").strip()
+        if name and name not in names:
+            names.append(name)
+    return names
+
+
+def _door_operation(door):
+    import ifcopenshell.util.element as ue
+    op = getattr(door, "OperationType", None)
+    if op and op not in ("NOTDEFINED", "USERDEFINED"):
+        return op
+    door_type = ue.get_type(door)
+    type_op = getattr(door_type, "OperationType", None) if door_type is not None else None
+    return type_op or op or "NOTDEFINED"
+
+
+def _placement_matrix(product, scale):
+    import ifcopenshell.util.placement as up
+    if product.ObjectPlacement is None:
+        return None
+    m = np.array(up.get_local_placement(product.ObjectPlacement), dtype=float)
+    m[:3, 3] *= scale
+    return m
+
+
+def _pset_birs(space, path, label):
+    """Pset_BIRS -> (last_scan, hazard, activity), with entity-specific errors."""
+    import ifcopenshell.util.element as ue
+    props = ue.get_pset(space, "Pset_BIRS") or {}
+    last_scan = None
+    raw = props.get("LastScanDate")
+    if raw not in (None, ""):
+        try:
+            last_scan = parse_time(raw, "LastScanDate")
+        except ValueError:
+            raise BuildingError(f"{path}: {label}: Pset_BIRS.LastScanDate: expected an ISO date "
+                                f"(YYYY-MM-DD), got {raw!r}") from None
+    hazard = str(props.get("HazardLevel") or "none").strip().lower()
+    if hazard not in ("none", "low", "high"):
+        raise BuildingError(f"{path}: {label}: Pset_BIRS.HazardLevel: expected none, low or high, "
+                            f"got {props.get('HazardLevel')!r}")
+    activity = str(props.get("ConstructionActivity") or "").strip()
+    return last_scan, hazard, activity
+
+
+def _space_area(space, area_scale):
+    import ifcopenshell.util.element as ue
+    qtos = ue.get_psets(space, qtos_only=True) or {}
+    for key in ("NetFloorArea", "GrossFloorArea"):
+        for props in qtos.values():
+            value = props.get(key)
+            if isinstance(value, (int, float)) and value > 0:
+                return float(value) * area_scale
+    return None
+
+
+# -- the reader ----------------------------------------------------------------------------------
+def read(path, threads=None, progress=None):
+    """IFC file -> :class:`Building`. Raises BuildingError with a one-line message."""
+    import ifcopenshell.util.unit as uu
+    path = str(path)
+    model, warnings = open_ifc(path)
+    spaces = model.by_type("IfcSpace")
+    if not spaces:
+        raise BuildingError(f"{path}: no IfcSpace in the model: BIRS needs spaces (rooms) to plan")
+    scale = uu.calculate_unit_scale(model)
+    try:
+        area_scale = uu.calculate_unit_scale(model, "AREAUNIT")
+    except Exception:
+        area_scale = scale * scale
+
+    projects = model.by_type("IfcBuilding") or model.by_type("IfcProject")
+    name = (projects[0].Name or projects[0].LongName or "") if projects else ""
+    building = Building(name=name or os.path.splitext(os.path.basename(path))[0],
+                        source=os.path.abspath(path), schema=model.schema)
+    building.warnings = list(warnings)
+
+    storey_cache = {}
+    for s in model.by_type("IfcBuildingStorey"):
+        building.storeys.append(Storey(id=s.GlobalId, name=s.Name or s.LongName or s.GlobalId,
+                                       elevation=float(s.Elevation or 0.0) * scale))
+    storey_name = {s.id: s.name for s in building.storeys}
+
+    def storey_of(product):
+        s = _storey_of(product, storey_cache)
+        return storey_name.get(s.GlobalId, "") if s is not None else ""
+
+    element_products = []
+    seen = set()
+    for ifc_class, category in ELEMENT_CLASSES:
+        try:
+            found = model.by_type(ifc_class)
+        except RuntimeError:  # class not in this schema
+            continue
+        for p in found:
+            if p.id() not in seen:
+                seen.add(p.id())
+                element_products.append((p, category))
+    meshes = _triangulate(model, list(spaces) + [p for p, _ in element_products], threads, progress)
+
+    # Elements ------------------------------------------------------------------------------
+    import ifcopenshell.util.element as ue
+    for product, category in element_products:
+        materials = _materials(product)
+        parent = ue.get_aggregate(product)
+        parent_id = parent.GlobalId if parent is not None and parent.is_a("IfcElement") else ""
+        if product.is_a("IfcPlate") or product.is_a("IfcWall"):
+            in_curtain_wall = parent is not None and parent.is_a("IfcCurtainWall")
+            if _GLASS.search(" ".join(materials)) or (product.is_a("IfcPlate") and in_curtain_wall):
+                category = "curtain_wall"
+        building.elements.append(Element(
+            id=product.GlobalId, name=product.Name or "", ifc_class=product.is_a(), category=category,
+            material_class=material_class_of(category, materials), materials=materials,
+            storey=storey_of(product), parent_id=parent_id, mesh=meshes.get(product.GlobalId)))
+
+    # Rooms -----------------------------------------------------------------------------------
+    room_shapes = {}
+    for space in spaces:
+        label = f"IfcSpace #{space.id()} {space.Name or space.LongName or ''}".rstrip()
+        mesh = meshes.get(space.GlobalId)
+        poly = _largest_polygon(_footprint(mesh)) if mesh is not None else None
+        if poly is None:
+            building.warnings.append(f"{path}: {label}: no usable geometry, skipped")
+            continue
+        poly = poly.simplify(0.005)
+        ring = list(poly.exterior.coords)[:-1]
+        if polygon_area(ring) < 0:
+            ring.reverse()
+        centroid = poly.centroid
+        center = centroid if poly.contains(centroid) else poly.representative_point()
+        last_scan, hazard, activity = _pset_birs(space, path, label)
+        area = _space_area(space, area_scale)
+        room = Room(id=space.GlobalId, name=space.Name or space.LongName or f"space-{space.id()}",
+                    long_name=space.LongName or "", storey=storey_of(space),
+                    footprint=[(float(x), float(y)) for x, y in ring],
+                    center=(float(center.x), float(center.y)),
+                    area_m2=float(area if area is not None else poly.area),
+                    last_scan=last_scan, hazard_level=hazard, construction_activity=activity)
+        building.rooms.append(room)
+        room_shapes[room.id] = poly
+    if not building.rooms:
+        raise BuildingError(f"{path}: none of the {len(spaces)} IfcSpace has usable geometry")
+
+    boundaries = _space_boundaries(model, set(room_shapes))
+    _assign_walls(building, boundaries, room_shapes)
+    _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_of)
+    return building
+
+
+def _space_boundaries(model, room_ids):
+    """element GlobalId -> set of room ids, and room id -> set of element ids, from IfcRelSpaceBoundary."""
+    by_element, by_room = {}, {}
+    for rel in model.by_type("IfcRelSpaceBoundary"):
+        space, element = rel.RelatingSpace, rel.RelatedBuildingElement
+        if space is None or element is None or not space.is_a("IfcSpace") or space.GlobalId not in room_ids:
+            continue
+        by_element.setdefault(element.GlobalId, set()).add(space.GlobalId)
+        by_room.setdefault(space.GlobalId, set()).add(element.GlobalId)
+    return by_element, by_room
+
+
+def _assign_walls(building, boundaries, room_shapes):
+    from shapely.strtree import STRtree
+    _, by_room = boundaries
+    walls = [e for e in building.elements if e.category in ("wall", "curtain_wall")]
+    wall_ids = {w.id for w in walls}
+    # A curtain wall's plates stand for it: report the IfcCurtainWall, not each plate.
+    owner = {w.id: (w.parent_id if w.parent_id in wall_ids and w.ifc_class != "IfcCurtainWall" else w.id)
+             for w in walls}
+    shapes, shape_owner = [], []
+    for w in walls:
+        fp = _footprint(w.mesh) if w.mesh is not None else None
+        if fp is not None:
+            shapes.append(fp.buffer(WALL_CONTACT_TOL_M))
+            shape_owner.append(w)
+    tree = STRtree(shapes) if shapes else None
+    for room in building.rooms:
+        found = []
+        if room.id in by_room:
+            found = [owner[e] for e in by_room[room.id] if e in owner]
+        elif tree is not None:
+            outline = room_shapes[room.id].exterior
+            for i in tree.query(room_shapes[room.id].buffer(WALL_CONTACT_TOL_M)):
+                wall = shape_owner[int(i)]
+                if wall.storey and room.storey and wall.storey != room.storey:
+                    continue
+                if outline.intersection(shapes[int(i)]).length >= WALL_CONTACT_MIN_M:
+                    found.append(owner[wall.id])
+        room.wall_ids = sorted(set(found), key=[w.id for w in walls].index)
+
+
+def _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_of):
+    from shapely.geometry import Point
+    by_element, _ = boundaries
+    rooms = {r.id: r for r in building.rooms}
+
+    def room_at(x, y, storey):
+        pt = Point(x, y)
+        hits = [rid for rid, shape in room_shapes.items()
+                if (not storey or not rooms[rid].storey or rooms[rid].storey == storey) and shape.covers(pt)]
+        return min(hits, key=lambda rid: rooms[rid].area_m2) if hits else ""
+
+    def probe(cx, cy, dx, dy, storey):
+        for step in DOOR_PROBE_STEPS:
+            rid = room_at(cx + step * dx, cy + step * dy, storey)
+            if rid:
+                return rid
+        return ""
+
+    for door in model.by_type("IfcDoor"):
+        mesh = meshes.get(door.GlobalId)
+        placement = _placement_matrix(door, scale)
+        if mesh is not None:
+            x0, y0, x1, y1 = mesh.bounds_xy()
+            center = (0.5 * (x0 + x1), 0.5 * (y0 + y1), mesh.z_range[0])
+        elif placement is not None:
+            center = tuple(float(v) for v in placement[:3, 3])
+        else:
+            building.warnings.append(f"door #{door.id()} {door.Name or ''}: no placement or geometry, skipped")
+            continue
+        swing = (0.0, 1.0)
+        if placement is not None:
+            try:
+                swing = unit(placement[0, 1], placement[1, 1])
+            except ValueError:
+                building.warnings.append(f"door #{door.id()} {door.Name or ''}: vertical Y axis, swing unknown")
+        storey = storey_of(door)
+        cx, cy = center[0], center[1]
+        plus = probe(cx, cy, swing[0], swing[1], storey)
+        minus = probe(cx, cy, -swing[0], -swing[1], storey)
+        listed = sorted(by_element.get(door.GlobalId, ()))
+        if len(listed) >= 2:
+            # Boundaries are authoritative for *which* rooms; geometry decides the side.
+            pair = listed[:2]
+            if plus in pair:
+                swing_room, back_room = plus, pair[1 - pair.index(plus)]
+            elif minus in pair:
+                back_room, swing_room = minus, pair[1 - pair.index(minus)]
+            else:
+                def along(rid):
+                    rx, ry = rooms[rid].center
+                    return (rx - cx) * swing[0] + (ry - cy) * swing[1]
+                back_room, swing_room = sorted(pair, key=along)
+        else:
+            swing_room, back_room = plus, minus
+            if len(listed) == 1 and listed[0] not in (plus, minus):
+                # trust the boundary for the room we could not find by probing
+                if not swing_room:
+                    swing_room = listed[0]
+                elif not back_room:
+                    back_room = listed[0]
+        if swing_room or back_room:
+            swing_room = swing_room or OUTSIDE
+            back_room = back_room or OUTSIDE
+        width = getattr(door, "OverallWidth", None)
+        building.doors.append(Door(
+            id=door.GlobalId, name=door.Name or f"door-{door.id()}", storey=storey,
+            center=tuple(float(v) for v in center), swing_direction=(float(swing[0]), float(swing[1])),
+            operation_type=str(_door_operation(door)), width=float(width) * scale if width else 0.0,
+            back_room=back_room, swing_room=swing_room))
+
+
+def _unused():  # pragma: no cover - keeps linters quiet about _dt in type comments
+    return _dt

@@ -1,0 +1,340 @@
+"""The building model: plain dataclasses every BIRS package reads.
+
+IFC (:mod:`birs_planner.bim.ifc`) and the BIRS XML database (:mod:`birs_planner.bim.xml`)
+are two readers/writers of this one model. Coordinates are metres in the map frame
+(IFC world coordinates, x east, y north); times are timezone-aware UTC datetimes.
+"""
+from dataclasses import dataclass, field
+import datetime as _dt
+import math
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from ..weights import Weights
+
+#: Pseudo-room on the far side of an exterior door.
+OUTSIDE = "outside"
+HAZARD_LEVELS = ("none", "low", "high")
+
+#: Material classes of the BIM grid, in class-id order (0 is free/unknown).
+MATERIAL_CLASSES = ("free", "concrete", "drywall", "glass", "door", "furniture", "other")
+
+#: Element categories kept from IFC.
+CATEGORIES = ("wall", "curtain_wall", "window", "door", "column", "furniture", "other")
+
+
+class BuildingError(Exception):
+    """Bad building input: the message names the file and what was wrong."""
+
+
+def parse_time(text, what="time"):
+    """ISO 8601 date or date-time -> aware UTC datetime. A bare date is midnight UTC."""
+    if isinstance(text, _dt.datetime):
+        return text if text.tzinfo else text.replace(tzinfo=_dt.timezone.utc)
+    if isinstance(text, _dt.date):
+        return _dt.datetime(text.year, text.month, text.day, tzinfo=_dt.timezone.utc)
+    s = str(text).strip()
+    try:
+        if len(s) == 10:
+            d = _dt.date.fromisoformat(s)
+            return _dt.datetime(d.year, d.month, d.day, tzinfo=_dt.timezone.utc)
+        t = _dt.datetime.fromisoformat(s[:-1] + "+00:00" if s.endswith("Z") else s)
+    except ValueError:
+        raise ValueError(f"{what}: expected an ISO 8601 date (YYYY-MM-DD) or date-time, got {text!r}")
+    return t if t.tzinfo else t.replace(tzinfo=_dt.timezone.utc)
+
+
+def format_time(t):
+    """Aware datetime -> ISO 8601 text in UTC ('' for None)."""
+    if t is None:
+        return ""
+    return t.astimezone(_dt.timezone.utc).isoformat()
+
+
+def now_utc():
+    return _dt.datetime.now(_dt.timezone.utc)
+
+
+@dataclass(eq=False)
+class Mesh:
+    """A triangle mesh in world coordinates (metres)."""
+
+    vertices: np.ndarray  # (N, 3) float64
+    faces: np.ndarray  # (M, 3) int32 indices into vertices
+
+    def __post_init__(self):
+        self.vertices = np.asarray(self.vertices, dtype=np.float64).reshape(-1, 3)
+        self.faces = np.asarray(self.faces, dtype=np.int32).reshape(-1, 3)
+
+    def __eq__(self, other):
+        return (isinstance(other, Mesh) and np.array_equal(self.vertices, other.vertices)
+                and np.array_equal(self.faces, other.faces))
+
+    @property
+    def z_range(self):
+        return float(self.vertices[:, 2].min()), float(self.vertices[:, 2].max())
+
+    def bounds_xy(self):
+        lo = self.vertices[:, :2].min(axis=0)
+        hi = self.vertices[:, :2].max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    def triangles(self):
+        """(M, 3, 3) array of triangle corner coordinates."""
+        return self.vertices[self.faces]
+
+
+@dataclass
+class Storey:
+    id: str
+    name: str
+    elevation: float = 0.0  #: metres
+
+
+@dataclass
+class Element:
+    """A physical building element: wall, curtain wall, window, door leaf, furniture..."""
+
+    id: str  #: IFC GlobalId
+    name: str
+    ifc_class: str
+    category: str  #: one of CATEGORIES
+    material_class: str  #: one of MATERIAL_CLASSES (never "free")
+    materials: List[str] = field(default_factory=list)
+    storey: str = ""
+    parent_id: str = ""  #: aggregate parent (e.g. the IfcCurtainWall of a plate)
+    mesh: Optional[Mesh] = None
+
+    @property
+    def is_curtain_wall(self):
+        return self.category == "curtain_wall"
+
+
+@dataclass
+class Room:
+    id: str  #: IFC GlobalId
+    name: str  #: IfcSpace Name
+    long_name: str = ""
+    storey: str = ""
+    footprint: List[Tuple[float, float]] = field(default_factory=list)  #: CCW polygon
+    center: Tuple[float, float] = (0.0, 0.0)
+    area_m2: float = 0.0
+    wall_ids: List[str] = field(default_factory=list)
+    last_scan: Optional[_dt.datetime] = None
+    hazard_level: str = "none"
+    construction_activity: str = ""
+    equipment_ids: List[str] = field(default_factory=list)
+
+    @property
+    def label(self):
+        """What people call the room: its LongName, else its Name."""
+        return self.long_name or self.name
+
+    def contains(self, x, y):
+        return point_in_polygon(x, y, self.footprint)
+
+
+#: IfcDoorTypeOperationEnum values whose leaf does not swing one way (pushed both ways).
+_NO_SWING_MARKERS = ("SLIDING", "FOLDING", "REVOLVING", "ROLLINGUP", "DOUBLE_SWING", "OPENING", "SWING_FIXED")
+
+
+@dataclass
+class Door:
+    id: str
+    name: str
+    storey: str = ""
+    center: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    swing_direction: Tuple[float, float] = (0.0, 1.0)  #: unit +Y of the placement, into swing_room
+    operation_type: str = "NOTDEFINED"
+    width: float = 0.0
+    back_room: str = ""  #: room id on the -Y side, OUTSIDE, or "" if unknown
+    swing_room: str = ""  #: room id on the +Y side (the leaf swings into it), OUTSIDE, or ""
+
+    @property
+    def has_swing(self):
+        """Sliding, folding, revolving, double-acting doors and openings have no one-way swing.
+
+        NOTDEFINED/USERDEFINED doors are taken to be ordinary single-swing doors.
+        """
+        op = (self.operation_type or "NOTDEFINED").upper()
+        return not any(marker in op for marker in _NO_SWING_MARKERS)
+
+    @property
+    def rooms(self):
+        return self.back_room, self.swing_room
+
+    def joins(self):
+        """True when the door joins two different known rooms (or a room and outside)."""
+        a, b = self.rooms
+        return bool(a) and bool(b) and a != b and not (a == OUTSIDE and b == OUTSIDE)
+
+    def is_pushed_entering(self, room_id):
+        """Is the door pushed when travelling into ``room_id``? (It swings away from the robot.)"""
+        return (not self.has_swing) or room_id == self.swing_room
+
+    def other_side(self, room_id):
+        a, b = self.rooms
+        if room_id == a:
+            return b
+        if room_id == b:
+            return a
+        raise ValueError(f"door {self.name} ({self.id}) does not join room {room_id}")
+
+
+@dataclass
+class Equipment:
+    id: str
+    name: str = ""
+    position: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    room_id: str = ""
+    covariance_xy: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    n_ranges: int = 0
+    source: str = "manual"
+    stamp: Optional[_dt.datetime] = None
+
+
+CHANGE_KINDS = ("new_obstacle", "missing_element")
+
+
+@dataclass
+class MapChange:
+    id: str
+    kind: str  #: one of CHANGE_KINDS
+    center: Tuple[float, float] = (0.0, 0.0)
+    size: Tuple[float, float] = (0.0, 0.0)
+    room_id: str = ""
+    cells: int = 0
+    first_seen: Optional[_dt.datetime] = None
+    last_seen: Optional[_dt.datetime] = None
+
+
+@dataclass
+class Building:
+    name: str
+    source: str = ""  #: file the model was read from
+    schema: str = ""  #: IFC schema of the origin, e.g. IFC4
+    storeys: List[Storey] = field(default_factory=list)
+    rooms: List[Room] = field(default_factory=list)
+    doors: List[Door] = field(default_factory=list)
+    elements: List[Element] = field(default_factory=list)
+    equipment: List[Equipment] = field(default_factory=list)
+    changes: List[MapChange] = field(default_factory=list)
+    weights: Weights = field(default_factory=Weights)
+
+    def __eq__(self, other):
+        if not isinstance(other, Building):
+            return NotImplemented
+        keys = ("name", "schema", "storeys", "rooms", "doors", "elements", "equipment", "changes", "weights")
+        return all(getattr(self, k) == getattr(other, k) for k in keys)
+
+    # -- lookups -------------------------------------------------------------
+    def room(self, key):
+        """Find a room by GlobalId, Name or LongName (exact, then case-insensitive).
+
+        Raises KeyError with the known names when nothing or more than one room matches.
+        """
+        key = str(key).strip()
+        for exact in (True, False):
+            norm = (lambda s: s) if exact else (lambda s: s.casefold())
+            hits = [r for r in self.rooms if norm(key) in (norm(r.id), norm(r.name), norm(r.long_name))]
+            unique = {r.id: r for r in hits}
+            if len(unique) == 1:
+                return hits[0]
+            if len(unique) > 1:
+                raise KeyError(f"room {key!r} is ambiguous: matches "
+                               + ", ".join(f"{r.name} ({r.id})" for r in unique.values())
+                               + "; use the GlobalId")
+        known = ", ".join(sorted(r.name for r in self.rooms))
+        raise KeyError(f"unknown room {key!r} (known: {known})")
+
+    def room_by_id(self, room_id):
+        for r in self.rooms:
+            if r.id == room_id:
+                return r
+        raise KeyError(f"unknown room id {room_id!r}")
+
+    def element_by_id(self, element_id):
+        for e in self.elements:
+            if e.id == element_id:
+                return e
+        raise KeyError(f"unknown element id {element_id!r}")
+
+    def room_at(self, x, y, storey=None):
+        """The room whose footprint contains (x, y), or None. Smallest room wins when nested."""
+        hits = [r for r in self.rooms if (storey is None or r.storey == storey) and r.contains(x, y)]
+        return min(hits, key=lambda r: r.area_m2) if hits else None
+
+    def walls_of(self, room):
+        index = {e.id: e for e in self.elements}
+        return [index[w] for w in room.wall_ids if w in index]
+
+    def wall_materials(self, room):
+        names = []
+        for wall in self.walls_of(room):
+            for m in wall.materials or [wall.material_class]:
+                if m not in names:
+                    names.append(m)
+        return names
+
+    def has_curtain_wall(self, room):
+        return any(w.is_curtain_wall for w in self.walls_of(room))
+
+    def doors_of(self, room_id):
+        return [d for d in self.doors if room_id in d.rooms]
+
+    def summary(self):
+        """Counts for people: rooms, doors, walls by material, curtain walls, storeys."""
+        walls = [e for e in self.elements if e.category in ("wall", "curtain_wall")]
+        by_material = {}
+        for w in walls:
+            for m in (w.materials or ["(no material)"]):
+                by_material[m] = by_material.get(m, 0) + 1
+        return {
+            "name": self.name,
+            "schema": self.schema,
+            "storeys": [s.name for s in self.storeys],
+            "rooms": len(self.rooms),
+            "doors": len(self.doors),
+            "doors_joining_rooms": sum(1 for d in self.doors if d.joins()),
+            "walls": len(walls),
+            "walls_by_material": dict(sorted(by_material.items())),
+            "curtain_walls": sum(1 for w in walls if w.is_curtain_wall),
+            "rooms_with_curtain_wall": sum(1 for r in self.rooms if self.has_curtain_wall(r)),
+            "elements": len(self.elements),
+            "equipment": len(self.equipment),
+            "changes": len(self.changes),
+        }
+
+
+# -- small polygon helpers (pure numpy/python, shared by the model users) -----
+def point_in_polygon(x, y, polygon):
+    """Even-odd rule; points exactly on an edge may go either way."""
+    inside = False
+    n = len(polygon)
+    if n < 3:
+        return False
+    x0, y0 = polygon[-1]
+    for x1, y1 in polygon:
+        if (y1 > y) != (y0 > y):
+            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+            if x < xc:
+                inside = not inside
+        x0, y0 = x1, y1
+    return inside
+
+
+def polygon_area(polygon):
+    """Signed area (positive when counter-clockwise)."""
+    if len(polygon) < 3:
+        return 0.0
+    p = np.asarray(polygon, dtype=float)
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def unit(vx, vy):
+    n = math.hypot(vx, vy)
+    if n < 1e-12:
+        raise ValueError("zero-length direction")
+    return vx / n, vy / n

@@ -1,0 +1,221 @@
+"""The BIRS XML building database: read (validated against ``birs.xsd``) and atomic write.
+
+Floats are written with ``repr`` (shortest exact round trip), so IFC -> XML -> model is
+lossless. A write serialises and validates first, then writes a temporary file beside the
+target, fsyncs it and ``os.replace``s it over the old one: a crash at any point leaves either
+the old database or the new one, never a mix.
+"""
+import os
+import tempfile
+
+from lxml import etree
+import numpy as np
+
+from ..weights import Weights
+from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Room, Storey,
+                    format_time, parse_time)
+
+SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
+FORMAT_VERSION = "1"
+_schema = None
+
+
+def schema():
+    global _schema
+    if _schema is None:
+        _schema = etree.XMLSchema(etree.parse(SCHEMA_PATH))
+    return _schema
+
+
+def _floats(values):
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _ints(values):
+    return " ".join(str(int(v)) for v in values)
+
+
+def _opt_time(text):
+    return parse_time(text) if text else None
+
+
+# -- model -> XML -----------------------------------------------------------------------
+def to_element_tree(building):
+    root = etree.Element("birs", version=FORMAT_VERSION, name=building.name, schema=building.schema,
+                         source=building.source or "")
+    etree.SubElement(root, "weights", {k: repr(float(v)) for k, v in building.weights.to_dict().items()})
+    storeys = etree.SubElement(root, "storeys")
+    for s in building.storeys:
+        etree.SubElement(storeys, "storey", id=s.id, name=s.name, elevation=repr(float(s.elevation)))
+    rooms = etree.SubElement(root, "rooms")
+    for r in building.rooms:
+        e = etree.SubElement(rooms, "room", id=r.id, name=r.name, long_name=r.long_name, storey=r.storey,
+                             center_x=repr(float(r.center[0])), center_y=repr(float(r.center[1])),
+                             area_m2=repr(float(r.area_m2)), last_scan=format_time(r.last_scan),
+                             hazard_level=r.hazard_level)
+        etree.SubElement(e, "footprint").text = _floats(v for p in r.footprint for v in p)
+        etree.SubElement(e, "walls").text = " ".join(r.wall_ids)
+        if r.construction_activity:
+            etree.SubElement(e, "construction_activity").text = r.construction_activity
+        if r.equipment_ids:
+            etree.SubElement(e, "equipment").text = " ".join(r.equipment_ids)
+    doors = etree.SubElement(root, "doors")
+    for d in building.doors:
+        etree.SubElement(doors, "door", id=d.id, name=d.name, storey=d.storey,
+                         x=repr(float(d.center[0])), y=repr(float(d.center[1])), z=repr(float(d.center[2])),
+                         swing_x=repr(float(d.swing_direction[0])), swing_y=repr(float(d.swing_direction[1])),
+                         operation_type=d.operation_type, width=repr(float(d.width)),
+                         back_room=d.back_room, swing_room=d.swing_room)
+    elements = etree.SubElement(root, "elements")
+    for el in building.elements:
+        e = etree.SubElement(elements, "element", id=el.id, name=el.name, ifc_class=el.ifc_class,
+                             category=el.category, material_class=el.material_class, storey=el.storey,
+                             parent_id=el.parent_id)
+        for m in el.materials:
+            etree.SubElement(e, "material").text = m
+        if el.mesh is not None:
+            mesh = etree.SubElement(e, "mesh")
+            etree.SubElement(mesh, "vertices").text = _floats(el.mesh.vertices.ravel())
+            etree.SubElement(mesh, "faces").text = _ints(el.mesh.faces.ravel())
+    equipment = etree.SubElement(root, "equipment")
+    for q in building.equipment:
+        etree.SubElement(equipment, "item", id=q.id, name=q.name, x=repr(float(q.position[0])),
+                         y=repr(float(q.position[1])), z=repr(float(q.position[2])), room_id=q.room_id,
+                         covariance_xy=_floats(q.covariance_xy), n_ranges=str(int(q.n_ranges)),
+                         source=q.source, stamp=format_time(q.stamp))
+    changes = etree.SubElement(root, "changes")
+    for c in building.changes:
+        etree.SubElement(changes, "change", id=c.id, kind=c.kind, x=repr(float(c.center[0])),
+                         y=repr(float(c.center[1])), size_x=repr(float(c.size[0])),
+                         size_y=repr(float(c.size[1])), room_id=c.room_id, cells=str(int(c.cells)),
+                         first_seen=format_time(c.first_seen), last_seen=format_time(c.last_seen))
+    return etree.ElementTree(root)
+
+
+def to_bytes(building):
+    tree = to_element_tree(building)
+    if not schema().validate(tree):
+        err = schema().error_log.last_error
+        raise BuildingError(f"refusing to write an invalid BIRS database: {err.message}")
+    return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def write(building, path):
+    """Atomically write ``building`` to ``path`` (temp file + fsync + os.replace)."""
+    data = to_bytes(building)
+    path = os.path.abspath(path)
+    directory = os.path.dirname(path)
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+# -- XML -> model -----------------------------------------------------------------------
+def read(path):
+    """Read and validate a BIRS database; BuildingError names the file, line and problem."""
+    if not os.path.isfile(path):
+        raise BuildingError(f"{path}: no such file")
+    if os.path.getsize(path) == 0:
+        raise BuildingError(f"{path}: empty file, expected a BIRS XML database")
+    try:
+        tree = etree.parse(path, etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=True))
+    except etree.XMLSyntaxError as exc:
+        raise BuildingError(f"{path}: not well-formed XML: {exc}") from None
+    if tree.getroot().tag != "birs":
+        raise BuildingError(f"{path}:{tree.getroot().sourceline}: root element is <{tree.getroot().tag}>, "
+                            "expected <birs> (a BIRS database)")
+    if not schema().validate(tree):
+        err = schema().error_log.last_error
+        raise BuildingError(f"{path}:{err.line}: does not match the BIRS schema: {err.message}")
+    try:
+        building = from_element_tree(tree)
+    except ValueError as exc:
+        raise BuildingError(f"{path}: {exc}") from None
+    building.source = building.source or os.path.abspath(path)
+    _check_references(building, path)
+    return building
+
+
+def from_element_tree(tree):
+    root = tree.getroot()
+    w = root.find("weights")
+    weights = Weights.from_dict({k: float(v) for k, v in w.attrib.items()})
+    b = Building(name=root.get("name"), source=root.get("source", ""), schema=root.get("schema"),
+                 weights=weights)
+    for s in root.find("storeys"):
+        b.storeys.append(Storey(id=s.get("id"), name=s.get("name"), elevation=float(s.get("elevation"))))
+    for e in root.find("rooms"):
+        coords = [float(v) for v in (e.findtext("footprint") or "").split()]
+        if len(coords) % 2:
+            raise ValueError(f"line {e.sourceline}: room {e.get('id')}: footprint has an odd number of values")
+        b.rooms.append(Room(
+            id=e.get("id"), name=e.get("name"), long_name=e.get("long_name", ""), storey=e.get("storey", ""),
+            footprint=list(zip(coords[0::2], coords[1::2])),
+            center=(float(e.get("center_x")), float(e.get("center_y"))), area_m2=float(e.get("area_m2")),
+            wall_ids=(e.findtext("walls") or "").split(), last_scan=_opt_time(e.get("last_scan")),
+            hazard_level=e.get("hazard_level"),
+            construction_activity=e.findtext("construction_activity") or "",
+            equipment_ids=(e.findtext("equipment") or "").split()))
+    for e in root.find("doors"):
+        b.doors.append(Door(
+            id=e.get("id"), name=e.get("name"), storey=e.get("storey", ""),
+            center=(float(e.get("x")), float(e.get("y")), float(e.get("z"))),
+            swing_direction=(float(e.get("swing_x")), float(e.get("swing_y"))),
+            operation_type=e.get("operation_type"), width=float(e.get("width")),
+            back_room=e.get("back_room"), swing_room=e.get("swing_room")))
+    for e in root.find("elements"):
+        mesh = None
+        m = e.find("mesh")
+        if m is not None:
+            verts = np.array((m.findtext("vertices") or "").split(), dtype=np.float64)
+            faces = np.array((m.findtext("faces") or "").split(), dtype=np.int64)
+            if verts.size % 3 or faces.size % 3 or (faces.size and faces.max() >= verts.size // 3):
+                raise ValueError(f"line {m.sourceline}: element {e.get('id')}: malformed mesh")
+            mesh = Mesh(verts, faces)
+        b.elements.append(Element(
+            id=e.get("id"), name=e.get("name"), ifc_class=e.get("ifc_class"), category=e.get("category"),
+            material_class=e.get("material_class"), materials=[x.text or "" for x in e.findall("material")],
+            storey=e.get("storey", ""), parent_id=e.get("parent_id", ""), mesh=mesh))
+    for e in root.find("equipment"):
+        cov = tuple(float(v) for v in e.get("covariance_xy").split())
+        if len(cov) != 4:
+            raise ValueError(f"line {e.sourceline}: equipment {e.get('id')}: covariance_xy needs 4 values")
+        b.equipment.append(Equipment(
+            id=e.get("id"), name=e.get("name"),
+            position=(float(e.get("x")), float(e.get("y")), float(e.get("z"))), room_id=e.get("room_id"),
+            covariance_xy=cov, n_ranges=int(e.get("n_ranges")), source=e.get("source"),
+            stamp=_opt_time(e.get("stamp"))))
+    for e in root.find("changes"):
+        b.changes.append(MapChange(
+            id=e.get("id"), kind=e.get("kind"), center=(float(e.get("x")), float(e.get("y"))),
+            size=(float(e.get("size_x")), float(e.get("size_y"))), room_id=e.get("room_id"),
+            cells=int(e.get("cells")), first_seen=_opt_time(e.get("first_seen")),
+            last_seen=_opt_time(e.get("last_seen"))))
+    return b
+
+
+def _check_references(building, path):
+    """Cross references the XSD cannot express: doors join known rooms, walls exist."""
+    from .model import OUTSIDE
+    room_ids = {r.id for r in building.rooms}
+    element_ids = {e.id for e in building.elements}
+    for d in building.doors:
+        for side in d.rooms:
+            if side and side != OUTSIDE and side not in room_ids:
+                raise BuildingError(f"{path}: door {d.name} ({d.id}) joins unknown room {side!r}")
+    for r in building.rooms:
+        missing = [w for w in r.wall_ids if w not in element_ids]
+        if missing:
+            raise BuildingError(f"{path}: room {r.name} ({r.id}) lists unknown wall(s) {', '.join(missing)}")

@@ -1,0 +1,1 @@
+"""jackal_sim2d core library (pure Python, no rospy)."""

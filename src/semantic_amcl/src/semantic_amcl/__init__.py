@@ -1,0 +1,1 @@
+"""semantic_amcl core library (pure Python, no rospy)."""

@@ -1,0 +1,1 @@
+"""uwb_equipment core library (pure Python, no rospy)."""

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Run a command inside the BIRS environment: the venv first on PATH, the catkin
+# devel space sourced, ROS logs kept inside the build tree, tests/ on the package path.
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if [ ! -f "$root/devel/setup.bash" ]; then
+  echo "with_ros: $root/devel/setup.bash missing — run 'make setup' first" >&2
+  exit 1
+fi
+# shellcheck disable=SC1091
+source "$root/devel/setup.bash"
+export PATH="$root/.venv/bin:$PATH"
+export ROS_HOME="${ROS_HOME:-$root/build/ros_home}"
+export ROS_PACKAGE_PATH="$root/tests:$ROS_PACKAGE_PATH"
+export PYTHONDONTWRITEBYTECODE=1
+exec "$@"
