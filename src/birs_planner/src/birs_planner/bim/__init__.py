@@ -1,0 +1,56 @@
+"""The building model and its two readers/writers.
+
+    from birs_planner import bim
+    building = bim.read("sample_floor.ifc")        # or a .birs.xml database
+    bim.xml.write(building, "sample_floor.birs.xml")
+
+``read`` picks the reader from the file's first bytes, not its name.
+"""
+import os
+
+from . import xml
+from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, Building,
+                    BuildingError, Door, Element, Equipment, MapChange, Mesh, Room, Storey, format_time,
+                    now_utc, parse_time, point_in_polygon, polygon_area)
+
+__all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element", "Equipment", "MapChange",
+           "Mesh", "Room", "Storey", "OUTSIDE", "HAZARD_LEVELS", "MATERIAL_CLASSES", "CATEGORIES",
+           "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
+           "is_database"]
+
+
+def _sniff(path):
+    if not os.path.exists(path):
+        raise BuildingError(f"{path}: no such file")
+    if os.path.isdir(path):
+        raise BuildingError(f"{path}: is a directory, expected an IFC file or a BIRS database")
+    with open(path, "rb") as f:
+        head = f.read(256).lstrip(b"\xef\xbb\xbf \t\r\n")
+    if not head:
+        raise BuildingError(f"{path}: empty file, expected an IFC file or a BIRS XML database")
+    if head.startswith(b"<"):
+        return "xml"
+    return "ifc"  # the IFC reader gives the precise error for anything else
+
+
+def is_database(path):
+    """True when ``path`` is a BIRS XML database (as opposed to an IFC file)."""
+    return _sniff(path) == "xml"
+
+
+def read(path, progress=None):
+    """Read a building from an IFC file or a BIRS XML database."""
+    path = str(path)
+    if _sniff(path) == "xml":
+        return xml.read(path)
+    from . import ifc  # ifcopenshell is only needed for IFC input
+    try:
+        return ifc.read(path, progress=progress)
+    except ImportError as exc:
+        raise BuildingError(f"{path}: reading IFC needs ifcopenshell ({exc}); run 'make setup' and use "
+                            "the project venv (.venv/bin on PATH)") from None
+
+
+def save(building, path):
+    """Write the BIRS XML database atomically; returns the absolute path."""
+    return xml.write(building, path)

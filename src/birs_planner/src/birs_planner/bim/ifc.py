@@ -23,7 +23,6 @@ geometry (the wall's footprint runs along the room's outline for at least 0.5 m)
 Site knowledge from ``Pset_BIRS`` on IfcSpace: ``LastScanDate`` (ISO date), ``HazardLevel``
 (none/low/high), ``ConstructionActivity`` (text). Missing means never scanned / no hazard.
 """
-import datetime as _dt
 import multiprocessing
 import os
 import re
@@ -53,7 +52,8 @@ ELEMENT_CLASSES = (
     ("IfcRampFlight", "other"),
 )
 
-_GLASS = re.compile(r"glass|glaz|verre|vitr|glas\b|glas[^s]", re.IGNORECASE)
+# Word starts only: "Fiberglass Batt" is insulation, not a glass wall.
+_GLASS = re.compile(r"\b(glass|glaz|verre|vitr|glas\b)", re.IGNORECASE)
 _CONCRETE = re.compile(r"concrete|b[eé]ton|masonry|ma[cç]onnerie|brick|block|cmu|stone|ziegel|mauer|"
                        r"kalksand|porenbeton|leichtbeton|stahlbeton|cement", re.IGNORECASE)
 _DRYWALL = re.compile(r"gypsum|drywall|plaster|gyp|gips|placo|stud|partition|metal stud", re.IGNORECASE)
@@ -129,34 +129,68 @@ def _check_step_file(path):
 
 
 def open_ifc(path):
-    """Open with ifcopenshell; returns (file, warnings). BuildingError on any failure."""
+    """Open with ifcopenshell; returns (file, warnings). BuildingError on any failure.
+
+    ifcopenshell skips entities it cannot parse and only logs them, so a file whose parse
+    logged errors is rejected here rather than imported with pieces missing.
+    """
     import ifcopenshell
     _check_step_file(path)
     warnings = []
-    try:
-        return ifcopenshell.open(path), warnings
-    except Exception as exc:  # ifcopenshell raises its own Error/RuntimeError types
-        first_error = _last_ifc_log_error() or str(exc)
-    # Second chance for a known exporter defect; anything else is a malformed file.
-    with open(path, "r", encoding="utf-8", errors="surrogateescape") as f:
-        text, fixed = _repair_escapes(f.read())
-    if fixed:
-        try:
-            model = ifcopenshell.file.from_string(text)
-            warnings.append(f"{path}: repaired {fixed} invalid backslash escape(s) in strings")
-            return model, warnings
-        except Exception:
-            first_error = _last_ifc_log_error() or first_error
-    raise BuildingError(f"{path}: malformed IFC file: {first_error}")
+    model, errors = _quiet_open(ifcopenshell.open, path)
+    if model is None and any("Unexpected" in e or "Syntax" in e for e in errors):
+        # Second chance for a known exporter defect: raw backslashes inside strings.
+        with open(path, "r", encoding="utf-8", errors="surrogateescape") as f:
+            text, fixed = _repair_escapes(f.read())
+        if fixed:
+            repaired, repaired_errors = _quiet_open(ifcopenshell.file.from_string, text)
+            if repaired is not None and not repaired_errors:
+                warnings.append(f"{path}: repaired {fixed} invalid backslash escape(s) in strings")
+                return repaired, warnings
+    if errors:
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise BuildingError(f"{path}: malformed IFC file: {_with_line(path, errors[0])}{more}")
+    return model, warnings
 
 
-def _last_ifc_log_error():
+def _quiet_open(opener, arg):
+    """(model or None, [error lines from ifcopenshell's log]).
+
+    A failed ifcopenshell.file leaves a half-built object whose destructor prints a
+    traceback; it is collected here with that silenced.
+    """
+    import gc
+    import sys
     import ifcopenshell
+    ifcopenshell.get_log()  # reading the log empties it
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda *_: None
     try:
-        lines = [ln for ln in ifcopenshell.get_log().splitlines() if "[Error]" in ln]
-    except Exception:
-        return ""
-    return re.sub(r"^\[Error\] \[[^\]]*\] ", "", lines[-1]).strip() if lines else ""
+        try:
+            model, failure = opener(arg), None
+        except Exception as exc:  # ifcopenshell raises its own Error/RuntimeError types
+            model, failure = None, str(exc) or type(exc).__name__
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
+    errors = [re.sub(r"^\[Error\] \[[^\]]*\] ", "", ln).strip()
+              for ln in ifcopenshell.get_log().splitlines() if "[Error]" in ln]
+    if model is None and not errors:
+        errors = [failure]
+    return model, errors
+
+
+def _with_line(path, message):
+    """Turn ifcopenshell's 'at offset N' into 'line L' for people."""
+    m = re.search(r"at offset (\d+)", message)
+    if not m:
+        return message
+    try:
+        with open(path, "rb") as f:
+            line = f.read(int(m.group(1))).count(b"\n") + 1
+    except OSError:
+        return message
+    return f"line {line}: " + message[:m.start()].rstrip()
 
 
 # -- geometry ------------------------------------------------------------------------------
@@ -318,7 +352,7 @@ def read(path, threads=None, progress=None):
     name = (projects[0].Name or projects[0].LongName or "") if projects else ""
     building = Building(name=name or os.path.splitext(os.path.basename(path))[0],
                         source=os.path.abspath(path), schema=model.schema)
-    building.warnings = list(warnings)
+    building.warnings.extend(warnings)
 
     storey_cache = {}
     for s in model.by_type("IfcBuildingStorey"):
@@ -504,6 +538,3 @@ def _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_
             operation_type=str(_door_operation(door)), width=float(width) * scale if width else 0.0,
             back_room=back_room, swing_room=swing_room))
 
-
-def _unused():  # pragma: no cover - keeps linters quiet about _dt in type comments
-    return _dt

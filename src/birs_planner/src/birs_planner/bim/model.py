@@ -221,6 +221,8 @@ class Building:
     equipment: List[Equipment] = field(default_factory=list)
     changes: List[MapChange] = field(default_factory=list)
     weights: Weights = field(default_factory=Weights)
+    #: Non-fatal import notes for people (not persisted, not compared).
+    warnings: List[str] = field(default_factory=list, repr=False)
 
     def __eq__(self, other):
         if not isinstance(other, Building):

@@ -108,6 +108,7 @@ def write(building, path):
     os.makedirs(directory, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
     try:
+        os.chmod(tmp, _target_mode(path))
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -120,6 +121,16 @@ def write(building, path):
             pass
         raise
     return path
+
+
+def _target_mode(path):
+    """Keep an existing database's permissions; a new one gets 0666 minus the umask."""
+    try:
+        return os.stat(path).st_mode & 0o777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 # -- XML -> model -----------------------------------------------------------------------

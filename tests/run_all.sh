@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Every test: pytest unit tests, then each rostest .test file under tests/.
+# Ends with one line "N passed, N failed, N skipped" summing both; exits 1 on any failure.
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+results="$root/build/test_results"
+rm -rf "$results" && mkdir -p "$results/rostest"
+run() { "$root/tools/with_ros.sh" "$@"; }
+
+echo "== pytest"
+run python3 -m pytest "$root/tests" -q -p no:cacheprovider --junitxml="$results/pytest.xml" -o junit_family=xunit2
+pytest_rc=$?
+
+rostest_rc=0
+for t in "$root"/tests/*.test; do
+  [ -e "$t" ] || continue
+  name="$(basename "$t" .test)"
+  echo "== rostest $name"
+  start=$(date +%s)
+  if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \
+      > "$results/rostest-$name.log" 2>&1; then
+    rostest_rc=1
+    echo "   FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
+    grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
+  else
+    echo "   ok ($(( $(date +%s) - start )) s)"
+  fi
+done
+
+run python3 "$root/tools/junit_summary.py" "$results"
+summary_rc=$?
+if [ $pytest_rc -ne 0 ] || [ $rostest_rc -ne 0 ] || [ $summary_rc -ne 0 ]; then
+  exit 1
+fi

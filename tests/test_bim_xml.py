@@ -1,0 +1,157 @@
+"""The BIRS XML database: lossless round trip, schema validation, atomic writes."""
+import os
+
+import pytest
+
+from birs_planner import bim
+from birs_planner.bim import xml as bxml
+
+
+def test_ifc_to_xml_to_model_round_trip(tmp_path, sample_building):
+    path = tmp_path / "sample.birs.xml"
+    bim.save(sample_building, path)
+    again = bim.read(str(path))
+    assert again == sample_building
+    # meshes survive bit for bit, not just approximately
+    wall = next(e for e in sample_building.elements if e.category == "wall")
+    assert (again.element_by_id(wall.id).mesh.vertices == wall.mesh.vertices).all()
+    # and a second write of the re-read model is byte-identical
+    path2 = tmp_path / "again.birs.xml"
+    bim.save(again, path2)
+    assert path.read_bytes() == path2.read_bytes()
+
+
+def test_round_trip_keeps_learned_knowledge(tmp_path, building):
+    building.rooms[0].last_scan = bim.parse_time("2026-12-02T10:30:00Z")
+    building.rooms[0].construction_activity = "Électricité — <tirage de câbles> & tests"
+    building.rooms[0].equipment_ids = ["id34"]
+    building.equipment.append(bim.Equipment(id="id34", name="Welder", position=(6.62, 1.44, 1.66),
+                                            room_id=building.rooms[0].id, covariance_xy=(0.01, 0, 0, 0.02),
+                                            n_ranges=70, source="uwb", stamp=bim.parse_time("2026-12-02")))
+    building.changes.append(bim.MapChange(id="c1", kind="new_obstacle", center=(10.0, 5.5), size=(1.2, 0.8),
+                                          room_id=building.rooms[3].id, cells=380,
+                                          first_seen=bim.parse_time("2026-12-02T10:00:00"),
+                                          last_seen=bim.parse_time("2026-12-02T10:05:00")))
+    building.weights = building.weights.with_values(hazard_high=900.0)
+    path = tmp_path / "db.birs.xml"
+    bim.save(building, path)
+    assert bim.read(str(path)) == building
+
+
+def _corrupt(tmp_path, sample_building, old, new):
+    path = tmp_path / "bad.birs.xml"
+    bim.save(sample_building, path)
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def test_xsd_rejects_unknown_hazard_level(tmp_path, sample_building):
+    path = _corrupt(tmp_path, sample_building, 'hazard_level="high"', 'hazard_level="extreme"')
+    with pytest.raises(bim.BuildingError, match=r"bad.birs.xml:\d+: does not match the BIRS schema.*hazard_level"):
+        bim.read(str(path))
+
+
+def test_xsd_rejects_negative_weight(tmp_path, sample_building):
+    path = _corrupt(tmp_path, sample_building, 'door_pull="6.0"', 'door_pull="-6.0"')
+    with pytest.raises(bim.BuildingError, match="door_pull"):
+        bim.read(str(path))
+
+
+def test_xsd_rejects_duplicate_room_ids(tmp_path, sample_building):
+    first, second = sample_building.rooms[0].id, sample_building.rooms[1].id
+    path = _corrupt(tmp_path, sample_building, f'<room id="{second}"', f'<room id="{first}"')
+    with pytest.raises(bim.BuildingError, match="schema"):
+        bim.read(str(path))
+
+
+def test_reference_to_unknown_room_is_rejected(tmp_path, sample_building):
+    door = sample_building.doors[0]
+    path = _corrupt(tmp_path, sample_building, f'swing_room="{door.swing_room}"', 'swing_room="nowhere"')
+    with pytest.raises(bim.BuildingError, match="joins unknown room 'nowhere'"):
+        bim.read(str(path))
+
+
+@pytest.mark.parametrize("content,expected", [
+    ("<birs version='1'><rooms>", "not well-formed XML"),
+    ("<html><body>hi</body></html>", "expected <birs>"),
+    ("", "empty file"),
+])
+def test_bad_xml_files(tmp_path, content, expected):
+    path = tmp_path / "x.birs.xml"
+    path.write_text(content)
+    with pytest.raises(bim.BuildingError, match=expected):
+        bim.read(str(path))
+
+
+def test_invalid_model_is_never_written(tmp_path, building):
+    path = tmp_path / "db.birs.xml"
+    bim.save(building, path)
+    before = path.read_bytes()
+    building.rooms[0].hazard_level = "extreme"
+    with pytest.raises(bim.BuildingError, match="refusing to write an invalid BIRS database"):
+        bim.save(building, path)
+    assert path.read_bytes() == before
+    assert os.listdir(tmp_path) == ["db.birs.xml"]
+
+
+@pytest.mark.parametrize("crash_in", ["fsync", "replace"])
+def test_crash_during_write_keeps_previous_database(tmp_path, building, monkeypatch, crash_in):
+    path = tmp_path / "db.birs.xml"
+    bim.save(building, path)
+    before = path.read_bytes()
+    building.rooms[0].hazard_level = "high"
+
+    def crash(*_args, **_kw):
+        raise KeyboardInterrupt("simulated power cut")
+    monkeypatch.setattr(bxml.os, crash_in, crash)
+    with pytest.raises(KeyboardInterrupt):
+        bim.save(building, path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert bim.read(str(path)).rooms[0].hazard_level == "none"
+    assert os.listdir(tmp_path) == ["db.birs.xml"], "temporary file left behind"
+
+
+def test_crash_mid_write_in_another_process_keeps_database(tmp_path, building):
+    """A process killed while writing (SIGKILL after half the bytes) leaves the old file intact."""
+    import signal
+    import subprocess
+    import sys
+    path = tmp_path / "db.birs.xml"
+    bim.save(building, path)
+    before = path.read_bytes()
+    code = f"""
+import os, sys
+sys.path[:0] = {sys.path!r}
+from birs_planner import bim
+from birs_planner.bim import xml as bxml
+b = bim.read({str(path)!r})
+real_fdopen = os.fdopen
+class Half:
+    def __init__(self, f): self.f = f
+    def __enter__(self): return self
+    def __exit__(self, *a): self.f.close()
+    def write(self, data):
+        self.f.write(data[: len(data) // 2]); self.f.flush()
+        os.kill(os.getpid(), 9)
+    def flush(self): pass
+    def fileno(self): return self.f.fileno()
+bxml.os.fdopen = lambda fd, mode: Half(real_fdopen(fd, mode))
+b.rooms[0].hazard_level = "high"
+bim.save(b, {str(path)!r})
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert path.read_bytes() == before
+
+
+def test_new_database_file_is_readable_by_others(tmp_path, building):
+    path = tmp_path / "db.birs.xml"
+    old = os.umask(0o022)
+    try:
+        bim.save(building, path)
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == 0o644
