@@ -279,8 +279,13 @@ class Building:
                     names.append(m)
         return names
 
-    def has_curtain_wall(self, room):
-        return any(w.is_curtain_wall for w in self.walls_of(room))
+    def curtain_wall_ids(self):
+        return {e.id for e in self.elements if e.is_curtain_wall}
+
+    def has_curtain_wall(self, room, curtain_wall_ids=None):
+        """Is the room bounded by a curtain wall? Pass ``curtain_wall_ids()`` when asking for many rooms."""
+        ids = self.curtain_wall_ids() if curtain_wall_ids is None else curtain_wall_ids
+        return any(w in ids for w in room.wall_ids)
 
     def doors_of(self, room_id):
         return [d for d in self.doors if room_id in d.rooms]

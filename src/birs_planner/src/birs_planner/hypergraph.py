@@ -1,0 +1,160 @@
+"""The building as a directed hypergraph: rooms are nodes, each door a hyperedge each way.
+
+Weights follow the paper (section 3), with every value a :class:`~birs_planner.weights.Weights`
+parameter:
+
+* node ``W_V = w_m + w_a + w_s + w_h`` — wall material (curtain wall or not), room area
+  class, scan age class, hazard level;
+* hyperedge ``W_E`` — ``door_push`` when the door is pushed in that direction of travel (it
+  swings into the room being entered) or has no swing, ``door_pull`` otherwise.
+
+Weights are computed for all rooms at once from arrays (:func:`node_weights`), so a
+100 000-room building is re-weighted in milliseconds; :meth:`Hypergraph.to_networkx` gives the
+same graph as a ``networkx.MultiDiGraph`` for inspection and as a reference in tests.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .bim import OUTSIDE, now_utc, parse_time
+
+HAZARD_CODES = {"none": 0, "low": 1, "high": 2}
+SECONDS_PER_DAY = 86400.0
+
+
+def node_weight_terms(area_m2, curtain_wall, scan_age_days, hazard_code, weights):
+    """Vectorised (w_m, w_a, w_s, w_h). ``scan_age_days`` is NaN for never-scanned rooms."""
+    w = weights
+    area = np.asarray(area_m2, dtype=float)
+    age = np.asarray(scan_age_days, dtype=float)
+    hazard = np.asarray(hazard_code)
+    w_m = np.where(np.asarray(curtain_wall, dtype=bool), w.material_curtain_wall, w.material_other)
+    w_a = np.where(area < w.area_small_below_m2, w.area_small,
+                   np.where(area <= w.area_large_above_m2, w.area_medium, w.area_large))
+    with np.errstate(invalid="ignore"):
+        w_s = np.where(np.isnan(age) | (age > w.scan_old_above_days), w.scan_old,
+                       np.where(age < w.scan_recent_below_days, w.scan_recent, w.scan_medium))
+    w_h = np.where(hazard == HAZARD_CODES["high"], w.hazard_high,
+                   np.where(hazard == HAZARD_CODES["low"], w.hazard_low, 0.0))
+    return w_m, w_a, w_s, w_h
+
+
+def node_weights(area_m2, curtain_wall, scan_age_days, hazard_code, weights):
+    """Vectorised W_V = w_m + w_a + w_s + w_h."""
+    w_m, w_a, w_s, w_h = node_weight_terms(area_m2, curtain_wall, scan_age_days, hazard_code, weights)
+    return w_m + w_a + w_s + w_h
+
+
+def scan_age_days(last_scan, now):
+    """Days since the last scan (NaN when never scanned); a future date counts as just scanned."""
+    if last_scan is None:
+        return math.nan
+    return max(0.0, (now - last_scan).total_seconds() / SECONDS_PER_DAY)
+
+
+def resolve_now(now):
+    """None -> wall clock; text -> parsed ISO 8601; datetime -> as is (UTC if naive)."""
+    if now is None or now == "":
+        return now_utc()
+    return parse_time(now, "now")
+
+
+@dataclass
+class WeightBreakdown:
+    """The four terms of one room's W_V, for people and tests."""
+
+    material: float
+    area: float
+    scan: float
+    hazard: float
+
+    @property
+    def total(self):
+        return self.material + self.area + self.scan + self.hazard
+
+
+def room_weight_breakdown(building, room, weights, now):
+    """W_V of one room as its four terms (the same code as the vectorised weights)."""
+    terms = node_weight_terms(room.area_m2, building.has_curtain_wall(room), scan_age_days(room.last_scan, now),
+                              HAZARD_CODES[room.hazard_level], weights)
+    return WeightBreakdown(*(float(t) for t in terms))
+
+
+def door_weight(door, entering_room_id, weights):
+    """W_E of crossing ``door`` into ``entering_room_id``."""
+    return weights.door_push if door.is_pushed_entering(entering_room_id) else weights.door_pull
+
+
+class Hypergraph:
+    """Rooms and directed door hyperedges of one building, with array views for fast search.
+
+    Node ``i`` is ``building.rooms[i]``; the last node is :data:`OUTSIDE` (weight 0). Edge ``k``
+    goes ``tail[k] -> head[k]`` through ``building.doors[door_index[k]]``; ``pushed[k]`` tells
+    whether that door is pushed in that direction.
+    """
+
+    def __init__(self, building):
+        self.building = building
+        self.rooms = list(building.rooms)
+        self.index = {r.id: i for i, r in enumerate(self.rooms)}
+        self.outside = len(self.rooms)
+        self.index[OUTSIDE] = self.outside
+        self.n = len(self.rooms) + 1
+        tails, heads, doors, pushed = [], [], [], []
+        for k, door in enumerate(building.doors):
+            if not door.joins():
+                continue
+            a, b = door.rooms
+            if a not in self.index or b not in self.index:
+                continue
+            for u, v in ((a, b), (b, a)):
+                tails.append(self.index[u])
+                heads.append(self.index[v])
+                doors.append(k)
+                pushed.append(door.is_pushed_entering(v))
+        self.tail = np.asarray(tails, dtype=np.int64)
+        self.head = np.asarray(heads, dtype=np.int64)
+        self.door_index = np.asarray(doors, dtype=np.int64)
+        self.pushed = np.asarray(pushed, dtype=bool)
+        self.area = np.array([r.area_m2 for r in self.rooms] + [0.0])
+        curtain_ids = building.curtain_wall_ids()
+        self.curtain = np.array([building.has_curtain_wall(r, curtain_ids) for r in self.rooms] + [False])
+        self.hazard = np.array([HAZARD_CODES[r.hazard_level] for r in self.rooms] + [0])
+        # lexicographic rank of room ids, for deterministic tie breaking
+        order = sorted(range(self.n), key=lambda i: self.node_id(i))
+        self.id_rank = np.empty(self.n, dtype=np.int64)
+        self.id_rank[order] = np.arange(self.n)
+
+    def node_id(self, i):
+        return OUTSIDE if i == self.outside else self.rooms[i].id
+
+    def refresh_site_knowledge(self):
+        """Re-read hazard levels (and curtain walls) after the building's rooms changed."""
+        self.hazard = np.array([HAZARD_CODES[r.hazard_level] for r in self.rooms] + [0])
+
+    def scan_ages(self, now):
+        return np.array([scan_age_days(r.last_scan, now) for r in self.rooms] + [math.nan])
+
+    def node_weights(self, weights, now, ignore_hazards=False):
+        hazard = np.zeros_like(self.hazard) if ignore_hazards else self.hazard
+        w = node_weights(self.area, self.curtain, self.scan_ages(now), hazard, weights)
+        w[self.outside] = 0.0
+        return w
+
+    def edge_weights(self, weights):
+        return np.where(self.pushed, weights.door_push, weights.door_pull)
+
+    def to_networkx(self, weights, now):
+        """The hypergraph as a networkx.MultiDiGraph (node attr ``weight``, edge attrs ``door``, ``weight``)."""
+        import networkx as nx
+        g = nx.MultiDiGraph()
+        wv = self.node_weights(weights, now)
+        for i in range(self.n):
+            g.add_node(self.node_id(i), weight=float(wv[i]))
+        we = self.edge_weights(weights)
+        for k in range(len(self.tail)):
+            door = self.building.doors[self.door_index[k]]
+            g.add_edge(self.node_id(self.tail[k]), self.node_id(self.head[k]), key=door.id, door=door.id,
+                       weight=float(we[k]), pushed=bool(self.pushed[k]))
+        return g

@@ -1,0 +1,221 @@
+"""Lowest-weight room/door route on the building hypergraph.
+
+Route weight ``W = sum(W_V of every room on the route, start and goal included)
++ sum(W_E of every door crossed)``. The lowest W wins; ties go to fewer doors, then to the
+lexicographically smaller sequence of room GlobalIds, so a route never depends on dict order.
+
+Search: crossing door ``d`` from room ``u`` into ``v`` costs ``W_E(d, u->v) + W_V(v)``, and the
+route starts with ``W_V(start)``, so a plain shortest path (scipy's C Dijkstra) gives the lowest
+W. Ties are then resolved exactly on the shortest-path DAG: fewest doors by a breadth-first pass
+over the tight edges, smallest id sequence by a greedy walk over the edges that stay optimal.
+
+"outside" (the far side of exterior doors) is only used when no indoor route exists.
+
+Hazards: a route crossing a high-hazard room comes back with ``warning`` (the supervisor must
+confirm). When the same search with ``w_h = 0`` would cross high-hazard rooms that the chosen
+route avoids, those are reported in ``avoided_hazards`` with a detour message.
+"""
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order, dijkstra
+
+from .bim import OUTSIDE, format_time
+from .hypergraph import Hypergraph, resolve_now
+
+
+class PlanningError(Exception):
+    """Unknown room or no route; the message says which."""
+
+
+@dataclass
+class Step:
+    kind: str  #: "room" or "door"
+    id: str
+    name: str
+    position: Tuple[float, float]
+    weight: float
+    pushed: Optional[bool] = None  #: doors only
+
+
+@dataclass
+class Route:
+    start: str
+    goal: str
+    steps: List[Step]
+    total_weight: float
+    warning: bool = False
+    hazard_rooms: List[str] = field(default_factory=list)  #: high-hazard rooms crossed (names)
+    avoided_hazards: List[str] = field(default_factory=list)  #: avoided thanks to the hazard weight
+    via_outside: bool = False
+    message: str = ""
+    now: str = ""
+
+    @property
+    def room_ids(self):
+        return [s.id for s in self.steps if s.kind == "room" and s.id != OUTSIDE]
+
+    @property
+    def door_ids(self):
+        return [s.id for s in self.steps if s.kind == "door"]
+
+    @property
+    def waypoints(self):
+        return [s.position for s in self.steps if s.id != OUTSIDE]
+
+    def to_json(self):
+        return {
+            "semantic_path": [{"kind": s.kind, "id": s.id, "name": s.name, "weight": s.weight}
+                              for s in self.steps],
+            "waypoints": [[float(x), float(y)] for x, y in self.waypoints],
+            "total_weight": self.total_weight,
+            "warning": self.warning,
+            "hazard_rooms": list(self.hazard_rooms),
+            "avoided_hazards": list(self.avoided_hazards),
+            "message": self.message,
+        }
+
+
+def _describe(rooms):
+    return ", ".join(f"{r.label}" + (f" ({r.construction_activity})" if r.construction_activity else "")
+                     for r in rooms)
+
+
+class Planner:
+    """Plans on one building. Rebuild (``Planner(building)``) after adding or removing doors or
+    walls; site knowledge (scan dates, hazards, weights) is read afresh on every plan."""
+
+    def __init__(self, building):
+        self.building = building
+        self.graph = Hypergraph(building)
+
+    # -- public API ------------------------------------------------------------------------
+    def plan(self, start, goal, weights=None, now=None):
+        b, g = self.building, self.graph
+        weights = weights or b.weights
+        now = resolve_now(now)
+        try:
+            s_room, g_room = b.room(start), b.room(goal)
+        except KeyError as exc:
+            raise PlanningError(exc.args[0]) from None
+        s, t = g.index[s_room.id], g.index[g_room.id]
+        g.refresh_site_knowledge()
+        wv = g.node_weights(weights, now)
+        we = g.edge_weights(weights)
+        edges, via_outside = self._search(s, t, wv, we)
+        if edges is None:
+            raise PlanningError(f"no route from {s_room.label} to {g_room.label}: "
+                                "no chain of doors joins them")
+        route = self._route(s_room, g_room, s, edges, wv, we, via_outside)
+        route.now = format_time(now)
+
+        crossed = [b.room_by_id(rid) for rid in route.room_ids]
+        high = [r for r in crossed if r.hazard_level == "high"]
+        route.hazard_rooms = [r.label for r in high]
+        route.warning = bool(high)
+        blind_edges, _ = self._search(s, t, g.node_weights(weights, now, ignore_hazards=True), we)
+        blind_rooms = {g.node_id(s)} | {g.node_id(g.head[k]) for k in blind_edges}
+        route_rooms = set(route.room_ids)
+        avoided = [r for r in b.rooms if r.id in blind_rooms and r.id not in route_rooms
+                   and r.hazard_level == "high"]
+        route.avoided_hazards = [r.label for r in avoided]
+        summary = (f"{s_room.label} -> {g_room.label}: {len(route.room_ids)} rooms, "
+                   f"{len(route.door_ids)} doors, weight {route.total_weight:g}")
+        if route.warning:
+            route.message = (f"WARNING: no safe route; the best route crosses high-hazard room(s) "
+                             f"{_describe(high)}: the supervisor must confirm before the robot moves. "
+                             + summary)
+        elif avoided:
+            route.message = (f"detour taken to avoid high-hazard room(s) {_describe(avoided)}. " + summary)
+        else:
+            route.message = summary
+        if via_outside:
+            route.message += " (no indoor route: goes outside through exterior doors)"
+        return route
+
+    # -- search ------------------------------------------------------------------------------
+    def _search(self, s, t, wv, we):
+        """Edge indices of the best route s -> t, trying indoor-only first; (None, False) if none."""
+        g = self.graph
+        if s == t:
+            return [], False
+        indoor = (g.tail != g.outside) & (g.head != g.outside)
+        edges = self._best_edges(s, t, wv, we, indoor)
+        if edges is not None:
+            return edges, False
+        edges = self._best_edges(s, t, wv, we, np.ones_like(indoor))
+        return edges, edges is not None
+
+    def _best_edges(self, s, t, wv, we, allowed):
+        g = self.graph
+        n = g.n
+        idx = np.flatnonzero(allowed)
+        if not idx.size:
+            return None
+        cost = we[idx] + wv[g.head[idx]]
+        tail, head = g.tail[idx], g.head[idx]
+        # parallel doors between the same rooms: keep the cheapest (then smallest door index)
+        order = np.lexsort((g.door_index[idx], cost, head, tail))
+        keep = np.ones(order.size, dtype=bool)
+        keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
+        sel = order[keep]
+        idx, cost, tail, head = idx[sel], cost[sel], tail[sel], head[sel]
+
+        graph = sp.csr_matrix((cost, (tail, head)), shape=(n, n))
+        dist = dijkstra(graph, directed=True, indices=s)
+        if not np.isfinite(dist[t]):
+            return None
+        # tight edges lie on some lowest-weight path; every path of tight edges from s is optimal
+        scale = 1e-9 * (1.0 + np.abs(dist[head]))
+        with np.errstate(invalid="ignore"):
+            tight = np.isfinite(dist[tail]) & (np.abs(dist[tail] + cost - dist[head]) <= scale)
+        ti, th = tail[tight], head[tight]
+        hops = dijkstra(sp.csr_matrix((np.ones(ti.size), (ti, th)), shape=(n, n)),
+                        directed=True, unweighted=True, indices=s)
+        fewest = hops[th] == hops[ti] + 1
+        ti, th, tidx = ti[fewest], th[fewest], idx[tight][fewest]
+        # nodes that can still reach t along optimal, fewest-door edges
+        back = sp.csr_matrix((np.ones(ti.size), (th, ti)), shape=(n, n))
+        can_reach = np.zeros(n, dtype=bool)
+        can_reach[breadth_first_order(back, t, directed=True, return_predecessors=False)] = True
+        # greedy walk: the smallest next room id keeps the id sequence lexicographically smallest
+        out = {}
+        for a, c, k in zip(ti.tolist(), th.tolist(), tidx.tolist()):
+            if can_reach[c]:
+                out.setdefault(a, []).append((g.id_rank[c], k, c))
+        path, u = [], s
+        while u != t:
+            _, k, u = min(out[u])
+            path.append(k)
+        return path
+
+    def _route(self, s_room, g_room, s, edges, wv, we, via_outside):
+        g, b = self.graph, self.building
+        steps = [Step("room", s_room.id, s_room.label, tuple(s_room.center), float(wv[s]))]
+        total = float(wv[s])
+        for k in edges:
+            door = b.doors[g.door_index[k]]
+            v = g.head[k]
+            steps.append(Step("door", door.id, door.name, (door.center[0], door.center[1]), float(we[k]),
+                              pushed=bool(g.pushed[k])))
+            if v == g.outside:
+                steps.append(Step("room", OUTSIDE, OUTSIDE, (door.center[0], door.center[1]), 0.0))
+            else:
+                room = g.rooms[v]
+                steps.append(Step("room", room.id, room.label, tuple(room.center), float(wv[v])))
+            total += float(we[k]) + float(wv[v])
+        return Route(start=s_room.id, goal=g_room.id, steps=steps, total_weight=total, via_outside=via_outside)
+
+
+def mark_visited(building, rooms, when=None):
+    """Set the last-scan date of ``rooms`` (names or ids) to ``when`` (default now).
+
+    Returns the Room objects; raises KeyError naming an unknown room before changing anything.
+    """
+    when = resolve_now(when)
+    found = [building.room(r) for r in rooms]
+    for room in found:
+        room.last_scan = when
+    return found
