@@ -1,0 +1,181 @@
+"""Conversions between the BIRS core types and ROS messages.
+
+Imports message classes only (genpy), never rospy, so it is unit-testable without a master.
+Every node uses these; no node builds these messages by hand.
+"""
+import math
+
+import numpy as np
+from geometry_msgs.msg import Point, Point32, Polygon, Pose, PoseStamped, Quaternion, Vector3
+from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
+
+from birs_msgs.msg import Door as DoorMsg
+from birs_msgs.msg import Equipment as EquipmentMsg
+from birs_msgs.msg import MapChange as MapChangeMsg
+from birs_msgs.msg import Room as RoomMsg
+from birs_msgs.msg import SemanticMap, SemanticStep
+from birs_msgs.msg import Weights as WeightsMsg
+
+from . import bim
+from .gridmap import GridMap
+from .weights import Weights
+
+
+# -- small geometry helpers ---------------------------------------------------------------------
+def yaw_to_quaternion(yaw):
+    return Quaternion(0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def quaternion_to_yaw(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def pose_xyyaw(x, y, yaw):
+    return Pose(position=Point(float(x), float(y), 0.0), orientation=yaw_to_quaternion(float(yaw)))
+
+
+def pose_to_xyyaw(pose):
+    return pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
+
+
+# -- grids ----------------------------------------------------------------------------------------
+def map_metadata(grid, stamp=None):
+    info = MapMetaData()
+    if stamp is not None:
+        info.map_load_time = stamp
+    info.resolution = float(grid.resolution)
+    info.width, info.height = grid.width, grid.height
+    info.origin = pose_xyyaw(grid.origin[0], grid.origin[1], grid.origin_yaw)
+    return info
+
+
+def gridmap_to_occupancy_grid(grid, frame_id="map", stamp=None):
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.info = map_metadata(grid, stamp)
+    msg.data = grid.occupancy.ravel().tolist()
+    return msg
+
+
+def gridmap_to_semantic_map(grid, frame_id="map", stamp=None):
+    msg = SemanticMap()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.info = map_metadata(grid, stamp)
+    msg.occupancy = grid.occupancy.ravel().tolist()
+    msg.classes = grid.classes.ravel().tobytes()
+    msg.class_names = list(grid.class_names)
+    return msg
+
+
+def _check_size(n, info, what):
+    if n != info.width * info.height:
+        raise ValueError(f"{what}: {n} cells for a {info.width} x {info.height} map")
+
+
+def occupancy_grid_to_gridmap(msg):
+    _check_size(len(msg.data), msg.info, "OccupancyGrid.data")
+    occ = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    o = msg.info.origin
+    return GridMap(occ, msg.info.resolution, (o.position.x, o.position.y), origin_yaw=quaternion_to_yaw(o.orientation))
+
+
+def semantic_map_to_gridmap(msg):
+    _check_size(len(msg.occupancy), msg.info, "SemanticMap.occupancy")
+    classes = np.frombuffer(bytes(msg.classes), dtype=np.uint8) if isinstance(msg.classes, (bytes, bytearray)) \
+        else np.asarray(msg.classes, dtype=np.uint8)
+    _check_size(classes.size, msg.info, "SemanticMap.classes")
+    shape = (msg.info.height, msg.info.width)
+    o = msg.info.origin
+    return GridMap(np.asarray(msg.occupancy, dtype=np.int8).reshape(shape), msg.info.resolution,
+                   (o.position.x, o.position.y), classes.reshape(shape).copy(),
+                   list(msg.class_names), quaternion_to_yaw(o.orientation))
+
+
+# -- building ---------------------------------------------------------------------------------------
+def room_to_msg(building, room, curtain_wall_ids=None):
+    return RoomMsg(
+        id=room.id, name=room.name, long_name=room.long_name, storey=room.storey,
+        center=Point(room.center[0], room.center[1], 0.0), area_m2=room.area_m2,
+        footprint=Polygon([Point32(x, y, 0.0) for x, y in room.footprint]),
+        wall_ids=list(room.wall_ids), wall_materials=building.wall_materials(room),
+        has_curtain_wall=building.has_curtain_wall(room, curtain_wall_ids),
+        last_scan=bim.format_time(room.last_scan), hazard_level=room.hazard_level,
+        construction_activity=room.construction_activity, equipment_ids=list(room.equipment_ids))
+
+
+def door_to_msg(door):
+    return DoorMsg(
+        id=door.id, name=door.name, storey=door.storey, center=Point(*door.center),
+        swing_direction=Vector3(door.swing_direction[0], door.swing_direction[1], 0.0),
+        operation_type=door.operation_type, has_swing=door.has_swing, width=door.width,
+        back_room_id=door.back_room, swing_room_id=door.swing_room)
+
+
+def equipment_to_msg(item):
+    msg = EquipmentMsg(id=item.id, name=item.name, room_id=item.room_id, position=Point(*item.position),
+                       covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source)
+    if item.stamp is not None:
+        msg.stamp.secs = int(item.stamp.timestamp())
+        msg.stamp.nsecs = int(round((item.stamp.timestamp() % 1) * 1e9)) % 1000000000
+    return msg
+
+
+def equipment_from_msg(msg):
+    import datetime as dt
+    stamp = None
+    if msg.stamp.secs or msg.stamp.nsecs:
+        stamp = dt.datetime.fromtimestamp(msg.stamp.secs + msg.stamp.nsecs * 1e-9, dt.timezone.utc)
+    values = (msg.position.x, msg.position.y, msg.position.z, *msg.covariance_xy)
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"equipment {msg.id!r}: position and covariance must be finite numbers")
+    if not msg.id.strip():
+        raise ValueError("equipment id must not be empty")
+    return bim.Equipment(id=msg.id.strip(), name=msg.name, position=(msg.position.x, msg.position.y, msg.position.z),
+                         room_id=msg.room_id, covariance_xy=tuple(msg.covariance_xy), n_ranges=msg.n_ranges,
+                         source=msg.source or "manual", stamp=stamp)
+
+
+def change_to_msg(change):
+    msg = MapChangeMsg(id=change.id, kind=bim.CHANGE_KINDS.index(change.kind),
+                       center=Point(change.center[0], change.center[1], 0.0),
+                       size=Vector3(change.size[0], change.size[1], 0.0), room_id=change.room_id,
+                       cells=int(change.cells))
+    for attr in ("first_seen", "last_seen"):
+        t = getattr(change, attr)
+        if t is not None:
+            getattr(msg, attr).secs = int(t.timestamp())
+    return msg
+
+
+def weights_to_msg(weights):
+    return WeightsMsg(**weights.to_dict())
+
+
+def weights_from_msg(msg):
+    """Raises ValueError (naming the weight) for negative, NaN or misordered values."""
+    return Weights.from_dict({name: getattr(msg, name) for name in Weights.names()})
+
+
+def route_to_msgs(route, frame_id="map", stamp=None):
+    """(SemanticStep list, nav_msgs/Path of waypoints) of a planner Route."""
+    steps = []
+    for s in route.steps:
+        steps.append(SemanticStep(kind=SemanticStep.ROOM if s.kind == "room" else SemanticStep.DOOR, id=s.id,
+                                  name=s.name, position=Point(s.position[0], s.position[1], 0.0),
+                                  weight=s.weight, pushed=bool(s.pushed)))
+    path = Path()
+    path.header.frame_id = frame_id
+    if stamp is not None:
+        path.header.stamp = stamp
+    positions = route.waypoints
+    for i, (x, y) in enumerate(positions):
+        nx, ny = positions[min(i + 1, len(positions) - 1)]
+        yaw = math.atan2(ny - y, nx - x) if (nx, ny) != (x, y) else 0.0
+        ps = PoseStamped(pose=pose_xyyaw(x, y, yaw))
+        ps.header = path.header
+        path.poses.append(ps)
+    return steps, path
