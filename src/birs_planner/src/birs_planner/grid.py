@@ -1,0 +1,270 @@
+"""Rasterise the building model into an occupancy grid and a material-class grid.
+
+The real element geometry (the IFC meshes, openings already cut by ifcopenshell) is sliced
+by the horizontal plane at the lidar height above the storey floor. Each element's
+cross-section is filled (even-odd scanlines on the cell centres) and its outline drawn (so a
+wall thinner than a cell still shows), with the element's material class. So, at 0.3 m:
+
+* door openings are free (the wall is cut there; door leaves are open unless listed in
+  ``closed_doors``), and the cells of the opening are marked free even where no IfcSpace
+  covers them;
+* a window's sill is wall, its glass (above the sill) is not in the slice;
+* a curtain wall is class "glass".
+
+Cells inside a room footprint that no element occupies are free; everything else is unknown.
+"""
+from dataclasses import dataclass, field
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .bim import MATERIAL_CLASSES
+from .gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
+
+CLASS_ID = {name: i for i, name in enumerate(MATERIAL_CLASSES)}
+#: Drawing order: later classes win where two elements share a cell (glass first, so a
+#: concrete wall that touches the curtain wall keeps its own cells).
+DRAW_ORDER = ("glass", "other", "drywall", "concrete", "furniture", "door")
+#: Half-depth (m) of the free strip kept through every door opening, across the wall.
+DOOR_STRIP_HALF_DEPTH = 0.35
+
+
+@dataclass(frozen=True)
+class RasterOptions:
+    resolution: float = 0.05  #: metres per cell
+    lidar_height: float = 0.3  #: slice height above the storey elevation, metres
+    storey: str = ""  #: storey name; "" = the storey with the most rooms
+    margin: float = 1.0  #: free border around the building, metres
+    closed_doors: Sequence[str] = field(default_factory=tuple)  #: door names/ids drawn closed ("*" = all)
+
+    def __post_init__(self):
+        if not (self.resolution > 0 and math.isfinite(self.resolution)):
+            raise ValueError(f"resolution must be a positive number of metres, got {self.resolution}")
+        if self.resolution < 0.005:
+            raise ValueError(f"resolution {self.resolution} m is finer than 5 mm: the grid would be huge")
+        if not math.isfinite(self.lidar_height) or self.lidar_height <= 0:
+            raise ValueError(f"lidar_height must be > 0 m, got {self.lidar_height}")
+
+
+def choose_storey(building, name=""):
+    """The storey to rasterise: by name, else the one holding the most rooms."""
+    if name:
+        for s in building.storeys:
+            if s.name == name or s.id == name:
+                return s
+        known = ", ".join(s.name for s in building.storeys) or "none"
+        raise ValueError(f"unknown storey {name!r} (known: {known})")
+    if not building.storeys:
+        return None
+    counts = {s.name: 0 for s in building.storeys}
+    for r in building.rooms:
+        if r.storey in counts:
+            counts[r.storey] += 1
+    return max(building.storeys, key=lambda s: (counts[s.name], -s.elevation))
+
+
+def slice_mesh(mesh, z):
+    """Segments (S, 2, 2) where the plane at height z cuts the mesh triangles."""
+    tri = mesh.triangles()
+    d = tri[:, :, 2] - z
+    crossing = (d.min(axis=1) < 0) & (d.max(axis=1) > 0)
+    tri, d = tri[crossing], d[crossing]
+    if not len(tri):
+        return np.zeros((0, 2, 2))
+    points = []
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        da, db = d[:, a], d[:, b]
+        cut = (da < 0) != (db < 0)
+        t = np.where(cut, da / np.where(cut, da - db, 1.0), 0.0)
+        p = tri[:, a, :2] + t[:, None] * (tri[:, b, :2] - tri[:, a, :2])
+        points.append((cut, p))
+    # every crossing triangle has exactly two cut edges
+    cuts = np.stack([c for c, _ in points], axis=1)
+    pts = np.stack([p for _, p in points], axis=1)
+    order = np.argsort(~cuts, axis=1, kind="stable")[:, :2]
+    seg = np.take_along_axis(pts, order[:, :, None], axis=1)
+    return seg
+
+
+def _fill_segments(mask, segments, grid):
+    """Even-odd fill of closed outlines given as segments, on cell centres; draws outlines too."""
+    if not len(segments):
+        return
+    res, (ox, oy) = grid.resolution, grid.origin
+    y0, y1 = segments[:, 0, 1], segments[:, 1, 1]
+    r_lo = max(0, int(math.floor((min(y0.min(), y1.min()) - oy) / res)))
+    r_hi = min(grid.height - 1, int(math.ceil((max(y0.max(), y1.max()) - oy) / res)))
+    if r_lo <= r_hi:
+        rows = np.arange(r_lo, r_hi + 1)
+        yc = oy + (rows + 0.5) * res
+        lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
+        spans = (lo[None, :] <= yc[:, None]) & (yc[:, None] < hi[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (yc[:, None] - y0[None, :]) / (y1 - y0)[None, :]
+        x = segments[:, 0, 0][None, :] + t * (segments[:, 1, 0] - segments[:, 0, 0])[None, :]
+        x = np.where(spans, x, np.inf)
+        x.sort(axis=1)
+        n = spans.sum(axis=1)
+        pairs = x.shape[1] // 2
+        if pairs:
+            xa, xb = x[:, 0:2 * pairs:2], x[:, 1:2 * pairs:2]
+            valid = np.isfinite(xb) & (np.arange(pairs)[None, :] < (n // 2)[:, None])
+            xa, xb = np.where(valid, xa, ox), np.where(valid, xb, ox)
+            ca = np.ceil((xa - ox) / res - 0.5).astype(np.int64)
+            cb = np.floor((xb - ox) / res - 0.5).astype(np.int64)
+            ca = np.clip(ca, 0, grid.width)
+            cb = np.clip(cb, -1, grid.width - 1)
+            valid &= ca <= cb
+            rr = np.broadcast_to(rows[:, None], ca.shape)[valid]
+            diff = np.zeros((len(rows), grid.width + 1), dtype=np.int32)
+            np.add.at(diff, (rr - r_lo, ca[valid]), 1)
+            np.add.at(diff, (rr - r_lo, cb[valid] + 1), -1)
+            mask[r_lo:r_hi + 1] |= np.cumsum(diff, axis=1)[:, :grid.width] > 0
+    # outlines: sample each segment at a quarter cell
+    length = np.hypot(*(segments[:, 1] - segments[:, 0]).T)
+    steps = np.maximum(1, np.ceil(length / (0.25 * res)).astype(np.int64))
+    seg_idx = np.repeat(np.arange(len(segments)), steps + 1)
+    t = np.concatenate([np.linspace(0.0, 1.0, s + 1) for s in steps])
+    p = segments[seg_idx, 0] + t[:, None] * (segments[seg_idx, 1] - segments[seg_idx, 0])
+    col, row = grid.world_to_cell(p[:, 0], p[:, 1])
+    ok = grid.inside(col, row)
+    mask[row[ok], col[ok]] = True
+
+
+def _polygon_mask(polygon, grid):
+    """Cells whose centre lies inside a polygon [(x, y), ...]."""
+    pts = np.asarray(polygon, dtype=float)
+    seg = np.stack([pts, np.roll(pts, -1, axis=0)], axis=1)
+    mask = np.zeros(grid.occupancy.shape, dtype=bool)
+    _fill_segments(mask, seg, grid)
+    return mask
+
+
+def _door_strip(door, grid):
+    """Cells of the opening of a door: a rectangle width x 2*DOOR_STRIP_HALF_DEPTH, across the wall."""
+    sx, sy = door.swing_direction
+    ax, ay = -sy, sx  # along the wall
+    half_w = 0.5 * (door.width if door.width > 0 else 0.9)
+    cx, cy = door.center[0], door.center[1]
+    d = DOOR_STRIP_HALF_DEPTH
+    corners = [(cx + ax * u + sx * v, cy + ay * u + sy * v)
+               for u, v in ((-half_w, -d), (half_w, -d), (half_w, d), (-half_w, d))]
+    return _polygon_mask(corners, grid)
+
+
+def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=()):
+    """Building -> GridMap (occupancy + material classes) sliced at ``lidar_height``."""
+    opts = RasterOptions(resolution, lidar_height, storey, margin, tuple(closed_doors))
+    level = choose_storey(building, opts.storey)
+    level_name = level.name if level is not None else ""
+    z = (level.elevation if level is not None else 0.0) + opts.lidar_height + 1e-7
+
+    def on_level(item_storey):
+        return not level_name or not item_storey or item_storey == level_name
+
+    rooms = [r for r in building.rooms if on_level(r.storey)]
+    closed = set(opts.closed_doors)
+    all_closed = "*" in closed or "all" in closed
+    closed_door_ids = {d.id for d in building.doors if all_closed or d.name in closed or d.id in closed}
+    unknown = closed - {"*", "all"} - {d.name for d in building.doors} - {d.id for d in building.doors}
+    if unknown:
+        raise ValueError(f"closed_doors: unknown door(s) {', '.join(sorted(unknown))}")
+    elements = []
+    for e in building.elements:
+        if e.mesh is None or not on_level(e.storey):
+            continue
+        if e.category == "door" and e.id not in closed_door_ids:
+            continue  # open door leaves do not block the opening
+        lo, hi = e.mesh.z_range
+        if lo < z < hi:
+            elements.append(e)
+
+    xs, ys = [], []
+    for r in rooms:
+        xs += [p[0] for p in r.footprint]
+        ys += [p[1] for p in r.footprint]
+    for e in elements:
+        x0, y0, x1, y1 = e.mesh.bounds_xy()
+        xs += [x0, x1]
+        ys += [y0, y1]
+    if not xs:
+        raise ValueError(f"storey {level_name!r} has no rooms or elements to rasterise")
+    res = opts.resolution
+    ox = math.floor((min(xs) - opts.margin) / res) * res
+    oy = math.floor((min(ys) - opts.margin) / res) * res
+    width = int(math.ceil((max(xs) + opts.margin - ox) / res))
+    height = int(math.ceil((max(ys) + opts.margin - oy) / res))
+    if width * height > 60_000_000:
+        raise ValueError(f"grid of {width} x {height} cells at {res} m is too large; use a coarser resolution")
+
+    grid = GridMap(np.full((height, width), UNKNOWN, dtype=np.int8), res, (ox, oy))
+    room_area = np.zeros(grid.occupancy.shape, dtype=bool)
+    for r in rooms:
+        room_area |= _polygon_mask(r.footprint, grid)
+    for d in building.doors:
+        if on_level(d.storey) and d.id not in closed_door_ids and d.joins():
+            room_area |= _door_strip(d, grid)
+    grid.occupancy[room_area] = FREE
+
+    occupied = np.zeros(grid.occupancy.shape, dtype=bool)
+    for cls in DRAW_ORDER:
+        for e in elements:
+            if e.material_class != cls:
+                continue
+            mask = np.zeros(grid.occupancy.shape, dtype=bool)
+            _fill_segments(mask, slice_mesh(e.mesh, z), grid)
+            grid.classes[mask] = CLASS_ID[cls]
+            occupied |= mask
+    grid.occupancy[occupied] = OCCUPIED
+    grid.classes[~occupied] = CLASS_ID["free"]
+    return grid
+
+
+# -- pictures for people -------------------------------------------------------------------------
+CLASS_COLOURS = {
+    "free": (255, 255, 255), "concrete": (90, 90, 90), "drywall": (170, 140, 110), "glass": (40, 170, 255),
+    "door": (150, 80, 30), "furniture": (60, 160, 60), "other": (200, 60, 160),
+}
+UNKNOWN_COLOUR = (215, 215, 215)
+
+
+def class_image(grid):
+    """(H, W, 3) uint8 RGB picture of the classes, top row = north, unknown in light grey."""
+    img = np.empty(grid.occupancy.shape + (3,), dtype=np.uint8)
+    img[:] = UNKNOWN_COLOUR
+    img[grid.occupancy == FREE] = CLASS_COLOURS["free"]
+    for i, name in enumerate(grid.class_names):
+        if name == "free":
+            continue
+        img[(grid.classes == i) & (grid.occupancy >= 50)] = CLASS_COLOURS.get(name, (0, 0, 0))
+    return img[::-1]
+
+
+def save_preview(grid, building, path, title=""):
+    """A coloured PNG with room labels (matplotlib, headless)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+    x0, y0 = grid.origin
+    extent = (x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution)
+    aspect = grid.height / max(grid.width, 1)
+    fig, ax = plt.subplots(figsize=(14, max(4.0, 14 * aspect + 1.2)), dpi=110)
+    ax.imshow(class_image(grid), extent=extent, interpolation="nearest")
+    for r in building.rooms:
+        if extent[0] <= r.center[0] <= extent[1] and extent[2] <= r.center[1] <= extent[3]:
+            hazard = {"high": " ⚠ high hazard", "low": " (low hazard)"}.get(r.hazard_level, "")
+            ax.text(r.center[0], r.center[1], f"{r.name}\n{r.long_name}{hazard}", ha="center", va="center",
+                    fontsize=7, color="darkred" if r.hazard_level == "high" else "black")
+    used = sorted({int(c) for c in np.unique(grid.classes[grid.occupancy >= 50])})
+    ax.legend(handles=[Patch(color=np.array(CLASS_COLOURS.get(grid.class_names[i], (0, 0, 0))) / 255,
+                             label=grid.class_names[i]) for i in used],
+              loc="upper right", fontsize=8, framealpha=0.9)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"{building.name}: BIM grid at {grid.resolution} m")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
