@@ -9,6 +9,8 @@ import os
 import sys
 
 from . import bim
+from .gridmap import MapFileError
+from .planner import PlanningError
 
 EXIT_INPUT_ERROR = 2
 
@@ -18,7 +20,7 @@ def run(main, argv=None):
     prog = os.path.basename(sys.argv[0])
     try:
         return main(argv) or 0
-    except (bim.BuildingError, ValueError, KeyError, OSError) as exc:
+    except (bim.BuildingError, MapFileError, PlanningError, ValueError, KeyError, OSError) as exc:
         if os.environ.get("BIRS_DEBUG"):
             raise
         text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
@@ -73,4 +75,66 @@ def import_main(argv=None):
         print(format_summary(building))
         if args.output:
             print(f"wrote {args.output}")
+    return 0
+
+
+def format_route(route):
+    lines = [f"{route.steps[0].name} -> {route.steps[-1].name} (scan ages at {route.now})"]
+    for step in route.steps:
+        if step.kind == "room":
+            lines.append(f"  room  {step.name:<28} W_V {step.weight:g}")
+        else:
+            how = "pushed" if step.pushed else "pulled"
+            lines.append(f"  door  {step.name + ' (' + how + ')':<28} W_E {step.weight:g}")
+    lines.append(f"total weight {route.total_weight:g}")
+    if route.avoided_hazards:
+        lines.append(f"avoided hazards: {', '.join(route.avoided_hazards)}")
+    lines.append(route.message)
+    return "\n".join(lines)
+
+
+def plan_main(argv=None):
+    from .planner import Planner
+    p = argparse.ArgumentParser(
+        prog="birs_plan",
+        description="Plan the lowest-weight room/door route between two rooms of a building "
+                    "(no ROS master needed). ROOM is a room's Name, LongName or GlobalId.")
+    p.add_argument("--building", required=True, help="IFC file or .birs.xml database")
+    p.add_argument("--from", dest="start", required=True, metavar="ROOM", help="start room")
+    p.add_argument("--to", dest="goal", required=True, metavar="ROOM", help="goal room")
+    p.add_argument("--now", help="date (YYYY-MM-DD or ISO date-time) for scan ages; default: wall clock")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    args = p.parse_args(argv)
+    building = bim.read(args.building)
+    route = Planner(building).plan(args.start, args.goal, now=args.now)
+    print(json.dumps(route.to_json()) if args.json else format_route(route))
+    return 0
+
+
+def rasterize_main(argv=None):
+    from . import grid as bim_grid
+    from .gridmap import save_map
+    p = argparse.ArgumentParser(
+        prog="birs_rasterize",
+        description="Rasterise a building into a ROS map_server map (map.pgm + map.yaml), a "
+                    "material-class grid (classes.png + classes.yaml) and a coloured preview.png.")
+    p.add_argument("building", help="IFC file or .birs.xml database")
+    p.add_argument("--resolution", type=float, default=0.05, help="metres per cell (default 0.05)")
+    p.add_argument("--lidar-height", type=float, default=0.3, help="slice height above the floor, m (default 0.3)")
+    p.add_argument("--storey", default="", help="storey name (default: the one with the most rooms)")
+    p.add_argument("--margin", type=float, default=1.0, help="border around the building, m (default 1.0)")
+    p.add_argument("--closed-doors", default="", help="comma-separated door names/ids drawn closed, or '*'")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    args = p.parse_args(argv)
+    building = bim.read(args.building)
+    closed = [d for d in args.closed_doors.split(",") if d.strip()]
+    grid = bim_grid.rasterize(building, resolution=args.resolution, lidar_height=args.lidar_height,
+                              storey=args.storey, margin=args.margin, closed_doors=closed)
+    yaml_path = save_map(grid, args.output)
+    preview = bim_grid.save_preview(grid, building, os.path.join(args.output, "preview.png"))
+    occupied = int((grid.occupancy >= 50).sum())
+    glass = int(((grid.classes == grid.class_id("glass")) & (grid.occupancy >= 50)).sum())
+    print(f"{grid.width} x {grid.height} cells at {grid.resolution} m, origin {grid.origin}: "
+          f"{occupied} occupied ({glass} glass)")
+    print(f"wrote {yaml_path}, {os.path.join(args.output, 'classes.yaml')}, {preview}")
     return 0

@@ -118,17 +118,12 @@ def door_to_msg(door):
 def equipment_to_msg(item):
     msg = EquipmentMsg(id=item.id, name=item.name, room_id=item.room_id, position=Point(*item.position),
                        covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source)
-    if item.stamp is not None:
-        msg.stamp.secs = int(item.stamp.timestamp())
-        msg.stamp.nsecs = int(round((item.stamp.timestamp() % 1) * 1e9)) % 1000000000
+    _set_time(msg.stamp, item.stamp)
     return msg
 
 
 def equipment_from_msg(msg):
-    import datetime as dt
-    stamp = None
-    if msg.stamp.secs or msg.stamp.nsecs:
-        stamp = dt.datetime.fromtimestamp(msg.stamp.secs + msg.stamp.nsecs * 1e-9, dt.timezone.utc)
+    stamp = _time_from_msg(msg.stamp)
     values = (msg.position.x, msg.position.y, msg.position.z, *msg.covariance_xy)
     if not all(math.isfinite(v) for v in values):
         raise ValueError(f"equipment {msg.id!r}: position and covariance must be finite numbers")
@@ -145,10 +140,35 @@ def change_to_msg(change):
                        size=Vector3(change.size[0], change.size[1], 0.0), room_id=change.room_id,
                        cells=int(change.cells))
     for attr in ("first_seen", "last_seen"):
-        t = getattr(change, attr)
-        if t is not None:
-            getattr(msg, attr).secs = int(t.timestamp())
+        _set_time(getattr(msg, attr), getattr(change, attr))
     return msg
+
+
+def _set_time(stamp, when):
+    if when is not None:
+        t = when.timestamp()
+        stamp.secs = int(math.floor(t))
+        stamp.nsecs = int(round((t - math.floor(t)) * 1e9)) % 1000000000
+
+
+def _time_from_msg(stamp):
+    import datetime as dt
+    if not (stamp.secs or stamp.nsecs):
+        return None
+    return dt.datetime.fromtimestamp(stamp.secs + stamp.nsecs * 1e-9, dt.timezone.utc)
+
+
+def change_from_msg(msg):
+    if msg.kind >= len(bim.CHANGE_KINDS):
+        raise ValueError(f"map change {msg.id!r}: unknown kind {msg.kind}")
+    values = (msg.center.x, msg.center.y, msg.size.x, msg.size.y)
+    if not all(math.isfinite(v) for v in values) or msg.size.x < 0 or msg.size.y < 0:
+        raise ValueError(f"map change {msg.id!r}: centre and size must be finite (size >= 0)")
+    if not msg.id.strip():
+        raise ValueError("map change id must not be empty")
+    return bim.MapChange(id=msg.id.strip(), kind=bim.CHANGE_KINDS[msg.kind], center=(msg.center.x, msg.center.y),
+                         size=(msg.size.x, msg.size.y), room_id=msg.room_id, cells=int(msg.cells),
+                         first_seen=_time_from_msg(msg.first_seen), last_seen=_time_from_msg(msg.last_seen))
 
 
 def weights_to_msg(weights):

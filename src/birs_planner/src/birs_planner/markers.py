@@ -1,0 +1,67 @@
+"""rviz markers for the building (rooms, doors) and for semantic routes (no rospy)."""
+from geometry_msgs.msg import Point, Vector3
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from . import bim
+from .hypergraph import scan_age_days
+
+HAZARD_COLOURS = {"high": (0.9, 0.1, 0.1, 1.0), "low": (1.0, 0.6, 0.0, 1.0), "none": (0.2, 0.4, 0.8, 0.9)}
+
+
+def _marker(ns, mid, mtype, frame_id, stamp, colour, scale=(0.05, 0.05, 0.05)):
+    m = Marker(ns=ns, id=mid, type=mtype, action=Marker.ADD)
+    m.header.frame_id = frame_id
+    if stamp is not None:
+        m.header.stamp = stamp
+    m.pose.orientation.w = 1.0
+    m.scale = Vector3(*scale)
+    m.color = ColorRGBA(*colour)
+    return m
+
+
+def scan_age_colour(age_days, weights):
+    """Green = scanned recently, yellow = medium, red = old or never (what needs scanning)."""
+    if age_days != age_days or age_days > weights.scan_old_above_days:  # NaN = never
+        return (0.85, 0.2, 0.2, 1.0)
+    if age_days < weights.scan_recent_below_days:
+        return (0.2, 0.7, 0.2, 1.0)
+    return (0.9, 0.75, 0.1, 1.0)
+
+
+def building_markers(building, frame_id="map", stamp=None, now=None):
+    now = now or bim.now_utc()
+    out = MarkerArray()
+    for i, room in enumerate(building.rooms):
+        outline = _marker("rooms", i, Marker.LINE_STRIP, frame_id, stamp,
+                          scan_age_colour(scan_age_days(room.last_scan, now), building.weights), (0.08, 0, 0))
+        outline.points = [Point(x, y, 0.02) for x, y in room.footprint + room.footprint[:1]]
+        out.markers.append(outline)
+        label = _marker("room_names", i, Marker.TEXT_VIEW_FACING, frame_id, stamp,
+                        HAZARD_COLOURS.get(room.hazard_level, HAZARD_COLOURS["none"]), (0, 0, 0.6))
+        label.pose.position = Point(room.center[0], room.center[1], 0.5)
+        hazard = f"\n[{room.hazard_level} hazard]" if room.hazard_level != "none" else ""
+        label.text = f"{room.label}{hazard}"
+        out.markers.append(label)
+    for i, door in enumerate(building.doors):
+        arrow = _marker("doors", i, Marker.ARROW, frame_id, stamp, (0.55, 0.3, 0.1, 1.0), (0.06, 0.15, 0.15))
+        x, y = door.center[0], door.center[1]
+        arrow.points = [Point(x, y, 0.1), Point(x + 0.6 * door.swing_direction[0], y + 0.6 * door.swing_direction[1], 0.1)]
+        out.markers.append(arrow)
+    return out
+
+
+def route_markers(route, frame_id="map", stamp=None):
+    out = MarkerArray()
+    colour = (1.0, 0.55, 0.0, 1.0) if not route.warning else (0.9, 0.1, 0.1, 1.0)
+    line = _marker("semantic_route", 0, Marker.LINE_STRIP, frame_id, stamp, colour, (0.12, 0, 0))
+    line.points = [Point(x, y, 0.05) for x, y in route.waypoints]
+    out.markers.append(line)
+    for i, (x, y) in enumerate(route.waypoints):
+        dot = _marker("semantic_waypoints", i, Marker.SPHERE, frame_id, stamp, (1.0, 0.9, 0.0, 1.0), (0.4, 0.4, 0.4))
+        dot.pose.position = Point(x, y, 0.1)
+        out.markers.append(dot)
+    clear = Marker(ns="semantic_waypoints", action=Marker.DELETEALL)
+    clear.header.frame_id = frame_id
+    out.markers.insert(0, clear)
+    return out

@@ -1,0 +1,155 @@
+"""The building database as the planner server keeps it: one owner, every change persisted.
+
+:class:`BuildingStore` holds the building model, its planner and the path of the BIRS XML
+database. Every mutation is validated first, then applied and written atomically; if the
+write fails the in-memory model is put back, so memory and disk never disagree. It is
+thread-safe (ROS services run concurrently). The ROS node is a thin layer over it.
+"""
+import copy
+import math
+import os
+import threading
+
+from . import bim
+from .planner import Planner, mark_visited
+from .hypergraph import resolve_now
+
+
+def default_database_path(building_path):
+    """A BIRS database is its own database; an IFC gets ``$ROS_HOME/birs/<name>.birs.xml``."""
+    if bim.is_database(building_path):
+        return os.path.abspath(building_path)
+    ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    stem = os.path.splitext(os.path.basename(building_path))[0]
+    return os.path.join(ros_home, "birs", stem + ".birs.xml")
+
+
+class BuildingStore:
+    def __init__(self, building, database_path, now=None):
+        self.building = building
+        self.database_path = os.path.abspath(database_path)
+        self.default_now = now or None
+        self.planner = Planner(building)
+        self.lock = threading.RLock()
+
+    @classmethod
+    def open(cls, building_path, database_path=None, reset=False, now=None, progress=None):
+        """Load the database when it exists (it holds what the robot learned), else import the
+        building and create the database. ``reset`` re-imports and overwrites it."""
+        database_path = database_path or default_database_path(building_path)
+        if os.path.exists(database_path) and not reset:
+            building = bim.read(database_path)
+        else:
+            building = bim.read(building_path, progress=progress)
+            bim.save(building, database_path)
+        return cls(building, database_path, now=now)
+
+    def now(self, when=None):
+        return resolve_now(when or self.default_now)
+
+    def _commit(self, undo):
+        """Persist; on failure run ``undo`` so memory matches the file, then re-raise."""
+        try:
+            bim.save(self.building, self.database_path)
+        except BaseException:
+            undo()
+            raise
+
+    # -- queries ---------------------------------------------------------------------------
+    def plan(self, start, goal, now=None):
+        with self.lock:
+            return self.planner.plan(start, goal, now=self.now(now))
+
+    def snapshot(self):
+        """A copy safe to read outside the lock (for GetBuilding)."""
+        with self.lock:
+            b = self.building
+            return bim.Building(name=b.name, source=b.source, schema=b.schema, storeys=list(b.storeys),
+                                rooms=copy.deepcopy(b.rooms), doors=list(b.doors), elements=b.elements,
+                                equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),
+                                weights=b.weights)
+
+    # -- changes ---------------------------------------------------------------------------
+    def set_weights(self, weights):
+        with self.lock:
+            old = self.building.weights
+            self.building.weights = weights
+
+            def undo():
+                self.building.weights = old
+            self._commit(undo)
+
+    def set_room_attributes(self, room, last_scan="", hazard_level="", construction_activity="",
+                            clear_construction_activity=False):
+        with self.lock:
+            r = self.building.room(room)
+            new_scan = r.last_scan
+            if last_scan.strip().lower() == "never":
+                new_scan = None
+            elif last_scan.strip():
+                new_scan = bim.parse_time(last_scan, "last_scan")
+            hazard = hazard_level.strip().lower() or r.hazard_level
+            if hazard not in bim.HAZARD_LEVELS:
+                raise ValueError(f"hazard_level must be one of {', '.join(bim.HAZARD_LEVELS)}, got {hazard_level!r}")
+            activity = r.construction_activity
+            if clear_construction_activity:
+                activity = ""
+            elif construction_activity.strip():
+                activity = construction_activity.strip()
+            old = (r.last_scan, r.hazard_level, r.construction_activity)
+            r.last_scan, r.hazard_level, r.construction_activity = new_scan, hazard, activity
+
+            def undo():
+                r.last_scan, r.hazard_level, r.construction_activity = old
+            self._commit(undo)
+            return r
+
+    def mark_visited(self, rooms, when=None):
+        with self.lock:
+            when = self.now(when)
+            found = [self.building.room(x) for x in rooms]  # KeyError before any change
+            old = [(r, r.last_scan) for r in found]
+            mark_visited(self.building, [r.id for r in found], when)
+
+            def undo():
+                for r, t in old:
+                    r.last_scan = t
+            self._commit(undo)
+            return found
+
+    def register_equipment(self, item):
+        """Add or update (same id) an equipment item; its room is the one containing it."""
+        with self.lock:
+            b = self.building
+            room = b.room_at(item.position[0], item.position[1])
+            item.room_id = room.id if room is not None else ""
+            old_equipment = list(b.equipment)
+            old_rooms = [(r, list(r.equipment_ids)) for r in b.rooms if item.id in r.equipment_ids]
+            b.equipment = [q for q in b.equipment if q.id != item.id] + [item]
+            for r, _ in old_rooms:
+                r.equipment_ids.remove(item.id)
+            added_to = None
+            if room is not None and item.id not in room.equipment_ids:
+                room.equipment_ids.append(item.id)
+                added_to = room
+
+            def undo():
+                b.equipment = old_equipment
+                if added_to is not None:
+                    added_to.equipment_ids.remove(item.id)
+                for r, ids in old_rooms:
+                    r.equipment_ids = ids
+            self._commit(undo)
+            return room
+
+    def set_map_changes(self, changes):
+        with self.lock:
+            for c in changes:
+                if c.kind not in bim.CHANGE_KINDS or not all(math.isfinite(v) for v in (*c.center, *c.size)):
+                    raise ValueError(f"map change {c.id!r}: bad kind or non-finite geometry")
+            old = self.building.changes
+            self.building.changes = list(changes)
+
+            def undo():
+                self.building.changes = old
+            self._commit(undo)

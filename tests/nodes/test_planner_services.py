@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""rostest: every planner_server service, with good and bad requests."""
+import math
+import sys
+import unittest
+
+import rospy
+import rostest
+
+from birs_msgs.msg import Equipment, MapChange
+from birs_msgs.srv import (GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RegisterEquipment,
+                           SetMapChanges, SetRoomAttributes, SetWeights)
+from birs_planner import bim
+
+
+def proxy(name, srv):
+    rospy.wait_for_service("/birs/" + name, timeout=60)
+    return rospy.ServiceProxy("/birs/" + name, srv)
+
+
+class PlannerServices(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_planner_services")
+        cls.plan = proxy("plan_semantic_path", PlanSemanticPath)
+        cls.get_building = proxy("get_building", GetBuilding)
+        cls.get_weights = proxy("get_weights", GetWeights)
+        cls.set_weights = proxy("set_weights", SetWeights)
+        cls.set_room = proxy("set_room_attributes", SetRoomAttributes)
+        cls.mark_visited = proxy("mark_visited", MarkVisited)
+        cls.register = proxy("register_equipment", RegisterEquipment)
+        cls.set_changes = proxy("set_map_changes", SetMapChanges)
+        cls.database = rospy.get_param("~database")
+
+    def names(self, response):
+        return [s.name for s in response.semantic_path if s.kind == s.ROOM]
+
+    def test_01_get_building(self):
+        r = self.get_building()
+        self.assertTrue(r.success)
+        self.assertEqual(len(r.rooms), 15)
+        self.assertEqual(len(r.doors), 18)
+        n = next(room for room in r.rooms if room.name == "N")
+        self.assertTrue(n.has_curtain_wall)
+        self.assertIn("Glass", n.wall_materials)
+        s1 = next(room for room in r.rooms if room.name == "S1")
+        self.assertEqual(s1.hazard_level, "high")
+
+    def test_02_plan_detour_around_hazard(self):
+        r = self.plan(start="CORRIDOR OUEST", goal="E", now="")
+        self.assertTrue(r.success, r.message)
+        self.assertEqual(self.names(r), ["CORRIDOR OUEST", "CORRIDOR NORD", "CORRIDOR EST"])
+        self.assertFalse(r.warning)
+        self.assertEqual(list(r.avoided_hazards), ["CORRIDOR SUD 1"])
+        self.assertIn("detour", r.message)
+        self.assertEqual(len(r.waypoints.poses), 5)
+        self.assertEqual(r.waypoints.header.frame_id, "map")
+        self.assertAlmostEqual(r.total_weight, sum(s.weight for s in r.semantic_path))
+
+    def test_03_plan_bad_requests(self):
+        r = self.plan(start="W", goal="Nowhere", now="")
+        self.assertFalse(r.success)
+        self.assertIn("unknown room 'Nowhere'", r.message)
+        r = self.plan(start="W", goal="E", now="yesterday")
+        self.assertFalse(r.success)
+        self.assertIn("ISO 8601", r.message)
+
+    def test_04_weights_round_trip_and_validation(self):
+        w = self.get_weights().weights
+        self.assertEqual((w.material_curtain_wall, w.door_pull, w.hazard_high), (12, 6, 500))
+        w.material_curtain_wall = 40.0
+        r = self.set_weights(weights=w)
+        self.assertTrue(r.success, r.message)
+        self.assertEqual(self.get_weights().weights.material_curtain_wall, 40.0)
+        self.assertEqual(bim.read(self.database).weights.material_curtain_wall, 40.0)  # persisted
+        for field, value in (("door_push", -1.0), ("area_small", math.nan), ("scan_old_above_days", 3.0)):
+            bad = self.get_weights().weights
+            setattr(bad, field, value)
+            r = self.set_weights(weights=bad)
+            self.assertFalse(r.success)
+            self.assertIn(field if field != "scan_old_above_days" else "scan_recent_below_days", r.message)
+        self.assertEqual(self.get_weights().weights.door_push, 2.0)
+        w.material_curtain_wall = 12.0
+        self.assertTrue(self.set_weights(weights=w).success)
+
+    def test_05_room_attributes(self):
+        r = self.set_room(room="S2", last_scan="2026-11-30", hazard_level="low", construction_activity="Painting",
+                          clear_construction_activity=False)
+        self.assertTrue(r.success, r.message)
+        self.assertEqual((r.room.hazard_level, r.room.construction_activity), ("low", "Painting"))
+        self.assertTrue(r.room.last_scan.startswith("2026-11-30"))
+        stored = bim.read(self.database).room("S2")
+        self.assertEqual(stored.hazard_level, "low")
+        for kwargs, expected in (({"room": "Atlantis"}, "unknown room"),
+                                 ({"room": "S2", "hazard_level": "extreme"}, "hazard_level"),
+                                 ({"room": "S2", "last_scan": "31/12/2026"}, "ISO 8601")):
+            r = self.set_room(**{"last_scan": "", "hazard_level": "", "construction_activity": "",
+                                 "clear_construction_activity": False, **kwargs})
+            self.assertFalse(r.success)
+            self.assertIn(expected, r.message)
+        r = self.set_room(room="S2", last_scan="never", hazard_level="none", construction_activity="",
+                          clear_construction_activity=True)
+        self.assertTrue(r.success)
+        self.assertEqual((r.room.last_scan, r.room.hazard_level, r.room.construction_activity), ("", "none", ""))
+
+    def test_06_mark_visited_changes_the_return_trip(self):
+        out = self.plan(start="W", goal="E", now="")
+        visited = [s.id for s in out.semantic_path if s.kind == s.ROOM]
+        r = self.mark_visited(rooms=visited, time="2026-12-01")
+        self.assertTrue(r.success, r.message)
+        back = self.plan(start="E", goal="W", now="")
+        self.assertTrue(back.success)
+        self.assertNotEqual(self.names(back)[1:-1], self.names(out)[1:-1][::-1])
+        self.assertNotIn("CORRIDOR NORD", self.names(back))
+        self.assertFalse(self.mark_visited(rooms=["W", "Nowhere"], time="").success)
+
+    def test_07_register_equipment_finds_room_and_persists(self):
+        e = Equipment(id="id34", name="Generator", source="uwb", n_ranges=70, covariance_xy=[0.01, 0, 0, 0.01])
+        e.position.x, e.position.y, e.position.z = 24.0, 16.0, 1.66
+        r = self.register(equipment=e)
+        self.assertTrue(r.success, r.message)
+        building = bim.read(self.database)
+        self.assertEqual(building.room_by_id(r.room_id).name, "M103")
+        self.assertIn("id34", building.room_by_id(r.room_id).equipment_ids)
+        e.position.x = math.nan
+        r = self.register(equipment=e)
+        self.assertFalse(r.success)
+        self.assertIn("finite", r.message)
+
+    def test_08_map_changes(self):
+        c = MapChange(id="c1", kind=MapChange.NEW_OBSTACLE, cells=300)
+        c.center.x, c.center.y, c.size.x, c.size.y = 43.0, 6.3, 1.2, 0.6
+        self.assertTrue(self.set_changes(changes=[c]).success)
+        self.assertEqual([x.id for x in self.get_building().changes], ["c1"])
+        c.kind = 9
+        self.assertFalse(self.set_changes(changes=[c]).success)
+        self.assertEqual(len(bim.read(self.database).changes), 1)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "test_planner_services", PlannerServices, sys.argv)
