@@ -117,14 +117,29 @@ class Hypergraph:
         self.head = np.asarray(heads, dtype=np.int64)
         self.door_index = np.asarray(doors, dtype=np.int64)
         self.pushed = np.asarray(pushed, dtype=bool)
+        # parallel doors (two doors between the same rooms) need a cheapest-of step per search
+        pairs = self.tail * max(1, len(self.rooms) + 1) + self.head
+        self.has_parallel_doors = len(np.unique(pairs)) < len(pairs)
         self.area = np.array([r.area_m2 for r in self.rooms] + [0.0])
         curtain_ids = building.curtain_wall_ids()
         self.curtain = np.array([building.has_curtain_wall(r, curtain_ids) for r in self.rooms] + [False])
         self.hazard = np.array([HAZARD_CODES[r.hazard_level] for r in self.rooms] + [0])
+        # exact Name / LongName / GlobalId -> node indices, for fast room lookup
+        self.keys = {}
+        for i, r in enumerate(self.rooms):
+            for key in {r.id, r.name, r.long_name} - {""}:
+                self.keys.setdefault(key, set()).add(i)
         # lexicographic rank of room ids, for deterministic tie breaking
         order = sorted(range(self.n), key=lambda i: self.node_id(i))
         self.id_rank = np.empty(self.n, dtype=np.int64)
         self.id_rank[order] = np.arange(self.n)
+
+    def find_room(self, key):
+        """Room by exact key in O(1); anything else (case, ambiguity, errors) via Building.room."""
+        hits = self.keys.get(str(key).strip(), ())
+        if len(hits) == 1:
+            return self.rooms[next(iter(hits))]
+        return self.building.room(key)
 
     def node_id(self, i):
         return OUTSIDE if i == self.outside else self.rooms[i].id
@@ -134,13 +149,22 @@ class Hypergraph:
         self.hazard = np.array([HAZARD_CODES[r.hazard_level] for r in self.rooms] + [0])
 
     def scan_ages(self, now):
-        return np.array([scan_age_days(r.last_scan, now) for r in self.rooms] + [math.nan])
+        stamps = np.array([r.last_scan.timestamp() if r.last_scan is not None else math.nan for r in self.rooms]
+                          + [math.nan])
+        with np.errstate(invalid="ignore"):
+            return np.maximum(0.0, (now.timestamp() - stamps) / SECONDS_PER_DAY)
 
     def node_weights(self, weights, now, ignore_hazards=False):
-        hazard = np.zeros_like(self.hazard) if ignore_hazards else self.hazard
-        w = node_weights(self.area, self.curtain, self.scan_ages(now), hazard, weights)
-        w[self.outside] = 0.0
-        return w
+        return self.node_weights_with_and_without_hazards(weights, now)[1 if ignore_hazards else 0]
+
+    def node_weights_with_and_without_hazards(self, weights, now):
+        """(W_V, W_V with w_h = 0) for every node; the outside node weighs 0."""
+        w_m, w_a, w_s, w_h = node_weight_terms(self.area, self.curtain, self.scan_ages(now), self.hazard, weights)
+        blind = w_m + w_a + w_s
+        blind[self.outside] = 0.0
+        full = blind + w_h
+        full[self.outside] = 0.0
+        return full, blind
 
     def edge_weights(self, weights):
         return np.where(self.pushed, weights.door_push, weights.door_pull)

@@ -97,12 +97,12 @@ class Planner:
         weights = weights or b.weights
         now = resolve_now(now)
         try:
-            s_room, g_room = b.room(start), b.room(goal)
+            s_room, g_room = g.find_room(start), g.find_room(goal)
         except KeyError as exc:
             raise PlanningError(exc.args[0]) from None
         s, t = g.index[s_room.id], g.index[g_room.id]
         g.refresh_site_knowledge()
-        wv = g.node_weights(weights, now)
+        wv, wv_blind = g.node_weights_with_and_without_hazards(weights, now)
         we = g.edge_weights(weights)
         edges, via_outside = self._search(s, t, wv, we)
         if edges is None:
@@ -111,15 +111,17 @@ class Planner:
         route = self._route(s_room, g_room, s, edges, wv, we, via_outside)
         route.now = format_time(now)
 
-        crossed = [b.room_by_id(rid) for rid in route.room_ids]
+        crossed = [g.rooms[g.index[rid]] for rid in route.room_ids]
         high = [r for r in crossed if r.hazard_level == "high"]
         route.hazard_rooms = [r.label for r in high]
         route.warning = bool(high)
-        blind_edges, _ = self._search(s, t, g.node_weights(weights, now, ignore_hazards=True), we)
-        blind_rooms = {g.node_id(s)} | {g.node_id(g.head[k]) for k in blind_edges}
-        route_rooms = set(route.room_ids)
-        avoided = [r for r in b.rooms if r.id in blind_rooms and r.id not in route_rooms
-                   and r.hazard_level == "high"]
+        avoided = []
+        if np.any(wv != wv_blind):  # some hazard weighs: would the hazard-blind route cross it?
+            blind_edges, _ = self._search(s, t, wv_blind, we)
+            blind_nodes = [s] + [int(g.head[k]) for k in blind_edges]
+            route_rooms = set(route.room_ids)
+            avoided = [g.rooms[i] for i in blind_nodes if i != g.outside and g.rooms[i].hazard_level == "high"
+                       and g.rooms[i].id not in route_rooms]
         route.avoided_hazards = [r.label for r in avoided]
         summary = (f"{s_room.label} -> {g_room.label}: {len(route.room_ids)} rooms, "
                    f"{len(route.door_ids)} doors, weight {route.total_weight:g}")
@@ -156,12 +158,13 @@ class Planner:
             return None
         cost = we[idx] + wv[g.head[idx]]
         tail, head = g.tail[idx], g.head[idx]
-        # parallel doors between the same rooms: keep the cheapest (then smallest door index)
-        order = np.lexsort((g.door_index[idx], cost, head, tail))
-        keep = np.ones(order.size, dtype=bool)
-        keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
-        sel = order[keep]
-        idx, cost, tail, head = idx[sel], cost[sel], tail[sel], head[sel]
+        if g.has_parallel_doors:
+            # parallel doors between the same rooms: keep the cheapest (then smallest door index)
+            order = np.lexsort((g.door_index[idx], cost, head, tail))
+            keep = np.ones(order.size, dtype=bool)
+            keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
+            sel = order[keep]
+            idx, cost, tail, head = idx[sel], cost[sel], tail[sel], head[sel]
 
         graph = sp.csr_matrix((cost, (tail, head)), shape=(n, n))
         dist = dijkstra(graph, directed=True, indices=s)
@@ -181,14 +184,15 @@ class Planner:
         can_reach = np.zeros(n, dtype=bool)
         can_reach[breadth_first_order(back, t, directed=True, return_predecessors=False)] = True
         # greedy walk: the smallest next room id keeps the id sequence lexicographically smallest
-        out = {}
-        for a, c, k in zip(ti.tolist(), th.tolist(), tidx.tolist()):
-            if can_reach[c]:
-                out.setdefault(a, []).append((g.id_rank[c], k, c))
+        keep = can_reach[th]
+        ti, th, tidx = ti[keep], th[keep], tidx[keep]
+        order = np.lexsort((g.door_index[tidx], g.id_rank[th], ti))
+        ti, th, tidx = ti[order], th[order], tidx[order]
         path, u = [], s
         while u != t:
-            _, k, u = min(out[u])
-            path.append(k)
+            first = int(np.searchsorted(ti, u))  # the smallest-rank successor of u comes first
+            path.append(int(tidx[first]))
+            u = int(th[first])
         return path
 
     def _route(self, s_room, g_room, s, edges, wv, we, via_outside):
