@@ -9,18 +9,17 @@
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>birs_msgs</build_depend>
   <exec_depend>birs_msgs</exec_depend>
+  <exec_depend>birs_planner</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>move_base_msgs</exec_depend>
-  <exec_depend>actionlib</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- pybullet comes from PyPI (requirements.txt), it has no Debian package -->
   <test_depend>rostest</test_depend>
 </package>

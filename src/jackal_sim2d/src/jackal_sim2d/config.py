@@ -8,9 +8,9 @@ parameter dictionary into a :class:`SimConfig`, so defaults live here and nowher
 Bad values raise :class:`ConfigError` (a ValueError) naming the parameter, or the file and
 entry of a YAML list.
 """
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 import math
-from typing import Optional, Tuple
+from typing import Tuple
 
 import yaml
 

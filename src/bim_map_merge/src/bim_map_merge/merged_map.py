@@ -1,0 +1,117 @@
+"""The merged map: the BIM grid as a log-odds prior, updated scan by scan.
+
+    from bim_map_merge.merged_map import MergedMap
+    merged = MergedMap(bim_grid)                       # birs_planner.gridmap.GridMap
+    merged.integrate_scan((x, y, yaw), angles, ranges, range_max)
+    grid = merged.to_gridmap()                         # trinary occupancy, BIM classes
+
+Besides the log-odds, the map counts per cell how many scans hit it and how many crossed it
+(at most one of either per scan); change detection uses those counts as evidence thresholds.
+"""
+import numpy as np
+
+from birs_planner.gridmap import GridMap
+
+from . import inverse_sensor_model as ism
+from .log_odds import LogOddsParams, prior_log_odds, probability, to_occupancy
+
+
+class MergedMap:
+    """Log-odds occupancy over a BIM grid (same geometry, classes and class names)."""
+
+    def __init__(self, prior_grid, log_odds_params=LogOddsParams(), sensor_params=ism.SensorModelParams()):
+        self.prior = prior_grid
+        self.params = log_odds_params
+        self.sensor = sensor_params
+        self.resolution = float(prior_grid.resolution)
+        self.origin = tuple(prior_grid.origin)
+        self.shape = prior_grid.occupancy.shape
+        self.log_odds = prior_log_odds(prior_grid.occupancy, log_odds_params)
+        self.prior_log_odds = self.log_odds.copy()
+        self.hits = np.zeros(self.shape, dtype=np.uint32)
+        self.misses = np.zeros(self.shape, dtype=np.uint32)
+        names = list(prior_grid.class_names)
+        unknown = [c for c in sensor_params.transparent_classes if c not in names]
+        if unknown:
+            raise ValueError(f"transparent class(es) {unknown} not among the map's classes {names}")
+        transparent = [names.index(c) for c in sensor_params.transparent_classes]
+        #: False where no beam may update the cell (transparent material, e.g. glass).
+        self.updatable = ~np.isin(prior_grid.classes, transparent)
+        self.scans = 0
+        #: Bounding box (row0, row1, col0, col1), end exclusive, of every cell updated so far.
+        self.touched = None
+        self._scratch = ism.Scratch(self.log_odds.size)
+        self._l_hit = np.float32(log_odds_params.l_hit)
+        self._l_miss = np.float32(log_odds_params.l_miss)
+        self._l_min = np.float32(log_odds_params.l_min)
+        self._l_max = np.float32(log_odds_params.l_max)
+
+    # -- updates -------------------------------------------------------------------------------
+    def scan_cells(self, pose, angles, ranges, range_max, method="fast"):
+        """(hits, misses) flat cell indices of one scan; ``method`` "fast" (numpy) or "loop"."""
+        fn = ism.scan_cells if method == "fast" else ism.scan_cells_loop
+        kwargs = {"scratch": self._scratch} if method == "fast" else {}
+        return fn(self.shape, self.origin, self.resolution, pose, angles, ranges, range_max,
+                  self.sensor, self.updatable, **kwargs)
+
+    def integrate_scan(self, pose, angles, ranges, range_max, method="fast"):
+        """L <- clamp(L + l_hit) at hit cells, clamp(L + l_miss) at miss cells. Returns (n_hits, n_misses).
+
+        ``pose`` is the laser's (x, y, yaw) in the map frame; ``angles`` the beam angles in the
+        laser frame (radians), ``ranges`` metres. Raises ValueError for mismatched or non-finite
+        pose input; individual bad readings are ignored (see inverse_sensor_model).
+        """
+        hits, misses = self.scan_cells(pose, angles, ranges, range_max, method)
+        self.apply(hits, misses)
+        return hits.size, misses.size
+
+    def apply(self, hits, misses):
+        """Apply one scan's unique hit and miss cells (flat indices)."""
+        L = self.log_odds.reshape(-1)
+        if hits.size:
+            L[hits] = np.minimum(L[hits] + self._l_hit, self._l_max)
+            self.hits.reshape(-1)[hits] += 1
+        if misses.size:
+            L[misses] = np.maximum(L[misses] + self._l_miss, self._l_min)
+            self.misses.reshape(-1)[misses] += 1
+        self.scans += 1
+        if hits.size or misses.size:
+            cells = np.concatenate([hits, misses])
+            rows, cols = np.divmod(cells, self.shape[1])
+            box = (int(rows.min()), int(rows.max()) + 1, int(cols.min()), int(cols.max()) + 1)
+            if self.touched is None:
+                self.touched = box
+            else:
+                t = self.touched
+                self.touched = (min(t[0], box[0]), max(t[1], box[1]), min(t[2], box[2]), max(t[3], box[3]))
+
+    # -- views ---------------------------------------------------------------------------------
+    def probabilities(self):
+        return probability(self.log_odds)
+
+    def occupancy(self):
+        """Trinary int8 occupancy (0 free, 100 occupied, -1 unknown) by the params' thresholds."""
+        return to_occupancy(self.log_odds, self.params)
+
+    def observed(self):
+        """Cells some scan has hit or crossed."""
+        return (self.hits > 0) | (self.misses > 0)
+
+    def to_gridmap(self):
+        """The merged map as a GridMap: merged occupancy; BIM classes, set to 0 ("free"/unidentified)
+        where the scans contradict the BIM (occupied where it said free, or the reverse)."""
+        occ = self.occupancy()
+        classes = self.prior.classes.copy()
+        bim_occ = self.prior.occupancy >= 50
+        contradicted = (bim_occ & (occ == 0)) | (~bim_occ & (occ == 100))
+        classes[contradicted] = 0
+        return GridMap(occ, self.resolution, self.origin, classes, list(self.prior.class_names),
+                       self.prior.origin_yaw)
+
+    def reset(self):
+        """Back to the BIM prior (forget every scan)."""
+        self.log_odds[...] = self.prior_log_odds
+        self.hits[...] = 0
+        self.misses[...] = 0
+        self.scans = 0
+        self.touched = None

@@ -1,0 +1,138 @@
+"""Path following for a differential-drive base: pure pursuit with speed and acceleration limits.
+
+The controller chases a point ``lookahead`` metres ahead along the path (never behind the
+progress already made), turns in place when the heading error is large, slows down in
+curves and near the goal, and limits accelerations. It also watches progress so the node can
+re-plan when the robot is blocked.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+def wrap_angle(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    max_vel_x: float = 2.0  #: m/s, Jackal top speed
+    max_vel_theta: float = 4.0  #: rad/s
+    acc_lim_x: float = 2.0  #: m/s^2
+    acc_lim_theta: float = 6.0  #: rad/s^2
+    cruise_vel_x: float = 1.0  #: m/s, speed on straight path segments
+    lookahead: float = 0.8  #: m, pure pursuit lookahead distance
+    rotate_in_place_angle: float = 0.9  #: rad; above this heading error, turn without driving
+    heading_gain: float = 2.5  #: 1/s, angular speed per radian of error when turning in place
+    xy_goal_tolerance: float = 0.15  #: m, final goal
+    yaw_goal_tolerance: float = 0.25  #: rad, final goal (when the goal has a heading)
+    waypoint_tolerance: float = 0.6  #: m, intermediate semantic waypoints
+    goal_slowdown_distance: float = 1.0  #: m; speed ramps down to 0.2 m/s within this of the goal
+    stuck_timeout: float = 6.0  #: s without 0.1 m of progress means blocked
+    max_replans: int = 6  #: consecutive failed attempts before aborting
+
+    def __post_init__(self):
+        for name, value in self.__dict__.items():
+            if isinstance(value, float) and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if self.cruise_vel_x > self.max_vel_x:
+            raise ValueError(f"cruise_vel_x ({self.cruise_vel_x}) exceeds max_vel_x ({self.max_vel_x})")
+
+
+class PurePursuit:
+    """Follows one path; call :meth:`command` at the control rate."""
+
+    def __init__(self, points, params=FollowerParams(), goal_yaw=None, tolerance=None):
+        if len(points) < 1:
+            raise ValueError("empty path")
+        self.points = np.asarray(points, dtype=float).reshape(-1, 2)
+        self.params = params
+        self.goal_yaw = goal_yaw
+        self.tolerance = params.xy_goal_tolerance if tolerance is None else tolerance
+        seg = np.diff(self.points, axis=0)
+        self.cumlen = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+        self.progress = 0  # index of the path point reached so far
+        self.v = 0.0
+        self.w = 0.0
+
+    @property
+    def goal(self):
+        return self.points[-1]
+
+    def remaining(self, x, y):
+        """Distance left along the path from the robot's position."""
+        i = self.progress
+        return float(math.hypot(*(self.points[min(i, len(self.points) - 1)] - (x, y)))
+                     + self.cumlen[-1] - self.cumlen[min(i, len(self.points) - 1)])
+
+    def _advance(self, x, y):
+        window = self.points[self.progress:self.progress + 60]
+        d = np.hypot(window[:, 0] - x, window[:, 1] - y)
+        self.progress += int(np.argmin(d))
+
+    def _target(self, x, y):
+        for i in range(self.progress, len(self.points)):
+            if math.hypot(self.points[i, 0] - x, self.points[i, 1] - y) >= self.params.lookahead:
+                return self.points[i]
+        return self.points[-1]
+
+    def _limit(self, v, w, dt):
+        p = self.params
+        v = float(np.clip(v, self.v - p.acc_lim_x * dt, self.v + p.acc_lim_x * dt))
+        w = float(np.clip(w, self.w - p.acc_lim_theta * dt, self.w + p.acc_lim_theta * dt))
+        self.v = float(np.clip(v, -p.max_vel_x, p.max_vel_x))
+        self.w = float(np.clip(w, -p.max_vel_theta, p.max_vel_theta))
+        return self.v, self.w
+
+    def command(self, x, y, yaw, dt):
+        """(v, w, done) for the robot at (x, y, yaw); ``done`` when the goal is reached."""
+        p = self.params
+        dt = max(dt, 1e-3)
+        self._advance(x, y)
+        gx, gy = self.goal
+        dist_goal = math.hypot(gx - x, gy - y)
+        if dist_goal <= self.tolerance:
+            if self.goal_yaw is None:
+                self.v = self.w = 0.0
+                return 0.0, 0.0, True
+            err = wrap_angle(self.goal_yaw - yaw)
+            if abs(err) <= p.yaw_goal_tolerance:
+                self.v = self.w = 0.0
+                return 0.0, 0.0, True
+            v, w = self._limit(0.0, float(np.clip(p.heading_gain * err, -p.max_vel_theta, p.max_vel_theta)), dt)
+            return v, w, False
+        tx, ty = self._target(x, y)
+        heading_err = wrap_angle(math.atan2(ty - y, tx - x) - yaw)
+        if abs(heading_err) > p.rotate_in_place_angle:
+            w = float(np.clip(p.heading_gain * heading_err, -p.max_vel_theta, p.max_vel_theta))
+            v, w = self._limit(0.0, w, dt)
+            return v, w, False
+        ld = max(math.hypot(tx - x, ty - y), 1e-3)
+        curvature = 2.0 * math.sin(heading_err) / ld
+        v = p.cruise_vel_x
+        v = min(v, 1.2 / (abs(curvature) + 1e-6) ** 0.5)  # slow down in tight curves
+        v = min(v, max(0.2, p.cruise_vel_x * dist_goal / p.goal_slowdown_distance))
+        w = v * curvature
+        if abs(w) > p.max_vel_theta:
+            v *= p.max_vel_theta / abs(w)
+            w = math.copysign(p.max_vel_theta, w)
+        v, w = self._limit(v, w, dt)
+        return v, w, False
+
+
+class ProgressWatch:
+    """Reports 'stuck' when the remaining distance has not shrunk by ``min_progress`` for ``timeout``."""
+
+    def __init__(self, timeout, min_progress=0.1):
+        self.timeout = timeout
+        self.min_progress = min_progress
+        self.best = math.inf
+        self.since = None
+
+    def update(self, remaining, now):
+        if self.since is None or remaining < self.best - self.min_progress:
+            self.best = remaining
+            self.since = now
+            return False
+        return (now - self.since) > self.timeout

@@ -1,0 +1,34 @@
+<!-- The BIRS digital twin: a simulated Jackal in the BIM building, on sim time.
+     roslaunch jackal_sim2d sim.launch [building:=...] [x:= y:= yaw:=] [anchors:=...] [obstacles:=...]
+       [closed_doors:="D01 D05" | all] [real_time_factor:=3] [publish_map_to_odom:=true] [seed:=0]
+     Every other simulator parameter (python3 -m jackal_sim2d.config lists them) can be set
+     from a YAML file with params:=path. -->
+<launch>
+  <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc"/>
+  <arg name="x" default="2.0"/>
+  <arg name="y" default="15.0"/>
+  <arg name="yaw" default="0.0"/>
+  <arg name="anchors" default="$(find jackal_sim2d)/config/anchors_sample.yaml"/>
+  <arg name="obstacles" default=""/>
+  <arg name="closed_doors" default=""/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="publish_map_to_odom" default="false"/>
+  <arg name="seed" default="0"/>
+  <arg name="params" default=""/>
+
+  <param name="use_sim_time" value="true"/>
+
+  <node pkg="jackal_sim2d" type="simulator" name="simulator" output="screen" required="true">
+    <rosparam if="$(eval params != '')" command="load" file="$(arg params)"/>
+    <param name="building" value="$(arg building)"/>
+    <param name="x" value="$(arg x)"/>
+    <param name="y" value="$(arg y)"/>
+    <param name="yaw" value="$(arg yaw)"/>
+    <param name="anchors" value="$(arg anchors)"/>
+    <param name="obstacles" value="$(arg obstacles)"/>
+    <param name="closed_doors" type="str" value="$(arg closed_doors)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
+    <param name="seed" value="$(arg seed)"/>
+  </node>
+</launch>

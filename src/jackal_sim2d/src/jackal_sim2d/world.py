@@ -1,0 +1,174 @@
+"""The static world: pybullet bodies built from the building model and extra obstacles.
+
+All triangles of one material class are merged into one static trimesh body (split into
+chunks below pybullet's vertex limit), so a 720-beam scan is one ``rayTestBatch`` call over a
+handful of bodies and collisions are exact against the BIM geometry, not a grid.
+
+Which elements become bodies:
+
+* walls, curtain walls, windows, columns and furniture, from each element's mesh;
+* doors are open: their leaf is *not* added, unless named in ``closed_doors`` (or "all"),
+  which adds an oriented box filling the opening (the leaf's extent along and across the wall);
+* elements of category "other" (slabs, roofs, stairs...) are left out: a floor slab would
+  cover the plane the robot drives on;
+* extra obstacles (config.Obstacle) as boxes standing on the floor.
+
+Collision filter groups: glass (curtain walls, windows, glass obstacles) is in GROUP_GLASS,
+everything else in GROUP_OPAQUE. The lidar's rays use ``LIDAR_MASK`` (glass is invisible to
+it); UWB line-of-sight rays use ``LINE_OF_SIGHT_MASK`` (any element); the robot collides with
+every body (it queries each one explicitly).
+"""
+from dataclasses import dataclass, field
+import math
+from typing import Dict, List
+
+import numpy as np
+import pybullet
+
+GROUP_OPAQUE = 1
+GROUP_GLASS = 2
+GROUP_ROBOT = 4
+LIDAR_MASK = GROUP_OPAQUE
+LINE_OF_SIGHT_MASK = GROUP_OPAQUE | GROUP_GLASS
+
+#: Element categories turned into bodies (doors are handled by closed_doors).
+BODY_CATEGORIES = ("wall", "curtain_wall", "window", "column", "furniture")
+
+#: Faces per pybullet trimesh shape: 3 x this stays below pybullet's 131072-vertex limit.
+MAX_FACES_PER_SHAPE = 40000
+
+#: A closed door without a mesh: slab thickness and height (m).
+DEFAULT_DOOR_THICKNESS = 0.2
+DEFAULT_DOOR_HEIGHT = 2.1
+
+
+@dataclass
+class World:
+    """Static bodies of one pybullet client."""
+
+    client: int
+    #: material class -> body ids (several when a material has more faces than one shape holds)
+    bodies: Dict[str, List[int]] = field(default_factory=dict)
+    closed_doors: List[str] = field(default_factory=list)  #: names of the doors closed by a slab
+
+    @property
+    def body_ids(self):
+        return [b for ids in self.bodies.values() for b in ids]
+
+    def material_of(self, body_id):
+        for material, ids in self.bodies.items():
+            if body_id in ids:
+                return material
+        return None
+
+
+def box_mesh(cx, cy, yaw, size_x, size_y, z0, z1):
+    """Triangle mesh (vertices (8, 3), faces (12, 3)) of an upright box, outward normals."""
+    hx, hy = size_x / 2.0, size_y / 2.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+    ring = [(cx + c * u - s * v, cy + s * u + c * v) for u, v in corners]
+    vertices = np.array([(x, y, z0) for x, y in ring] + [(x, y, z1) for x, y in ring], dtype=np.float64)
+    faces = np.array([[0, 2, 1], [0, 3, 2],  # bottom
+                      [4, 5, 6], [4, 6, 7],  # top
+                      [0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5],
+                      [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]], dtype=np.int32)
+    return vertices, faces
+
+
+def select_doors(building, closed_doors):
+    """The building's doors named (by name or GlobalId) in closed_doors; ("all",) means every door."""
+    names = [str(n).strip() for n in closed_doors if str(n).strip()]
+    if any(n.lower() == "all" for n in names):
+        return list(building.doors)
+    chosen = []
+    for name in names:
+        hits = [d for d in building.doors if name in (d.id, d.name)]
+        if not hits:
+            known = ", ".join(sorted(d.name for d in building.doors)) or "none"
+            raise ValueError(f"closed_doors: unknown door {name!r} (known: {known})")
+        if len({d.id for d in hits}) > 1:
+            raise ValueError(f"closed_doors: door name {name!r} is ambiguous; use the GlobalId")
+        if hits[0] not in chosen:
+            chosen.append(hits[0])
+    return chosen
+
+
+def door_slab(door, leaf=None):
+    """A box closing the door opening, as (vertices, faces).
+
+    Oriented by the door's swing direction (across the wall); its extent along and across the
+    wall and its height are those of the leaf mesh when there is one.
+    """
+    ax, ay = door.swing_direction
+    norm = math.hypot(ax, ay) or 1.0
+    across = np.array([ax / norm, ay / norm])
+    along = np.array([-across[1], across[0]])
+    if leaf is not None and leaf.mesh is not None and len(leaf.mesh.vertices):
+        xy = leaf.mesh.vertices[:, :2]
+        u, v = xy @ along, xy @ across
+        u0, u1, v0, v1 = u.min(), u.max(), v.min(), v.max()
+        z0, z1 = leaf.mesh.z_range
+        center = along * (u0 + u1) / 2 + across * (v0 + v1) / 2
+        size_along, size_across = u1 - u0, max(v1 - v0, DEFAULT_DOOR_THICKNESS)
+    else:
+        center = np.array(door.center[:2], dtype=float)
+        size_along, size_across = door.width or 1.0, DEFAULT_DOOR_THICKNESS
+        z0, z1 = door.center[2], door.center[2] + DEFAULT_DOOR_HEIGHT
+    yaw = math.atan2(along[1], along[0])
+    return box_mesh(center[0], center[1], yaw, size_along, size_across, z0, z1)
+
+
+def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES):
+    """material class -> list of (vertices, faces) pieces, and the names of the closed doors."""
+    pieces = {}
+    for element in building.elements:
+        if element.category in categories and element.mesh is not None and len(element.mesh.faces):
+            pieces.setdefault(element.material_class, []).append((element.mesh.vertices, element.mesh.faces))
+    leaves = {e.id: e for e in building.elements if e.category == "door"}
+    doors = select_doors(building, closed_doors)
+    for door in doors:
+        pieces.setdefault("door", []).append(door_slab(door, leaves.get(door.id)))
+    for ob in obstacles:
+        pieces.setdefault(ob.material, []).append(box_mesh(ob.x, ob.y, ob.yaw, ob.size_x, ob.size_y, 0.0, ob.height))
+    return pieces, [d.name for d in doors]
+
+
+def merge(pieces):
+    """Concatenate (vertices, faces) pieces into one mesh."""
+    vertices, faces, offset = [], [], 0
+    for v, f in pieces:
+        vertices.append(np.asarray(v, dtype=np.float64))
+        faces.append(np.asarray(f, dtype=np.int64) + offset)
+        offset += len(v)
+    return np.concatenate(vertices), np.concatenate(faces)
+
+
+def chunks(vertices, faces, max_faces=MAX_FACES_PER_SHAPE):
+    """Split a mesh into re-indexed sub-meshes of at most max_faces faces."""
+    for start in range(0, len(faces), max_faces):
+        part = faces[start:start + max_faces]
+        used, local = np.unique(part, return_inverse=True)
+        yield vertices[used], local.reshape(-1, 3)
+
+
+def static_trimesh_body(client, vertices, faces, group, mask=0xFFFF):
+    shape = pybullet.createCollisionShape(
+        pybullet.GEOM_MESH, vertices=vertices.tolist(), indices=faces.ravel().astype(int).tolist(),
+        flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=client)
+    if shape < 0:
+        raise RuntimeError(f"pybullet refused a mesh of {len(vertices)} vertices")
+    body = pybullet.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, physicsClientId=client)
+    pybullet.setCollisionFilterGroupMask(body, -1, group, mask, physicsClientId=client)
+    return body
+
+
+def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES):
+    """Add the static bodies of ``building`` (+ obstacles) to pybullet client ``client``."""
+    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories)
+    world = World(client=client, closed_doors=closed)
+    for material in sorted(pieces):
+        vertices, faces = merge(pieces[material])
+        group = GROUP_GLASS if material == "glass" else GROUP_OPAQUE
+        world.bodies[material] = [static_trimesh_body(client, v, f, group) for v, f in chunks(vertices, faces)]
+    return world

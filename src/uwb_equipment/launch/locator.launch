@@ -1,0 +1,17 @@
+<!-- The UWB equipment locator: listens to /uwb/ranges, locates and registers each anchor.
+     roslaunch uwb_equipment locator.launch [anchors:=anchors.yaml] [min_positions:=70] [loss:=soft_l1]
+     anchors: the simulator's anchor file; only the ids, names and heights (z) are read.
+     Survey a room: rosservice call /locator/start_survey "{room: M104, positions: 70}" -->
+<launch>
+  <arg name="anchors" default=""/>
+  <arg name="default_anchor_z" default="1.75"/>
+  <arg name="min_positions" default="70"/>
+  <arg name="loss" default="soft_l1"/>
+
+  <node pkg="uwb_equipment" type="locator" name="locator" output="screen">
+    <param name="anchors" value="$(arg anchors)"/>
+    <param name="default_anchor_z" value="$(arg default_anchor_z)"/>
+    <param name="min_positions" value="$(arg min_positions)"/>
+    <param name="loss" value="$(arg loss)"/>
+  </node>
+</launch>

@@ -1,0 +1,98 @@
+"""jackal_sim2d robot: diff-drive kinematics within limits, collisions stop it before walls."""
+import math
+
+import pytest
+
+from jackal_sim2d import config
+from jackal_sim2d.robot import integrate_unicycle, limit_velocity
+from jackal_sim2d.simulation import Simulation
+
+WALL_X4_WEST_FACE = 3.9  # the wall between corridor W and the rooms east of it
+
+
+def make_sim(building, obstacles=(), **params):
+    cfg, unused = config.from_params(dict(params))
+    assert not unused
+    return Simulation(building, cfg, (), obstacles)
+
+
+def footprint(pose, length=0.51, width=0.43):
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    return [(x + c * u - s * v, y + s * u + c * v) for u in (-length / 2, length / 2) for v in (-width / 2, width / 2)]
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.radians(30.0)])
+def test_driving_into_a_wall_stops_before_it_never_inside(sample_building, yaw):
+    with make_sim(sample_building, x=2.0, y=15.0, yaw=yaw, cmd_vel_timeout=0.0) as sim:
+        bumped = False
+        for _ in range(500):  # 5 s at 1 m/s: 5 m of commanded motion, the wall is < 2 m away
+            sim.set_command(1.0, 0.0)
+            bumped |= sim.step().bumped
+            assert max(px for px, _ in footprint(sim.true_pose)) < WALL_X4_WEST_FACE
+            assert not sim.in_collision()
+        assert bumped
+        assert max(px for px, _ in footprint(sim.true_pose)) > WALL_X4_WEST_FACE - 0.02
+        assert sim.robot.linear_velocity < 0.5  # it stands (creeps) at the wall, not driving on
+
+
+def test_after_a_bump_the_robot_can_back_away(sample_building):
+    with make_sim(sample_building, x=2.0, y=15.0, cmd_vel_timeout=0.0) as sim:
+        sim.drive(1.0, 0.0, 3.0)
+        at_wall = sim.true_pose[0]
+        sim.drive(-1.0, 0.0, 1.0)
+        assert sim.true_pose[0] < at_wall - 0.8
+
+
+def test_a_robot_spawned_in_an_obstacle_may_only_move_out(sample_building):
+    crate = config.Obstacle("crate", x=2.5, y=15.0, size_x=0.6, size_y=0.6)  # overlaps the robot's front
+    with make_sim(sample_building, [crate], x=2.0, y=15.0, cmd_vel_timeout=0.0) as sim:
+        assert sim.in_collision()
+        sim.drive(0.5, 0.0, 0.5)
+        assert sim.true_pose[0] == pytest.approx(2.0)
+        sim.drive(-0.5, 0.0, 1.0)
+        assert sim.true_pose[0] < 1.6 and not sim.in_collision()
+
+
+def test_velocity_and_acceleration_limits():
+    assert limit_velocity(0.0, 5.0, 2.0, 20.0, 0.01) == pytest.approx(0.2)
+    assert limit_velocity(1.95, 5.0, 2.0, 20.0, 0.01) == pytest.approx(2.0)
+    assert limit_velocity(1.0, -1.0, 2.0, 1.0, 0.5) == pytest.approx(0.5)
+    assert limit_velocity(0.3, 0.35, 2.0, 20.0, 0.01) == pytest.approx(0.35)
+
+
+def test_commands_are_clamped_to_the_jackal_limits(sample_building):
+    with make_sim(sample_building, x=24.0, y=12.0, cmd_vel_timeout=0.0, max_linear_acceleration=4.0) as sim:
+        sim.drive(5.0, 0.0, 0.25)
+        assert sim.robot.linear_velocity == pytest.approx(1.0)  # 0.25 s at 4 m/s^2
+        sim.drive(5.0, 0.0, 1.0)
+        assert sim.robot.linear_velocity == pytest.approx(2.0)
+        sim.drive(0.0, 10.0, 1.0)
+        assert sim.robot.angular_velocity == pytest.approx(4.0)
+
+
+def test_unicycle_arc_is_exact():
+    x, y, yaw = 0.0, 0.0, 0.0
+    for _ in range(100):  # a full circle of radius 1 in 100 steps
+        x, y, yaw = integrate_unicycle(x, y, yaw, 1.0, 1.0, 2 * math.pi / 100)
+    assert (x, y) == pytest.approx((0.0, 0.0), abs=1e-9)
+    assert integrate_unicycle(0.0, 0.0, math.pi / 2, 1.0, 1.0, math.pi / 2) == pytest.approx((-1.0, 1.0, math.pi))
+
+
+def test_the_robot_drives_a_circle_in_open_space(sample_building):
+    # Open space M103 around (24, 13); tables are at (20, 15) and (28, 20).
+    exact = dict(odom_noise_trans_from_trans=0.0, odom_noise_rot_from_rot=0.0, odom_noise_rot_from_trans=0.0)
+    with make_sim(sample_building, x=24.0, y=12.0, cmd_vel_timeout=0.0, max_linear_acceleration=1000.0,
+                  max_angular_acceleration=1000.0, **exact) as sim:
+        sim.drive(1.0, 1.0, 2 * math.pi)
+        assert sim.true_pose[:2] == pytest.approx((24.0, 12.0), abs=0.02)
+        assert max(abs(a - b) for a, b in zip(sim.odom_pose, (0.0, 0.0, 0.0))) < 0.02
+
+
+def test_without_fresh_commands_the_robot_stops(sample_building):
+    with make_sim(sample_building, x=24.0, y=12.0, cmd_vel_timeout=0.5) as sim:
+        sim.set_command(1.0, 0.0)
+        for _ in range(200):
+            sim.step()
+        assert sim.robot.linear_velocity == 0.0
+        assert sim.true_pose[0] == pytest.approx(24.5, abs=0.1)  # 0.5 s at 1 m/s, then braking
