@@ -138,6 +138,12 @@ def test_commit_refuses_what_is_not_a_database(tmp_path):
     assert ifc.read_text().startswith("ISO-10303-21")
     with pytest.raises(bim.BuildingError, match="no database path"):
         ct.commit(tracker, "")
+    # a missing database is created from the building when one is given
+    tracker = ct.ChangeTracker([bim.MapChange(id="chg3", kind="missing_element", center=(1.0, 1.0), size=(0.1, 1.0))])
+    new_db = tmp_path / "new.birs.xml"
+    room = bim.Room(id="R1", name="R1", footprint=[(0, 0), (2, 0), (2, 2), (0, 2)], area_m2=4.0)
+    assert ct.commit(tracker, new_db, bim.Building(name="b", rooms=[room])) == 1
+    assert [c.id for c in bim.read(str(new_db)).changes] == ["chg3"]
 
 
 def test_sample_building_change_gets_its_room(sample_building):

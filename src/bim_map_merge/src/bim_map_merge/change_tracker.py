@@ -146,23 +146,27 @@ class ChangeTracker:
         return building
 
 
-def commit(tracker, database):
+def commit(tracker, database, building=None):
     """Write the tracker's changes into the BIRS XML database at ``database`` (atomic).
 
     Re-reads the database first (other nodes may have updated rooms or equipment), merges (see
-    :meth:`ChangeTracker.merge_into`) and saves with ``bim.save``. Returns the number of changes
-    in the database afterwards. Raises ``bim.BuildingError`` when the file is missing or is not a
-    BIRS database (an IFC file is never overwritten).
+    :meth:`ChangeTracker.merge_into`) and saves with ``bim.save``. When the file does not exist
+    yet and ``building`` is given, the database is created from that building. Returns the number
+    of changes in the database afterwards. Raises ``bim.BuildingError`` when the file is missing
+    (and no building is given) or is not a BIRS database (an IFC file is never overwritten).
     """
     database = str(database)
     if not database:
         raise bim.BuildingError("no database path given (set the 'database' parameter to a .birs.xml file)")
-    if not os.path.exists(database):
+    if os.path.exists(database):
+        if not bim.is_database(database):
+            raise bim.BuildingError(f"{database}: not a BIRS XML database (refusing to overwrite it); "
+                                    f"convert it with birs_import -o FILE.birs.xml")
+        target = bim.read(database)
+    elif building is not None:
+        target = replace(building, changes=list(building.changes))
+    else:
         raise bim.BuildingError(f"{database}: no such file (create it with birs_import BUILDING.ifc -o {database})")
-    if not bim.is_database(database):
-        raise bim.BuildingError(f"{database}: not a BIRS XML database (refusing to overwrite it); "
-                                f"convert it with birs_import -o FILE.birs.xml")
-    building = bim.read(database)
-    tracker.merge_into(building)
-    bim.save(building, database)
-    return len(building.changes)
+    tracker.merge_into(target)
+    bim.save(target, database)
+    return len(target.changes)

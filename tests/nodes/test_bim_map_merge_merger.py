@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""rostest: the merger on jackal_sim2d. The robot drives east along corridor S2 past a pallet the
+BIM does not have; the merger must report it (and nothing else) as one new obstacle in S2, show
+it as markers, persist it in the BIRS database and save the merged map."""
+import math
+import os
+import tempfile
+import unittest
+
+import rospy
+import rostest
+import yaml
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import OccupancyGrid
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
+
+from birs_msgs.srv import GetMapChanges, SaveMap
+from birs_planner import bim, gridmap
+
+
+def proxy(name, srv):
+    rospy.wait_for_service("/merger/" + name, timeout=90)
+    return rospy.ServiceProxy("/merger/" + name, srv)
+
+
+class MergerWithSim(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_bim_map_merge_merger")
+        cls.database = rospy.get_param("~database")
+        if os.path.exists(cls.database):  # a fresh database each run
+            os.unlink(cls.database)
+        cls.building = bim.read(rospy.get_param("~building"))
+        with open(rospy.get_param("~obstacles")) as f:
+            cls.pallet = yaml.safe_load(f)["obstacles"][0]
+        cls.get_changes = proxy("get_changes", GetMapChanges)
+        cls.commit = proxy("commit_changes", Trigger)
+        cls.save = proxy("save_map", SaveMap)
+        cls.cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+
+    def drive(self, v, seconds):
+        end = rospy.Time.now() + rospy.Duration(seconds)
+        rate = rospy.Rate(10)
+        while rospy.Time.now() < end and not rospy.is_shutdown():
+            self.cmd.publish(Twist(linear=Twist().linear.__class__(v, 0.0, 0.0)))
+            rate.sleep()
+        self.cmd.publish(Twist())
+
+    def test_01_merged_map_is_published(self):
+        grid = rospy.wait_for_message("/merged_map", OccupancyGrid, timeout=90)
+        self.assertEqual(grid.header.frame_id, "map")
+        self.assertAlmostEqual(grid.info.resolution, 0.05, places=6)
+        self.assertEqual(len(grid.data), grid.info.width * grid.info.height)
+        self.assertGreater(grid.info.width * grid.info.height, 500_000)  # the whole 66 x 32 m floor
+
+    def test_02_the_pallet_is_one_new_obstacle_in_s2(self):
+        self.drive(0.5, 12.0)  # sim seconds: from x = 39 to about x = 45, past the pallet at x = 43
+        rospy.sleep(2.5)  # two detection rounds
+        r = self.get_changes()
+        self.assertTrue(r.success, r.message)
+        self.assertEqual(len(r.changes), 1, [(c.id, c.kind, c.center.x, c.center.y) for c in r.changes])
+        c = r.changes[0]
+        self.assertEqual(c.kind, c.NEW_OBSTACLE)
+        # seen from the south and both ends (not from behind): the centre within 0.35 m
+        self.assertLess(math.hypot(c.center.x - self.pallet["x"], c.center.y - self.pallet["y"]), 0.35)
+        self.assertGreater(c.size.x, 0.8 * self.pallet["size_x"])
+        self.assertLess(c.size.x, self.pallet["size_x"] + 0.4)
+        self.assertEqual(c.room_id, self.building.room("S2").id)
+        markers = rospy.wait_for_message("/map_changes", MarkerArray, timeout=10)
+        cubes = [m for m in markers.markers if m.type == Marker.CUBE]
+        self.assertEqual(len(cubes), 1)
+        self.assertAlmostEqual(cubes[0].pose.position.x, c.center.x, delta=1e-6)
+        type(self).change = c
+
+    def test_03_commit_writes_the_database(self):
+        r = self.commit()
+        self.assertTrue(r.success, r.message)
+        changes = bim.read(self.database).changes
+        self.assertEqual([c.id for c in changes], [self.change.id])
+        self.assertEqual(changes[0].room_id, self.building.room("S2").id)
+        self.assertEqual(changes[0].kind, "new_obstacle")
+
+    def test_04_save_map(self):
+        directory = tempfile.mkdtemp(prefix="merged_map_")
+        r = self.save(directory=directory)
+        self.assertTrue(r.success, r.message)
+        grid = gridmap.load_map_yaml(r.yaml_path)
+        col, row = grid.world_to_cell(self.pallet["x"], self.pallet["y"] - self.pallet["size_y"] / 2 - 0.01)
+        # the pallet's south face is occupied in the merged map (free in the BIM)
+        self.assertEqual(grid.occupancy[row - 1:row + 2, col].max(), 100)
+        self.assertTrue(os.path.exists(os.path.join(directory, "classes.png")))
+        bad = self.save(directory="/proc/no_such_dir")
+        self.assertFalse(bad.success)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "merger_with_sim", MergerWithSim)

@@ -1,0 +1,173 @@
+"""A* on the costmap: optimal against networkx on small grids, clear failures, glass kept at bay."""
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from birs_planner import gridmap
+from birs_planner.astar import MOVES, AStar, CostParams, Costmap, PathError
+from birs_planner.follower import FollowerParams, ProgressWatch, PurePursuit, wrap_angle
+
+
+def random_grid(seed, size=40, density=0.25):
+    rng = np.random.default_rng(seed)
+    occ = np.where(rng.random((size, size)) < density, 100, 0).astype(np.int8)
+    occ[:2, :2] = 0
+    occ[-2:, -2:] = 0
+    return gridmap.GridMap(occ, 0.1, (0.0, 0.0))
+
+
+def networkx_cost(costmap):
+    """The same graph as AStar builds, for reference: same step costs, no corner cutting."""
+    g = nx.DiGraph()
+    h, w = costmap.lethal.shape
+    ok = ~costmap.lethal
+    f = costmap.factor
+    for r in range(h):
+        for c in range(w):
+            if not ok[r, c]:
+                continue
+            for dr, dc, length in MOVES:
+                rr, cc = r + dr, c + dc
+                if not (0 <= rr < h and 0 <= cc < w) or not ok[rr, cc]:
+                    continue
+                if dr and dc and not (ok[r + dr, c] and ok[r, c + dc]):
+                    continue
+                g.add_edge((c, r), (cc, rr), weight=length * 0.5 * (f[r, c] + f[rr, cc]))
+    return g
+
+
+PARAMS = CostParams(robot_radius=0.0, inflation_radius=0.3, wall_cost=2.0, glass_radius=0.0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_astar_cost_is_optimal_against_networkx(seed):
+    grid = random_grid(seed)
+    cm = Costmap(grid, PARAMS)
+    planner = AStar(cm)
+    g = networkx_cost(cm)
+    start, goal = (0.05, 0.05), (3.95, 3.95)
+    s, t = (0, 0), (39, 39)
+    try:
+        expected = nx.dijkstra_path_length(g, s, t)
+    except nx.NetworkXNoPath:
+        with pytest.raises(PathError, match="unreachable"):
+            planner.plan(start, goal)
+        return
+    path = planner.plan(start, goal)
+    assert path.cost == pytest.approx(expected * grid.resolution, rel=1e-9)
+    assert path.cells[0] == s and path.cells[-1] == t
+    for (c0, r0), (c1, r1) in zip(path.cells, path.cells[1:]):
+        assert max(abs(c1 - c0), abs(r1 - r0)) == 1 and not cm.lethal[r1, c1]
+
+
+def corridor(glass=False):
+    """A 6 m x 2 m corridor (0.05 m cells) walled top and bottom; the top wall may be glass."""
+    occ = np.zeros((40, 120), dtype=np.int8)
+    occ[0, :] = occ[-1, :] = 100
+    classes = np.zeros_like(occ, dtype=np.uint8)
+    classes[0, :] = 1
+    classes[-1, :] = 3 if glass else 1
+    return gridmap.GridMap(occ, 0.05, (0.0, 0.0), classes)
+
+
+def mean_y(path):
+    return float(np.mean([p[1] for p in path.points[5:-5]]))
+
+
+def test_path_keeps_further_from_glass_than_from_concrete():
+    start, goal = (0.3, 1.0), (5.7, 1.0)
+    plain = AStar(Costmap(corridor(False))).plan(start, goal)
+    glassy = AStar(Costmap(corridor(True))).plan(start, goal)
+    assert abs(mean_y(plain) - 1.0) < 0.05  # centred between two concrete walls
+    assert mean_y(glassy) < mean_y(plain) - 0.1  # pushed away from the glass wall at the top
+
+
+def test_robot_radius_inflation_blocks_narrow_gaps():
+    occ = np.zeros((40, 40), dtype=np.int8)
+    occ[:, 20] = 100
+    occ[18:22, 20] = 0  # a 0.2 m gap: too narrow for a 0.34 m radius robot
+    grid = gridmap.GridMap(occ, 0.05, (0.0, 0.0))
+    with pytest.raises(PathError, match="unreachable"):
+        AStar(Costmap(grid)).plan((0.3, 1.0), (1.7, 1.0))
+    assert AStar(Costmap(grid, CostParams(robot_radius=0.05))).plan((0.3, 1.0), (1.7, 1.0)).length > 1.3
+
+
+def test_goal_failures_are_clear():
+    grid = corridor()
+    planner = AStar(Costmap(grid))
+    with pytest.raises(PathError, match="occupied"):
+        planner.plan((1.0, 1.0), (3.0, 0.02))
+    with pytest.raises(PathError, match="too close to an obstacle"):
+        planner.plan((1.0, 1.0), (3.0, 0.15))
+    with pytest.raises(PathError, match="outside the map"):
+        planner.plan((1.0, 1.0), (30.0, 1.0))
+    with pytest.raises(PathError, match="finite"):
+        planner.plan((1.0, math.nan), (3.0, 1.0))
+    # a goal tolerance lets a goal near the wall snap to the nearest safe cell
+    assert planner.plan((1.0, 1.0), (3.0, 0.15), goal_tolerance_m=0.5).points[-1][1] > 0.3
+
+
+def test_start_against_a_wall_escapes():
+    planner = AStar(Costmap(corridor()))
+    path = planner.plan((1.0, 0.12), (4.0, 1.0))
+    assert path.points[0] == (1.0, 0.12) and path.length > 3.0
+
+
+def test_astar_on_the_sample_building(sample_building):
+    from birs_planner import grid as bim_grid
+    planner = AStar(Costmap(bim_grid.rasterize(sample_building)))
+    path = planner.plan((2.0, 15.0), (60.0, 15.0))
+    assert 70 < path.length < 90  # through D01/S1/S2/D03 or the north corridor
+    cm = planner.costmap
+    col, row = cm.grid.world_to_cell(np.array([p[0] for p in path.points]), np.array([p[1] for p in path.points]))
+    assert not cm.lethal[row[1:], col[1:]].any()
+
+
+# -- the controller ----------------------------------------------------------------------------------
+def drive(points, start, params=FollowerParams(), goal_yaw=None, steps=3000, dt=0.05):
+    x, y, yaw = start
+    ctl = PurePursuit(points, params, goal_yaw=goal_yaw)
+    for _ in range(steps):
+        v, w, done = ctl.command(x, y, yaw, dt)
+        assert abs(v) <= params.max_vel_x + 1e-9 and abs(w) <= params.max_vel_theta + 1e-9
+        if done:
+            return x, y, yaw, True
+        x += v * math.cos(yaw) * dt
+        y += v * math.sin(yaw) * dt
+        yaw += w * dt
+    return x, y, yaw, False
+
+
+def test_pure_pursuit_reaches_goal_within_tolerance():
+    pts = [(i * 0.1, 0.5 * math.sin(i * 0.05)) for i in range(100)]
+    x, y, _, done = drive(pts, (0.0, 0.0, math.pi))  # starts facing backwards: turns in place
+    assert done and math.hypot(x - pts[-1][0], y - pts[-1][1]) <= FollowerParams().xy_goal_tolerance
+
+
+def test_pure_pursuit_aligns_final_heading():
+    _, _, yaw, done = drive([(0, 0), (2, 0)], (0, 0, 0), goal_yaw=math.pi / 2)
+    assert done and abs(wrap_angle(yaw - math.pi / 2)) <= FollowerParams().yaw_goal_tolerance
+
+
+def test_acceleration_is_limited():
+    p = FollowerParams(acc_lim_x=1.0)
+    ctl = PurePursuit([(0, 0), (10, 0)], p)
+    v, _, _ = ctl.command(0, 0, 0, 0.1)
+    assert v <= 0.1 + 1e-9
+
+
+def test_bad_follower_params():
+    with pytest.raises(ValueError, match="max_vel_x"):
+        FollowerParams(max_vel_x=-1.0)
+    with pytest.raises(ValueError, match="cruise_vel_x"):
+        FollowerParams(cruise_vel_x=3.0)
+
+
+def test_progress_watch_detects_stuck():
+    w = ProgressWatch(timeout=2.0)
+    assert not w.update(10.0, 0.0)
+    assert not w.update(9.0, 1.0)
+    assert not w.update(8.98, 2.5)
+    assert w.update(8.97, 3.5)
