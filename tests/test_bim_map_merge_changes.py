@@ -75,6 +75,17 @@ def test_a_removed_wall_is_one_missing_element(world):
     assert r.size[1] == pytest.approx(1.5, abs=0.2)
 
 
+def test_a_wall_drawn_a_cell_too_thick_is_not_a_missing_element(world):
+    # the partition is 2 cells thick in the BIM; on site its east layer is not there (x 6.0..6.05)
+    truth = synthetic.without_cells(world, 6.0, 2.0, 6.05, 8.0)
+    merged = drive(MergedMap(world), truth, seed=3)
+    col, _ = world.world_to_cell(6.025, 0.0)
+    rows = slice(*world.world_to_cell(0.0, 3.0)[1:] + world.world_to_cell(0.0, 7.0)[1:])
+    assert (merged.occupancy()[rows, col] == 0).mean() > 0.9  # the strip is seen free...
+    assert (merged.occupancy()[rows, col - 1] == 100).all()  # ...the wall behind it is there
+    assert cd.detect(merged) == []  # so the wall is not missing: only a whole cross-section is
+
+
 def test_thresholds_are_parameters(merged_with_box):
     assert cd.detect(merged_with_box, cd.ChangeDetectionParams(min_area_m2=1.0)) == []  # the box is 0.24 m^2
     assert cd.detect(merged_with_box, cd.ChangeDetectionParams(min_hits=10_000)) == []

@@ -43,6 +43,22 @@ class WaypointFollowing(unittest.TestCase):
         self.assertTrue(self.move_base.wait_for_result(rospy.Duration(timeout)), "move_base timed out")
         return self.move_base.get_state(), self.move_base.get_goal_status_text()
 
+    def test_0_map_server_topics_and_static_map(self):
+        from nav_msgs.msg import OccupancyGrid
+        from nav_msgs.srv import GetMap
+        from birs_msgs.msg import SemanticMap
+        occupancy = rospy.wait_for_message("map", OccupancyGrid, timeout=30)
+        semantic = rospy.wait_for_message("semantic_map", SemanticMap, timeout=30)
+        self.assertEqual((occupancy.info.width, occupancy.info.height), (semantic.info.width, semantic.info.height))
+        self.assertAlmostEqual(occupancy.info.resolution, 0.05, places=6)
+        grid = rc.semantic_map_to_gridmap(semantic)
+        c, r = grid.world_to_cell(30.0, 30.0)  # the curtain wall
+        self.assertEqual(grid.class_names[grid.classes[r, c]], "glass")
+        self.assertEqual(occupancy.data[r * occupancy.info.width + c], 100)
+        rospy.wait_for_service("static_map", timeout=10)
+        served = rospy.ServiceProxy("static_map", GetMap)().map
+        self.assertEqual(list(served.data), list(occupancy.data))
+
     def test_1_move_base_goal_reached_within_tolerance(self):
         state, text = self.move(2.0, 24.0, math.pi / 2)
         self.assertEqual(state, GoalStatus.SUCCEEDED, text)

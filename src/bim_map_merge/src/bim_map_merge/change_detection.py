@@ -8,9 +8,14 @@ Two kinds (``bim.CHANGE_KINDS``):
   over a cell or two around the modelled surface (range noise, the wall not exactly where it is
   drawn, the grid's 5 cm quantisation), which must not be reported along every wall.
 * **missing element** — cells the BIM says are occupied that the scans see through:
-  p(m_i) <= ``free_probability`` and at least ``min_misses`` scans crossed the cell. Cells of
-  ``expected_open_classes`` (doors: a closed door leaf in the BIM is seen open on site all the
-  time) and transparent cells (never updated) are not counted.
+  p(m_i) <= ``free_probability`` and at least ``min_misses`` scans crossed the cell, *and* the
+  element's whole cross-section there is seen free: the run of BIM-occupied cells through the
+  cell along x or along y (at most ``max_wall_thickness`` long, i.e. across the wall, not along
+  it) is free from end to end. A wall drawn a cell thicker than it is built (rasterisation puts a
+  face lying on a cell border in the next cell) lets beams graze along its face and clear that
+  outer strip; that is not a missing wall, and only the cross-section test tells them apart.
+  Cells of ``expected_open_classes`` (doors: a closed door leaf in the BIM is seen open on site
+  all the time) and transparent cells (never updated) are not counted.
 
 Evidence cells of one kind are grouped into connected regions (8-connectivity, after joining
 cells closer than ``merge_distance``, scipy.ndimage.label); holes are filled (a box seen from all
@@ -50,6 +55,9 @@ class ChangeDetectionParams:
     min_cells: int = 4
     #: Smallest change, in square metres (after filling holes).
     min_area_m2: float = 0.02
+    #: Missing element: the BIM-occupied run across the wall that must be seen free end to end
+    #: is at most this long (m); longer runs are along a wall, not across it.
+    max_wall_thickness: float = 0.6
     #: BIM classes whose cells are expected to be seen open on site (never a missing element).
     expected_open_classes: Tuple[str, ...] = ("door",)
 
@@ -63,7 +71,7 @@ class ChangeDetectionParams:
         for name in ("min_hits", "min_misses", "min_cells"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(f"ChangeDetectionParams.{name} must be >= 0")
-        for name in ("bim_tolerance", "merge_distance", "min_area_m2"):
+        for name in ("bim_tolerance", "merge_distance", "min_area_m2", "max_wall_thickness"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"ChangeDetectionParams.{name} must be a finite value >= 0, got {v}")
@@ -92,6 +100,27 @@ def _disk(radius_cells):
     return (xx * xx + yy * yy) <= r * r + 1e-9
 
 
+def _free_runs(occupied, free, max_len):
+    """Cells of runs (along axis 1) of ``occupied`` cells, at most ``max_len`` long, all ``free``."""
+    H, W = occupied.shape
+    pad = np.zeros((H, 1), dtype=np.int8)
+    edges = np.diff(np.concatenate([pad, occupied.astype(np.int8), pad], axis=1), axis=1)
+    rows, starts = np.nonzero(edges == 1)  # run starts and ends come in the same (row-major) order
+    _, ends = np.nonzero(edges == -1)
+    count = np.concatenate([np.zeros((H, 1), dtype=np.int32), np.cumsum(free, axis=1, dtype=np.int32)], axis=1)
+    length = ends - starts
+    full = (length <= max_len) & (count[rows, ends] - count[rows, starts] == length)
+    marks = np.zeros((H, W + 1), dtype=np.int32)
+    np.add.at(marks, (rows[full], starts[full]), 1)
+    np.add.at(marks, (rows[full], ends[full]), -1)
+    return np.cumsum(marks, axis=1)[:, :W] > 0
+
+
+def seen_through(occupied, free, max_len):
+    """Free cells of ``occupied`` whose whole run along x or y (<= max_len cells) is free."""
+    return _free_runs(occupied, free, max_len) | _free_runs(occupied.T, free.T, max_len).T
+
+
 def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     """(new_obstacle, missing_element) bool masks over ``window`` = (row0, row1, col0, col1)."""
     r0, r1, c0, c1 = window if window is not None else (0, merged.shape[0], 0, merged.shape[1])
@@ -108,12 +137,22 @@ def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
         C0, C1 = max(c0 - tol, 0), min(c1 + tol, merged.shape[1])
         near = ndimage.binary_dilation(merged.prior.occupancy[R0:R1, C0:C1] >= 50, structure=_disk(tol))
         new &= ~near[r0 - R0:r0 - R0 + (r1 - r0), c0 - C0:c0 - C0 + (c1 - c0)]
+    # missing elements: over the window grown by a wall thickness, so cross-sections crossing
+    # the window's border are seen whole
+    reach = int(math.ceil(params.max_wall_thickness / merged.resolution)) + 1
+    R0, R1 = max(r0 - reach, 0), min(r1 + reach, merged.shape[0])
+    C0, C1 = max(c0 - reach, 0), min(c1 + reach, merged.shape[1])
+    big = (slice(R0, R1), slice(C0, C1))
+    occ_big = merged.prior.occupancy[big] >= 50
+    missing = (occ_big & (merged.log_odds[big] <= logit(params.free_probability))
+               & (merged.misses[big] >= params.min_misses) & merged.updatable[big])
     names = list(merged.prior.class_names)
     open_ids = [names.index(c) for c in params.expected_open_classes if c in names]
-    missing = bim_occ & (L <= logit(params.free_probability)) & (merged.misses[sl] >= params.min_misses)
-    missing &= merged.updatable[sl]
     if open_ids:
-        missing &= ~np.isin(merged.prior.classes[sl], open_ids)
+        missing &= ~np.isin(merged.prior.classes[big], open_ids)
+    if missing.any():
+        missing &= seen_through(occ_big, missing, reach - 1)
+    missing = missing[r0 - R0:r1 - R0, c0 - C0:c1 - C0]
     return new, missing
 
 

@@ -1,0 +1,29 @@
+<launch>
+  <!-- The semantic planning stack on a building: map server (BIM grid), planner server
+       (building database + semantic planner), waypoint follower (move_base + navigate_to_room).
+       Needs tf map -> base_link from a localization (semantic_amcl) or a simulator. -->
+  <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc" doc="IFC file or .birs.xml database"/>
+  <arg name="database" default="" doc="BIRS XML database (default: $ROS_HOME/birs/NAME.birs.xml)"/>
+  <arg name="reset_database" default="false" doc="re-import the building, discarding what the robot learned"/>
+  <arg name="now" default="" doc="fixed ISO date for scan ages (default: wall clock)"/>
+  <arg name="resolution" default="0.05"/>
+  <arg name="lidar_height" default="0.3"/>
+  <arg name="use_merged_map" default="true" doc="avoid obstacles found by bim_map_merge (/merged_map)"/>
+  <arg name="cruise_vel_x" default="1.0"/>
+
+  <node pkg="birs_planner" type="map_server" name="map_server" required="true">
+    <param name="building" value="$(arg building)"/>
+    <param name="resolution" value="$(arg resolution)"/>
+    <param name="lidar_height" value="$(arg lidar_height)"/>
+  </node>
+  <node pkg="birs_planner" type="planner_server" name="planner_server" required="true">
+    <param name="building" value="$(arg building)"/>
+    <param name="database" value="$(arg database)"/>
+    <param name="reset_database" value="$(arg reset_database)"/>
+    <param name="now" value="$(arg now)"/>
+  </node>
+  <node pkg="birs_planner" type="waypoint_follower" name="waypoint_follower">
+    <param name="use_merged_map" value="$(arg use_merged_map)"/>
+    <param name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
+  </node>
+</launch>
