@@ -75,14 +75,15 @@ def test_a_removed_wall_is_one_missing_element(world):
     assert r.size[1] == pytest.approx(1.5, abs=0.2)
 
 
-def test_a_wall_drawn_a_cell_too_thick_is_not_a_missing_element(world):
-    # the partition is 2 cells thick in the BIM; on site its east layer is not there (x 6.0..6.05)
-    truth = synthetic.without_cells(world, 6.0, 2.0, 6.05, 8.0)
-    merged = drive(MergedMap(world), truth, seed=3)
-    col, _ = world.world_to_cell(6.025, 0.0)
-    rows = slice(*world.world_to_cell(0.0, 3.0)[1:] + world.world_to_cell(0.0, 7.0)[1:])
-    assert (merged.occupancy()[rows, col] == 0).mean() > 0.9  # the strip is seen free...
-    assert (merged.occupancy()[rows, col - 1] == 100).all()  # ...the wall behind it is there
+def test_a_wall_drawn_too_thick_is_not_a_missing_element(world):
+    # the BIM has the partition 0.1 m thicker (east face at x = 6.15) than it is built (6.05)
+    bim_grid = synthetic.with_box(world, (6.1, 5.0), (0.1, 6.0), cls=synthetic.DRYWALL)
+    merged = drive(MergedMap(bim_grid), world, seed=3)
+    col, r0 = bim_grid.world_to_cell(6.125, 3.0)
+    _, r1 = bim_grid.world_to_cell(6.125, 7.0)
+    occ = merged.occupancy()
+    assert (occ[r0:r1, col] == 0).mean() > 0.8  # the outer strip is seen free...
+    assert (occ[r0:r1, col - 3] == 100).all()  # ...the wall behind it is there
     assert cd.detect(merged) == []  # so the wall is not missing: only a whole cross-section is
 
 

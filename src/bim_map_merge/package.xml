@@ -9,6 +9,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>birs_msgs</build_depend>
   <exec_depend>birs_msgs</exec_depend>
+  <exec_depend>birs_planner</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
@@ -22,5 +23,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>jackal_sim2d</test_depend>
 </package>

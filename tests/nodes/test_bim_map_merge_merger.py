@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """rostest: the merger on jackal_sim2d. The robot drives east along corridor S2 past a pallet the
 BIM does not have; the merger must report it (and nothing else) as one new obstacle in S2, show
-it as markers, persist it in the BIRS database and save the merged map."""
+it as markers, persist it in the BIRS database and save the merged map; bad scans are skipped."""
 import math
 import os
 import tempfile
@@ -12,6 +12,7 @@ import rostest
 import yaml
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import OccupancyGrid
+from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -28,9 +29,8 @@ class MergerWithSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_bim_map_merge_merger")
-        cls.database = rospy.get_param("~database")
-        if os.path.exists(cls.database):  # a fresh database each run
-            os.unlink(cls.database)
+        cls.database = rospy.get_param("/merger/database")  # a new path each run ($(anon db))
+        assert not os.path.exists(cls.database), cls.database
         cls.building = bim.read(rospy.get_param("~building"))
         with open(rospy.get_param("~obstacles")) as f:
             cls.pallet = yaml.safe_load(f)["obstacles"][0]
@@ -76,7 +76,7 @@ class MergerWithSim(unittest.TestCase):
     def test_03_commit_writes_the_database(self):
         r = self.commit()
         self.assertTrue(r.success, r.message)
-        changes = bim.read(self.database).changes
+        changes = bim.read(self.database).changes  # created from the building by the first commit
         self.assertEqual([c.id for c in changes], [self.change.id])
         self.assertEqual(changes[0].room_id, self.building.room("S2").id)
         self.assertEqual(changes[0].kind, "new_obstacle")
@@ -92,6 +92,24 @@ class MergerWithSim(unittest.TestCase):
         self.assertTrue(os.path.exists(os.path.join(directory, "classes.png")))
         bad = self.save(directory="/proc/no_such_dir")
         self.assertFalse(bad.success)
+
+    def test_05_bad_scans_are_skipped_not_fatal(self):
+        pub = rospy.Publisher("/scan", LaserScan, queue_size=5)
+        rospy.sleep(1.0)
+        empty = LaserScan()
+        empty.header.frame_id = "laser"
+        nan = LaserScan(angle_min=-1.0, angle_increment=0.01, range_max=30.0, ranges=[float("nan")] * 200)
+        nan.header.frame_id = "laser"
+        unknown_frame = LaserScan(angle_min=-1.0, angle_increment=0.01, range_max=30.0, ranges=[1.0] * 200)
+        unknown_frame.header.frame_id = "no_such_frame"
+        for msg in (empty, nan, unknown_frame):
+            msg.header.stamp = rospy.Time.now()
+            pub.publish(msg)
+            rospy.sleep(0.2)
+        r = self.get_changes()  # the node is alive and its map unharmed: still the one pallet
+        self.assertTrue(r.success)
+        self.assertEqual([c.id for c in r.changes], [self.change.id])
+        os.unlink(self.database)
 
 
 if __name__ == "__main__":

@@ -71,6 +71,21 @@ def gridmap_to_semantic_map(grid, frame_id="map", stamp=None):
     return msg
 
 
+#: Cell values of the class map for rviz's "costmap" colour scheme: glass shows cyan (99),
+#: concrete magenta (100), the others along the blue-red ramp; free cells are transparent.
+CLASS_MAP_VALUES = {"free": 0, "concrete": 100, "drywall": 70, "glass": 99, "door": 25, "furniture": 50, "other": 85}
+
+
+def gridmap_to_class_map(grid, frame_id="map", stamp=None):
+    """nav_msgs/OccupancyGrid picture of the material classes of occupied cells (for rviz)."""
+    lut = np.array([CLASS_MAP_VALUES.get(n, 85) for n in grid.class_names], dtype=np.int8)
+    values = lut[grid.classes]
+    values[grid.occupancy < 50] = 0
+    msg = gridmap_to_occupancy_grid(grid, frame_id, stamp)
+    msg.data = values.ravel().tolist()
+    return msg
+
+
 def _check_size(n, info, what):
     if n != info.width * info.height:
         raise ValueError(f"{what}: {n} cells for a {info.width} x {info.height} map")
