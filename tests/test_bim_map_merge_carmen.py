@@ -55,6 +55,17 @@ def test_reads_the_real_intel_log_with_its_quirks(intel):
     assert intel.line_numbers[0] > 1
 
 
+def test_read_arrays_is_the_plain_array_form(tmp_path):
+    log = tmp_path / "two.log"
+    log.write_text(flaser(ranges=[1.0, 2.0, 81.83], pose=(1.0, 2.0, 0.5), t=5.0)
+                   + flaser(ranges=[1.5, 2.5, 3.5], pose=(1.1, 2.0, 0.6), t=4.0))
+    poses, ranges, angles, stamps = carmen.read_arrays(log)
+    np.testing.assert_allclose(poses, [[1.0, 2.0, 0.5], [1.1, 2.0, 0.6]])
+    np.testing.assert_allclose(ranges, [[1.0, 2.0, 81.83], [1.5, 2.5, 3.5]], rtol=1e-6)
+    np.testing.assert_allclose(stamps, [5.0, 4.0])  # file order, even going back in time
+    np.testing.assert_allclose(angles, -math.pi / 2 + math.pi / 2 * np.arange(3))  # 3 beams over 180 deg
+
+
 def test_freiburg_beam_angles_come_from_its_param_line():
     path = shared_path("data", "logs", "freiburg-079-corrected.log.gz")
     with gzip.open(path, "rt") as f:

@@ -4,25 +4,26 @@ BIM does not have; the merger must report it (and nothing else) as one new obsta
 it as markers, persist it in the BIRS database and save the merged map; bad scans are skipped."""
 import math
 import os
+import shutil
 import tempfile
 import unittest
 
 import rospy
 import rostest
 import yaml
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, Vector3
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from birs_msgs.srv import GetMapChanges, SaveMap
+from birs_msgs.srv import GetBuilding, GetMapChanges, SaveMap
 from birs_planner import bim, gridmap
 
 
-def proxy(name, srv):
-    rospy.wait_for_service("/merger/" + name, timeout=90)
-    return rospy.ServiceProxy("/merger/" + name, srv)
+def proxy(name, srv, node="/merger/"):
+    rospy.wait_for_service(node + name, timeout=90)
+    return rospy.ServiceProxy(node + name, srv)
 
 
 class MergerWithSim(unittest.TestCase):
@@ -43,7 +44,7 @@ class MergerWithSim(unittest.TestCase):
         end = rospy.Time.now() + rospy.Duration(seconds)
         rate = rospy.Rate(10)
         while rospy.Time.now() < end and not rospy.is_shutdown():
-            self.cmd.publish(Twist(linear=Twist().linear.__class__(v, 0.0, 0.0)))
+            self.cmd.publish(Twist(linear=Vector3(v, 0.0, 0.0)))
             rate.sleep()
         self.cmd.publish(Twist())
 
@@ -90,6 +91,7 @@ class MergerWithSim(unittest.TestCase):
         # the pallet's south face is occupied in the merged map (free in the BIM)
         self.assertEqual(grid.occupancy[row - 1:row + 2, col].max(), 100)
         self.assertTrue(os.path.exists(os.path.join(directory, "classes.png")))
+        shutil.rmtree(directory)
         bad = self.save(directory="/proc/no_such_dir")
         self.assertFalse(bad.success)
 
@@ -110,6 +112,20 @@ class MergerWithSim(unittest.TestCase):
         self.assertTrue(r.success)
         self.assertEqual([c.id for c in r.changes], [self.change.id])
         os.unlink(self.database)
+
+    def test_06_commit_through_the_planner_server(self):
+        commit = proxy("commit_changes", Trigger, "/merger_via_planner/")
+        r = commit()
+        self.assertTrue(r.success, r.message)
+        building = proxy("get_building", GetBuilding, "/birs/")()
+        kinds = [(c.kind, round(c.center.x, 1), round(c.center.y, 1)) for c in building.changes]
+        self.assertEqual(len(building.changes), 1, kinds)
+        c = building.changes[0]
+        self.assertEqual(c.kind, c.NEW_OBSTACLE)
+        self.assertLess(math.hypot(c.center.x - self.pallet["x"], c.center.y - self.pallet["y"]), 0.35)
+        self.assertEqual(c.room_id, self.building.room("S2").id)
+        self.assertTrue(commit().success)  # committing again keeps the one change (same id)
+        self.assertEqual([x.id for x in proxy("get_building", GetBuilding, "/birs/")().changes], [c.id])
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@
     log.ranges       # (N, K) metres; >= log.no_return_range means "no return"
     log.angles       # (K,) beam angles in the laser frame, radians
     log.timestamps   # (N,) ipc_timestamp, seconds, in file order (not necessarily increasing)
+    poses, ranges, angles, timestamps = carmen.read_arrays("intel-corrected.log.gz")
 
 Only ``FLASER`` lines are scans (old CARMEN format)::
 
@@ -197,6 +198,12 @@ def read(path, max_bad_lines=10, no_return_range=NO_RETURN_RANGE, max_problems_k
                      no_return_range=float(no_return_range), params=params, skipped=skipped,
                      problems=problems, other_lines=other,
                      non_monotonic=int(np.count_nonzero(np.diff(stamps) < 0)))
+
+
+def read_arrays(path, **kwargs):
+    """``(poses (N, 3), ranges (N, K), angles (K,), timestamps (N,))`` of a CARMEN log; see :func:`read`."""
+    log = read(path, **kwargs)
+    return log.poses, log.ranges, log.angles, log.timestamps
 
 
 def _is_float(text):

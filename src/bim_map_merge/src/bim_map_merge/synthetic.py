@@ -27,7 +27,7 @@ def _fill(grid, x0, y0, x1, y1, cls, occupied=True):
     grid.classes[sl] = cls if occupied else 0
 
 
-def floor(width=12.0, height=8.0, resolution=0.05, wall=0.1, origin=(-1.0, -1.0), margin=1.0):
+def floor(width=12.0, height=8.0, resolution=0.05, wall=0.1, margin=1.0):
     """A small floor: outer concrete walls, a drywall partition with an open doorway (the BIM
     has it as an open door, i.e. free), a glass wall with a gap, unknown outside the building.
 
@@ -35,7 +35,7 @@ def floor(width=12.0, height=8.0, resolution=0.05, wall=0.1, origin=(-1.0, -1.0)
     """
     W = int(round((width + 2 * margin) / resolution))
     H = int(round((height + 2 * margin) / resolution))
-    grid = GridMap(np.full((H, W), -1, dtype=np.int8), resolution, origin)
+    grid = GridMap(np.full((H, W), -1, dtype=np.int8), resolution, (-margin, -margin))
     _fill(grid, 0.0, 0.0, width, height, 0, occupied=False)
     t = wall
     for x0, y0, x1, y1 in ((0, 0, width, t), (0, height - t, width, height), (0, 0, t, height),

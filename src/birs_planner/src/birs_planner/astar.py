@@ -17,6 +17,7 @@ doubles until the goal is reached: exactly the nodes A* would expand, at C speed
 """
 from dataclasses import dataclass
 import math
+import threading
 
 import numpy as np
 import scipy.sparse as sp
@@ -129,6 +130,10 @@ class AStar:
         self.rows, self.cols, self.costs = rows[order], cols[order].astype(np.int32), costs[order]
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=h * w))]).astype(np.int64)
         self.res = costmap.grid.resolution
+        # one CSR matrix for every query: only its data (the reduced costs) changes
+        self.graph = sp.csr_matrix((self.costs.copy(), self.cols, self.indptr), shape=(h * w, h * w))
+        self._graph_lock = threading.Lock()  # queries share self.graph.data
+        self.coarse = _coarse_planner(costmap) if max(h, w) > 400 else None
 
     def _octile(self, goal_cell):
         h, w = self.shape
@@ -185,10 +190,17 @@ class AStar:
         si, gi = s[1] * w + s[0], g[1] * w + g[0]
         if si == gi:
             return GridPath([tuple(start), tuple(goal)], 0.0, [s], 0)
+        with self._graph_lock:
+            return self._search(start, goal, s, g, si, gi)
+
+    def _search(self, start, goal, s, g, si, gi):
+        grid, (h, w) = self.costmap.grid, self.shape
         heur = self._octile(g)
-        reduced = np.maximum(0.0, self.costs + heur[self.cols] - heur[self.rows])
-        graph = sp.csr_matrix((reduced, self.cols, self.indptr), shape=(h * w, h * w))
-        limit = max(8.0, 0.5 * heur[si])
+        graph = self.graph
+        np.add(self.costs, heur[self.cols], out=graph.data)
+        graph.data -= heur[self.rows]
+        np.maximum(graph.data, 0.0, out=graph.data)
+        limit = self._first_limit(start, goal, heur[si])
         while True:
             dist, pred = dijkstra(graph, directed=True, indices=si, return_predecessors=True, limit=limit)
             if np.isfinite(dist[gi]):
@@ -207,3 +219,41 @@ class AStar:
         points = [tuple(start)] + list(zip(xs.tolist(), ys.tolist()))[1:-1] + [tuple(goal) if g == tuple(
             int(v) for v in grid.world_to_cell(*goal)) else (float(xs[-1]), float(ys[-1]))]
         return GridPath(points, cost, cr, int(np.isfinite(dist).sum()))
+
+    def _first_limit(self, start, goal, h_start):
+        """An f-bound for the first search: from a quick plan on a coarse copy of the grid when
+        the grid is large (so one pass usually suffices), else half the heuristic."""
+        if self.coarse is not None:
+            try:
+                estimate = self.coarse.plan(start, goal, goal_tolerance_m=1.0).cost / self.res
+            except PathError:
+                return np.inf  # the coarse grid found no way: search everything
+            return max(8.0, estimate - h_start + 40.0)
+        return max(8.0, 0.5 * h_start)
+
+
+def _coarse_planner(costmap, target=250):
+    """An AStar on a block-averaged copy of the costmap (about target cells a side)."""
+    from .gridmap import GridMap
+    h, w = costmap.lethal.shape
+    k = int(math.ceil(max(h, w) / target))
+    hh, ww = int(math.ceil(h / k)), int(math.ceil(w / k))
+    lethal = np.ones((hh * k, ww * k), dtype=bool)
+    lethal[:h, :w] = costmap.lethal
+    blocks = lethal.reshape(hh, k, ww, k)
+    coarse_lethal = blocks.all(axis=(1, 3))  # optimistic: a door gap narrower than a block stays open
+    factor = np.where(np.isfinite(costmap.factor), costmap.factor, np.nan)
+    padded = np.full((hh * k, ww * k), np.nan)
+    padded[:h, :w] = factor
+    import warnings
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-lethal blocks average to NaN
+        coarse_factor = np.nanmean(padded.reshape(hh, k, ww, k), axis=(1, 3))
+    g = costmap.grid
+    coarse = GridMap(np.where(coarse_lethal, 100, 0).astype(np.int8), g.resolution * k, g.origin)
+    cm = Costmap.__new__(Costmap)
+    cm.grid, cm.params = coarse, costmap.params
+    cm.obstacle = cm.lethal = coarse_lethal
+    cm.factor = np.where(coarse_lethal | ~np.isfinite(coarse_factor), np.inf, coarse_factor)
+    cm.d_obstacle = None
+    return AStar(cm)

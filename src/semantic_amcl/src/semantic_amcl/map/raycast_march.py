@@ -40,7 +40,8 @@ import numpy as np
 BLOCK = 65535
 OUTSIDE = 65534
 SAFE_SCALE = 32.0  #: safe-distance units per cell
-SAFE_CAP = 65000
+SAFE_CAP = 65000  #: (in table units)
+RUN_UNIT = 65536.0  #: a table entry is run * RUN_UNIT + code (float64, exact)
 EPS = 1e-6  #: cells: how far past a cell boundary a step lands (well above float64 rounding)
 
 
@@ -80,10 +81,10 @@ def build_tables(blocking):
     code[:, 0] = code[:, -1] = OUTSIDE
     blocks = []
     for frame_code, frame_obst in ((code, obstacles), (code.T, obstacles.T)):
-        fwd = _runs_forward(frame_obst)
-        bwd = _runs_forward(frame_obst[:, ::-1])[:, ::-1]
-        blocks.append((frame_code | (fwd << 16)).ravel())
-        blocks.append((frame_code | (bwd << 16)).ravel())
+        fwd = _runs_forward(frame_obst).astype(np.float64)
+        bwd = _runs_forward(frame_obst[:, ::-1])[:, ::-1].astype(np.float64)
+        blocks.append((fwd * RUN_UNIT + frame_code).ravel())
+        blocks.append((-bwd * RUN_UNIT + frame_code).ravel())  # runs towards -x are negative
     return np.stack(blocks)
 
 
@@ -119,8 +120,8 @@ class MarchCaster:
     def __init__(self, smap, cache_dir=None):
         self.smap = smap
         Hp, Wp = smap.shape[0] + 2, smap.shape[1] + 2
-        tables = load_or_build("march_tables_v1_" + smap.key, lambda: build_tables(smap.blocking), cache_dir)
-        if tables.shape != (4, Hp * Wp) or tables.dtype != np.uint32:  # stale or foreign cache file
+        tables = load_or_build("march_tables_v2_" + smap.key, lambda: build_tables(smap.blocking), cache_dir)
+        if tables.shape != (4, Hp * Wp) or tables.dtype != np.float64:  # stale or foreign cache file
             tables = build_tables(smap.blocking)
         self.table = np.ascontiguousarray(tables).ravel()
         self.padded_shape = (Hp, Wp)
@@ -146,7 +147,7 @@ class MarchCaster:
             cx, cy = np.floor(gx), np.floor(gy)
             inside = (cx >= 1) & (cx < Wp - 1) & (cy >= 1) & (cy < Hp - 1) & np.isfinite(angle)
         idx = np.flatnonzero(inside)
-        code = table.take((cy[idx] * Wp + cx[idx]).astype(np.int64)) & 0xFFFF
+        code = np.mod(table.take((cy[idx] * Wp + cx[idx]).astype(np.int64)), RUN_UNIT)
         out[idx[code == BLOCK]] = 0.0
         idx = idx[code < OUTSIDE]
         if idx.size == 0:
@@ -163,7 +164,6 @@ class MarchCaster:
         with np.errstate(divide="ignore"):
             ib = np.where(ub != 0.0, 1.0 / ub, 1e30)
         fwd = ua > 0
-        sgn = np.where(fwd, 1.0, -1.0)
         # blocking cell in the row at ca + sgn (r + 1): its entry boundary, EPS inside it
         ba = np.where(fwd, 1.0 + EPS, -EPS) - a0
         # exit of the current row: the next boundary of b, EPS past it
@@ -181,7 +181,8 @@ class MarchCaster:
         while it < max_iterations:
             it += 1
             w = table.take((cb * stride + ca + doff).astype(np.int64))
-            v = w & 0xFFFF
+            run = np.floor(w * (1.0 / RUN_UNIT))
+            v = w - run * RUN_UNIT
             done = v >= OUTSIDE
             if it % 4 == 0:
                 done |= t >= reach
@@ -202,15 +203,13 @@ class MarchCaster:
                 # park finished rays in their start cell (free, in range) until the next compaction
                 ua[d] = ub[d] = t[d] = 0.0
                 ca[d], cb[d] = np.floor(a0[d]), np.floor(b0[d])
-                w[d] = 0
+                v[d] = run[d] = 0.0
                 if n_alive < alive.size // 2:
                     k = np.flatnonzero(alive)
-                    a0, b0, ua, ub, ia, ib, sgn, ba, bb, stride, doff, t, ca, cb, w, idx = (
-                        arr.take(k) for arr in (a0, b0, ua, ub, ia, ib, sgn, ba, bb, stride, doff, t, ca, cb, w, idx))
+                    a0, b0, ua, ub, ia, ib, ba, bb, stride, doff, t, ca, cb, v, run, idx = (
+                        arr.take(k) for arr in (a0, b0, ua, ub, ia, ib, ba, bb, stride, doff, t, ca, cb, v, run, idx))
                     alive = np.ones(k.size, dtype=bool)
-                v = w & 0xFFFF
-            run = w >> 16
-            t_row = (ca + run * sgn + ba) * ia  # reaching the next blocking cell of this row
+            t_row = (ca + run + ba) * ia  # reaching the next blocking cell of this row
             np.minimum(t_row, (cb + bb) * ib, out=t_row)  # or leaving the row first
             jump = v * scale
             jump += t

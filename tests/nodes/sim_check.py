@@ -33,7 +33,7 @@ def beam(scan, angle):
 class Simulator(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        rospy.init_node("test_sim")
+        rospy.init_node("sim_check")
         cls.tf = tf2_ros.Buffer()
         cls.tf_listener = tf2_ros.TransformListener(cls.tf)
         cls.anchors = {a.id: a for a in config.load_anchors(rospy.get_param("~anchors"))}

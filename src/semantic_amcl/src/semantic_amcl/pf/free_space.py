@@ -1,0 +1,35 @@
+"""Uniform distribution over a map's free space (Beluga's ``uniform_free_space_grid_distribution``).
+
+A pose is a uniformly chosen free cell, a uniform position inside it and a uniform heading.
+Used for global localisation and for augmented MCL's random particles. ROS amcl draws the
+centres of free cells; the offset inside the cell avoids stacking particles on a lattice.
+"""
+import math
+
+import numpy as np
+
+
+class FreeSpaceError(ValueError):
+    """The map has no free cell to put a particle in."""
+
+
+class FreeSpaceSampler:
+    def __init__(self, grid, free_mask=None):
+        mask = grid.free_mask() if free_mask is None else np.asarray(free_mask, dtype=bool)
+        self.rows, self.cols = np.nonzero(mask)
+        self.resolution = float(grid.resolution)
+        self.origin = (float(grid.origin[0]), float(grid.origin[1]))
+
+    def __len__(self):
+        return int(self.rows.size)
+
+    def sample(self, n, rng):
+        """(n, 3) poses uniform over free space; raises FreeSpaceError on a map without free cells."""
+        if self.rows.size == 0:
+            raise FreeSpaceError("the map has no free cells to spread particles over")
+        k = rng.integers(0, self.rows.size, n)
+        out = np.empty((n, 3))
+        out[:, 0] = self.origin[0] + (self.cols[k] + rng.random(n)) * self.resolution
+        out[:, 1] = self.origin[1] + (self.rows[k] + rng.random(n)) * self.resolution
+        out[:, 2] = rng.uniform(-math.pi, math.pi, n)
+        return out

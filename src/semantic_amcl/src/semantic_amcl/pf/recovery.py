@@ -1,0 +1,82 @@
+"""Augmented MCL: inject random particles when the measurements stop fitting (PR table 8.3).
+
+Two exponential averages of the measurement likelihood, a slow one and a fast one::
+
+    w_slow += alpha_slow (w_avg - w_slow)        w_fast += alpha_fast (w_avg - w_fast)
+
+and, at each resampling, every new particle is drawn uniformly from free space with
+probability ``max(0, 1 - w_fast / w_slow)``: when the recent fit (fast) drops below the
+long-run fit (slow), e.g. after a kidnapping, fresh hypotheses appear everywhere.
+
+``w_avg`` here is the likelihood averaged over the *normalised prior* weights,
+``sum_i w_i p(z | x_i)`` (the estimate of p(z | z_1..t-1)); ROS amcl divides the sum of
+prior-weighted likelihoods by the particle count, which makes w_avg jump whenever KLD
+changes the count. Averages are kept in log space (the product beam combination gives
+likelihoods like e^-300). ROS amcl's defaults are 0 (off); we default to
+``recovery_alpha_slow`` 0.001 and ``recovery_alpha_fast`` 0.1, its recommended values.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RecoveryParams:
+    alpha_slow: float = 0.001  #: ``recovery_alpha_slow``: rate of the long-run average (0 = off)
+    alpha_fast: float = 0.1  #: ``recovery_alpha_fast``: rate of the short-run average (0 = off)
+
+    def __post_init__(self):
+        for name in ("alpha_slow", "alpha_fast"):
+            v = getattr(self, name)
+            if not (0.0 <= v <= 1.0):
+                raise ValueError(f"recovery_{name} must be in [0, 1], got {v}")
+
+    @property
+    def enabled(self):
+        return self.alpha_slow > 0 and self.alpha_fast > 0
+
+
+class AugmentedMcl:
+    """The two running averages and the injection probability they imply."""
+
+    def __init__(self, params):
+        self.params = params
+        self.log_w_slow = None
+        self.log_w_fast = None
+
+    def reset(self):
+        """Forget the averages (a new initial pose or global localisation)."""
+        self.log_w_slow = self.log_w_fast = None
+
+    @staticmethod
+    def _blend(log_old, log_new, alpha):
+        if log_old is None:
+            return log_new
+        if alpha >= 1.0:
+            return log_new
+        return float(np.logaddexp(math.log1p(-alpha) + log_old, math.log(alpha) + log_new)) if alpha > 0 else log_old
+
+    def update(self, log_w_avg):
+        """Feed ``log(w_avg)`` of one measurement update."""
+        if not math.isfinite(log_w_avg):
+            return
+        self.log_w_slow = self._blend(self.log_w_slow, log_w_avg, self.params.alpha_slow)
+        self.log_w_fast = self._blend(self.log_w_fast, log_w_avg, self.params.alpha_fast)
+
+    @property
+    def injection_probability(self):
+        if not self.params.enabled or self.log_w_slow is None:
+            return 0.0
+        return max(0.0, 1.0 - math.exp(self.log_w_fast - self.log_w_slow))
+
+
+def log_mean_likelihood(prior_weights, log_likelihood):
+    """log sum_i w_i exp(log p_i) for normalised prior weights."""
+    w = np.asarray(prior_weights, dtype=np.float64)
+    ll = np.asarray(log_likelihood, dtype=np.float64)
+    ok = (w > 0) & np.isfinite(ll)
+    if not ok.any():
+        return -math.inf
+    m = ll[ok].max()
+    return float(m + math.log(np.sum(w[ok] * np.exp(ll[ok] - m))))
