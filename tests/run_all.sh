@@ -8,7 +8,7 @@ rm -rf "$results" && mkdir -p "$results/rostest"
 run() { "$root/tools/with_ros.sh" "$@"; }
 
 echo "== pytest"
-run python3 -m pytest "$root/tests" -q -p no:cacheprovider --junitxml="$results/pytest.xml" -o junit_family=xunit2
+run python3 -m pytest "$root/tests" -q -p no:cacheprovider --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" --junitxml="$results/pytest.xml" -o junit_family=xunit2
 pytest_rc=$?
 
 rostest_rc=0

@@ -2,4 +2,6 @@
 from setuptools import setup
 from catkin_pkg.python_setup import generate_distutils_setup
 
-setup(**generate_distutils_setup(packages=["semantic_amcl"], package_dir={"": "src"}))
+setup(**generate_distutils_setup(
+    packages=["semantic_amcl", "semantic_amcl.map", "semantic_amcl.sensors", "semantic_amcl.pf"],
+    package_dir={"": "src"}))

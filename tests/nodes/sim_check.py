@@ -5,6 +5,7 @@ Known geometry from there: the laser sits at (2.12, 15, 0.3); the wall x = 4 has
 at x = 3.9 (1.78 m ahead), the closed west entrance D18 its inner face at x = 0.1 (2.02 m behind).
 """
 import math
+import time
 import unittest
 
 import numpy as np
@@ -38,6 +39,10 @@ class Simulator(unittest.TestCase):
         cls.tf_listener = tf2_ros.TransformListener(cls.tf)
         cls.anchors = {a.id: a for a in config.load_anchors(rospy.get_param("~anchors"))}
         cls.cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+        # One subscriber for the whole run: a cycle's messages arrive together, so subscribing
+        # anew for each message (wait_for_message) would only ever catch the first anchor.
+        cls.uwb = []
+        cls.uwb_sub = rospy.Subscriber("/uwb/ranges", UwbRange, cls.uwb.append, queue_size=100)
 
     def lookup(self, parent, child):
         t = self.tf.lookup_transform(parent, child, rospy.Time(0), rospy.Duration(10.0)).transform
@@ -74,10 +79,11 @@ class Simulator(unittest.TestCase):
         np.testing.assert_allclose(pose_to_xyyaw(truth.pose), SPAWN, atol=1e-6)
 
     def test_05_uwb_ranges(self):
+        wall_deadline = time.monotonic() + 30.0
+        while time.monotonic() < wall_deadline and len(self.uwb) < 20 * len(self.anchors):
+            time.sleep(0.05)
         got = {}
-        deadline = rospy.Time.now() + rospy.Duration(3.0)
-        while rospy.Time.now() < deadline or len(got) < len(self.anchors):
-            msg = rospy.wait_for_message("/uwb/ranges", UwbRange, timeout=10)
+        for msg in list(self.uwb):
             self.assertEqual(msg.header.frame_id, "uwb_tag")
             self.assertEqual(msg.range_stddev, UWB_SIGMA)
             got.setdefault(msg.anchor_id, []).append(msg.range)

@@ -1,0 +1,57 @@
+<launch>
+  <!-- BIRS full stack on a building:
+         roslaunch launch/birs.launch [building:=FILE] [x:= y:= yaw:=] [anchors:=YAML] [obstacles:=YAML]
+                                      [sim:=true] [rviz:=false] [localization:=amcl|truth] [now:=YYYY-MM-DD]
+       map server, planner server, waypoint follower, semantic AMCL, map merger, UWB locator and,
+       with sim:=true (default), the jackal_sim2d digital twin on sim time. -->
+  <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc" doc="IFC file or .birs.xml database"/>
+  <arg name="database" default="" doc="BIRS database (default $ROS_HOME/birs/NAME.birs.xml)"/>
+  <arg name="reset_database" default="false"/>
+  <arg name="now" default="" doc="fixed ISO date for scan ages (default: wall clock)"/>
+  <arg name="x" default="2.0"/>
+  <arg name="y" default="15.0"/>
+  <arg name="yaw" default="0.0"/>
+  <arg name="anchors" default="$(find jackal_sim2d)/config/anchors_sample.yaml" doc="UWB anchors (simulated positions; the locator reads only ids, names, heights)"/>
+  <arg name="obstacles" default="" doc="extra obstacles not in the BIM (YAML), simulated"/>
+  <arg name="sim" default="true"/>
+  <arg name="use_sim_time" default="$(arg sim)"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="localization" default="amcl" doc="amcl (semantic AMCL) or truth (the simulator's true map->odom)"/>
+  <arg name="rviz" default="false"/>
+  <arg name="cruise_vel_x" default="1.0"/>
+
+  <param name="use_sim_time" value="$(arg use_sim_time)"/>
+
+  <include file="$(find birs_planner)/launch/planner.launch">
+    <arg name="building" value="$(arg building)"/>
+    <arg name="database" value="$(arg database)"/>
+    <arg name="reset_database" value="$(arg reset_database)"/>
+    <arg name="now" value="$(arg now)"/>
+    <arg name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
+  </include>
+
+  <include if="$(arg sim)" file="$(find jackal_sim2d)/launch/sim.launch">
+    <arg name="building" value="$(arg building)"/>
+    <arg name="x" value="$(arg x)"/>
+    <arg name="y" value="$(arg y)"/>
+    <arg name="yaw" value="$(arg yaw)"/>
+    <arg name="anchors" value="$(arg anchors)"/>
+    <arg name="obstacles" value="$(arg obstacles)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="publish_map_to_odom" value="$(eval localization == 'truth')"/>
+  </include>
+
+  <include if="$(eval localization == 'amcl')" file="$(find semantic_amcl)/launch/amcl.launch">
+    <arg name="initial_pose_x" value="$(arg x)"/>
+    <arg name="initial_pose_y" value="$(arg y)"/>
+    <arg name="initial_pose_a" value="$(arg yaw)"/>
+  </include>
+
+  <include file="$(find bim_map_merge)/launch/merger.launch"/>
+
+  <include file="$(find uwb_equipment)/launch/locator.launch">
+    <arg name="anchors" value="$(arg anchors)"/>
+  </include>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find birs_planner)/../../rviz/birs.rviz"/>
+</launch>

@@ -1,0 +1,308 @@
+"""Adaptive Monte Carlo localisation with a class-aware laser model (no ROS in here).
+
+The filter is a composition of the small parts of this package, in ROS amcl's order
+(``AmclNode::laserReceived``):
+
+1. odometry moved more than ``update_min_d`` / ``update_min_a`` since the last filter update
+   (or an update was requested): move every particle with the odometry motion model
+   (:mod:`.sensors.odometry`);
+2. weight every particle with the laser model, ``beam`` (class-aware ray casting,
+   :mod:`.sensors.beam_model`) or ``likelihood_field`` (class-aware distance field);
+   feed the mean likelihood to augmented MCL (:mod:`.pf.recovery`);
+3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
+   each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
+   free-space pose, the set cut to the KLD-sampling size (:mod:`.pf.kld`);
+4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
+
+Differences from ROS amcl, all documented where they live: the update thresholds are on the
+Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
+(0.001 / 0.1) and its average is weighted by the prior weights, not divided by the count;
+unknown cells do not stop beams; NaN / too-close readings are dropped, not turned into max
+readings; ``laser_max_beams`` defaults to 60 (amcl: 30).
+
+Typical use::
+
+    amcl = Amcl(AmclParams(), grid)           # grid: birs_planner GridMap with classes
+    amcl.initialize((x, y, yaw), np.diag([0.25, 0.25, 0.07]))
+    for odom_pose, scan in data:              # scan: sensors.Scan
+        result = amcl.update(odom_pose, scan)
+        print(result.estimate.mean)
+"""
+from dataclasses import dataclass, field, fields
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .map import make_caster
+from .map.sensor_map import DEFAULT_TRANSPARENT_CLASSES, SensorMap
+from .pf.estimate import PoseEstimate, estimate_pose
+from .pf.free_space import FreeSpaceSampler
+from .pf.kld import bin_keys, kld_prefix_length
+from .pf.recovery import AugmentedMcl, RecoveryParams, log_mean_likelihood
+from .pf.resampling import low_variance_resample, normalize_log_weights
+from .sensors.beam_model import BeamModelParams, beam_log_weights
+from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_log_weights
+from .sensors.odometry import DiffDriveParams, angle_diff, sample_odometry
+
+LASER_MODELS = ("beam", "likelihood_field")
+
+
+class AmclError(RuntimeError):
+    """The filter cannot run this update (no map, not initialised); the message says what is missing."""
+
+
+@dataclass(frozen=True)
+class AmclParams:
+    """Every parameter of the filter, under its ROS amcl name (defaults = amcl's unless noted)."""
+
+    # -- particle filter ------------------------------------------------------------------------
+    min_particles: int = 100  #: lower bound of the KLD-adapted particle count
+    max_particles: int = 5000  #: upper bound, and the size of an initial or global cloud
+    kld_err: float = 0.01  #: max K-L divergence between sample set and true posterior
+    kld_z: float = 0.99  #: normal quantile of the KLD bound (used as amcl uses it, see pf.kld)
+    kld_bin_xy: float = 0.5  #: m, KLD / cluster histogram bin (amcl's kd-tree, not a ROS param)
+    kld_bin_yaw: float = math.radians(10.0)  #: rad, idem
+    update_min_d: float = 0.2  #: m travelled before a filter update
+    update_min_a: float = math.pi / 6.0  #: rad turned before a filter update
+    resample_interval: int = 1  #: filter updates per resampling
+    recovery_alpha_slow: float = 0.001  #: augmented MCL slow average rate (amcl default 0 = off)
+    recovery_alpha_fast: float = 0.1  #: augmented MCL fast average rate (amcl default 0 = off)
+    estimate_from: str = "best_cluster"  #: best_cluster (amcl) or all
+    # -- odometry (Probabilistic Robotics table 5.6) ---------------------------------------------
+    odom_alpha1: float = 0.2  #: rotation noise from rotation
+    odom_alpha2: float = 0.2  #: rotation noise from translation
+    odom_alpha3: float = 0.2  #: translation noise from translation
+    odom_alpha4: float = 0.2  #: translation noise from rotation
+    # -- laser ------------------------------------------------------------------------------------
+    laser_model_type: str = "beam"  #: beam (ray casting) or likelihood_field
+    laser_max_beams: int = 60  #: beams used per scan, evenly spread (amcl default 30)
+    laser_min_range: float = -1.0  #: m; > 0 overrides the scan's range_min
+    laser_max_range: float = -1.0  #: m; > 0 overrides the scan's range_max
+    laser_z_hit: float = 0.95
+    laser_z_short: float = 0.1
+    laser_z_max: float = 0.05
+    laser_z_rand: float = 0.05
+    laser_sigma_hit: float = 0.2  #: m
+    laser_lambda_short: float = 0.1  #: 1/m
+    laser_likelihood_max_dist: float = 2.0  #: m, distance field cap of the likelihood field
+    laser_beam_combination: str = "cube_sum"  #: cube_sum (amcl) or product (the paper), see sensors.beam_model
+    #: material classes the laser sees through (new); () = class-blind, i.e. ROS amcl
+    laser_transparent_classes: Tuple[str, ...] = DEFAULT_TRANSPARENT_CLASSES
+    laser_range_method: str = "march"  #: ray caster: march (fast, exact) or reference (slow, exact)
+
+    def __post_init__(self):
+        if not (1 <= self.min_particles <= self.max_particles):
+            raise ValueError(f"need 1 <= min_particles ({self.min_particles}) <= max_particles ({self.max_particles})")
+        if not (self.kld_err > 0 and math.isfinite(self.kld_err)):
+            raise ValueError(f"kld_err must be > 0, got {self.kld_err}")
+        if not math.isfinite(self.kld_z):
+            raise ValueError(f"kld_z must be a number, got {self.kld_z}")
+        if not (self.kld_bin_xy > 0 and self.kld_bin_yaw > 0):
+            raise ValueError("kld bins must be > 0")
+        if not (self.update_min_d >= 0 and self.update_min_a >= 0):
+            raise ValueError("update_min_d and update_min_a must be >= 0")
+        if self.resample_interval < 1:
+            raise ValueError(f"resample_interval must be >= 1, got {self.resample_interval}")
+        if self.laser_model_type not in LASER_MODELS:
+            raise ValueError(f"laser_model_type must be one of {', '.join(LASER_MODELS)}, got {self.laser_model_type!r}")
+        if self.estimate_from not in ("best_cluster", "all"):
+            raise ValueError(f"estimate_from must be best_cluster or all, got {self.estimate_from!r}")
+        if self.laser_range_method not in ("march", "reference"):
+            raise ValueError(f"laser_range_method must be march or reference, got {self.laser_range_method!r}")
+        object.__setattr__(self, "laser_transparent_classes", tuple(self.laser_transparent_classes))
+        # validate the sub-models now, with their own messages
+        self.motion, self.beam, self.likelihood_field, self.recovery  # noqa: B018
+
+    @classmethod
+    def from_dict(cls, values):
+        """From a dict of ROS parameter names (unknown names ignored); lists become tuples."""
+        names = {f.name for f in fields(cls)}
+        kw = {}
+        for k, v in values.items():
+            if k in names:
+                kw[k] = tuple(v) if isinstance(v, list) else v
+        return cls(**kw)
+
+    @property
+    def motion(self):
+        return DiffDriveParams(self.odom_alpha1, self.odom_alpha2, self.odom_alpha3, self.odom_alpha4)
+
+    @property
+    def beam(self):
+        return BeamModelParams(self.laser_z_hit, self.laser_z_short, self.laser_z_max, self.laser_z_rand,
+                               self.laser_sigma_hit, self.laser_lambda_short, self.laser_beam_combination)
+
+    @property
+    def likelihood_field(self):
+        return LikelihoodFieldParams(self.laser_z_hit, self.laser_z_rand, self.laser_sigma_hit,
+                                     self.laser_likelihood_max_dist, self.laser_beam_combination)
+
+    @property
+    def recovery(self):
+        return RecoveryParams(self.recovery_alpha_slow, self.recovery_alpha_fast)
+
+    def scan_limits(self, range_min, range_max):
+        """(range_min, range_max) to use for a scan reporting these limits (amcl's overrides)."""
+        lo = max(float(range_min), self.laser_min_range) if self.laser_min_range > 0 else float(range_min)
+        hi = min(float(range_max), self.laser_max_range) if self.laser_max_range > 0 else float(range_max)
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class UpdateResult:
+    updated: bool  #: the filter ran (motion + sensor); False: below the update thresholds
+    resampled: bool = False
+    n_particles: int = 0
+    injection_probability: float = 0.0  #: augmented MCL's share of random particles at this resampling
+    estimate: Optional[PoseEstimate] = None
+
+
+def _check_pose(pose, what):
+    p = np.asarray(pose, dtype=np.float64).ravel()
+    if p.size != 3 or not np.all(np.isfinite(p)):
+        raise ValueError(f"{what} must be three finite numbers (x, y, yaw), got {pose!r}")
+    return p
+
+
+class Amcl:
+    """The filter state and its update. Not thread-safe: the node serialises calls."""
+
+    def __init__(self, params=None, grid=None, seed=None, cache_dir=None):
+        self.params = params or AmclParams()
+        self.rng = np.random.default_rng(seed)
+        self.cache_dir = cache_dir
+        self.recovery = AugmentedMcl(self.params.recovery)
+        self.particles = None  #: (N, 3) x, y, yaw in the map frame
+        self.weights = None  #: (N,) normalised
+        self.estimate = None  #: PoseEstimate of the last update
+        self.smap = self.caster = self.field = self.free_space = None
+        self._odom_ref = None  # odometry pose at the last filter update
+        self._force_update = False
+        self._updates = 0
+        if grid is not None:
+            self.set_map(grid)
+
+    # -- map ------------------------------------------------------------------------------------
+    def set_map(self, grid, class_aware=True):
+        """Use ``grid`` from now on (particles are kept). ``class_aware=False``: every occupied cell blocks."""
+        transparent = self.params.laser_transparent_classes if class_aware else ()
+        smap = SensorMap.from_grid(grid, transparent)
+        caster = field = None
+        if self.params.laser_model_type == "beam":
+            caster = make_caster(smap, self.params.laser_range_method, cache_dir=self.cache_dir)
+        else:
+            field = LikelihoodField(smap, self.params.laser_likelihood_max_dist)
+        free_space = FreeSpaceSampler(grid)
+        self.smap, self.caster, self.field, self.free_space = smap, caster, field, free_space
+        return smap
+
+    @property
+    def has_map(self):
+        return self.smap is not None
+
+    @property
+    def initialized(self):
+        return self.particles is not None
+
+    # -- particle set ---------------------------------------------------------------------------
+    def initialize(self, mean, cov, n=None):
+        """A Gaussian cloud of ``n`` (default max_particles) particles around ``mean`` (x, y, yaw)."""
+        mean = _check_pose(mean, "initial pose")
+        cov = np.asarray(cov, dtype=np.float64)
+        if cov.shape != (3, 3) or not np.all(np.isfinite(cov)):
+            raise ValueError(f"initial covariance must be a finite 3 x 3 matrix, got shape {cov.shape}")
+        cov = 0.5 * (cov + cov.T)
+        if np.linalg.eigvalsh(cov).min() < -1e-12:
+            raise ValueError("initial covariance must be positive semi-definite")
+        n = int(n or self.params.max_particles)
+        p = self.rng.multivariate_normal(mean, cov, size=n, method="eigh")
+        p[:, 2] = angle_diff(p[:, 2], 0.0)
+        self._set_particles(p)
+
+    def global_localization(self, n=None):
+        """Spread ``n`` (default max_particles) particles uniformly over the free space of the map."""
+        if self.free_space is None:
+            raise AmclError("global localization needs a map")
+        self._set_particles(self.free_space.sample(int(n or self.params.max_particles), self.rng))
+        self._force_update = True
+
+    def set_particles(self, poses, weights=None):
+        self._set_particles(np.asarray(poses, dtype=np.float64), weights)
+
+    def _set_particles(self, poses, weights=None):
+        self.particles = np.array(poses, dtype=np.float64, copy=True)
+        n = self.particles.shape[0]
+        self.weights = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, dtype=np.float64) / np.sum(weights)
+        self.recovery.reset()
+        self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
+                                      self.params.kld_bin_xy, self.params.kld_bin_yaw)
+
+    def request_nomotion_update(self):
+        """Run the sensor update on the next scan even if the robot has not moved."""
+        self._force_update = True
+
+    # -- the update -----------------------------------------------------------------------------
+    def update(self, odom_pose, scan):
+        """One scan with the odometry pose (x, y, yaw in the odom frame) at its time: UpdateResult."""
+        if not self.has_map:
+            raise AmclError("no map yet")
+        if not self.initialized:
+            raise AmclError("the filter has no particles: give an initial pose or call global localization")
+        odom = _check_pose(odom_pose, "odometry pose")
+        if len(scan) == 0:
+            raise AmclError("the scan has no valid beam")
+        if self._odom_ref is None:  # first scan: a sensor update where we are (amcl does the same)
+            self._odom_ref = odom
+            self._force_update = True
+        ref = self._odom_ref
+        moved = (math.hypot(odom[0] - ref[0], odom[1] - ref[1]) >= self.params.update_min_d
+                 or abs(float(angle_diff(odom[2], ref[2]))) >= self.params.update_min_a)
+        if not (moved or self._force_update):
+            return UpdateResult(False, n_particles=self.particles.shape[0], estimate=self.estimate)
+        self._force_update = False
+        # 1. motion
+        if np.any(odom != ref):
+            self.particles = sample_odometry(self.particles, ref, odom, self.params.motion, self.rng)
+        self._odom_ref = odom
+        # 2. measurement
+        log_l = self.log_likelihood(self.particles, scan)
+        self.recovery.update(log_mean_likelihood(self.weights, log_l))
+        with np.errstate(divide="ignore"):
+            self.weights = normalize_log_weights(np.log(self.weights) + log_l)
+        # 3. resampling
+        self._updates += 1
+        resampled, p_inject = False, 0.0
+        if self._updates % self.params.resample_interval == 0:
+            p_inject = self._resample()
+            resampled = True
+        # 4. estimate
+        self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
+                                      self.params.kld_bin_xy, self.params.kld_bin_yaw)
+        return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate)
+
+    def log_likelihood(self, particles, scan):
+        """Log measurement likelihood (N,) of each pose for a Scan (subsampled to laser_max_beams)."""
+        scan = scan.subsample(self.params.laser_max_beams)
+        if self.params.laser_model_type == "beam":
+            return beam_log_weights(self.caster, particles, scan, self.params.beam)
+        return likelihood_field_log_weights(self.field, particles, scan, self.params.likelihood_field)
+
+    def _resample(self):
+        p = self.params
+        m = p.max_particles
+        idx = low_variance_resample(self.weights, m, self.rng)
+        new = self.particles[idx]
+        self.rng.shuffle(new)  # the KLD cut below keeps a prefix: make it a random subset
+        p_inject = self.recovery.injection_probability
+        if p_inject > 0 and len(self.free_space):
+            swap = self.rng.random(m) < p_inject
+            k = int(swap.sum())
+            if k:
+                new[swap] = self.free_space.sample(k, self.rng)
+            self.recovery.reset()  # amcl: "to avoid spiraling off into complete randomness"
+        n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
+                              p.min_particles, p.max_particles)
+        self.particles = new[:n].copy()
+        self.weights = np.full(n, 1.0 / n)
+        return p_inject

@@ -1,0 +1,154 @@
+"""Test helpers of the semantic_amcl tests: a synthetic building with glass, drives, simulated data.
+
+Not a test module (no test_ prefix); imported by tests/test_semantic_amcl_*.py and bench/.
+"""
+import math
+
+import numpy as np
+
+from birs_planner.gridmap import GridMap
+from birs_planner.bim import MATERIAL_CLASSES
+
+CONCRETE, DRYWALL, GLASS, FURNITURE = (MATERIAL_CLASSES.index(n) for n in ("concrete", "drywall", "glass", "furniture"))
+
+
+def _box(grid, x0, y0, x1, y1, cls):
+    """Mark the cells whose centres lie in [x0, x1] x [y0, y1] occupied with class ``cls``."""
+    c0, r0 = grid.world_to_cell(x0, y0)
+    c1, r1 = grid.world_to_cell(x1, y1)
+    grid.occupancy[max(r0, 0):r1 + 1, max(c0, 0):c1 + 1] = 100
+    grid.classes[max(r0, 0):r1 + 1, max(c0, 0):c1 + 1] = cls
+
+
+def _clear(grid, x0, y0, x1, y1):
+    c0, r0 = grid.world_to_cell(x0, y0)
+    c1, r1 = grid.world_to_cell(x1, y1)
+    grid.occupancy[r0:r1 + 1, c0:c1 + 1] = 0
+    grid.classes[r0:r1 + 1, c0:c1 + 1] = 0
+
+
+def synthetic_building(resolution=0.05):
+    """A 24 x 16 m floor like the sample building, small enough for fast tests.
+
+    Concrete outline [0, 24] x [0, 13]; a north corridor y 10..13 whose north side, x 2..22, is a
+    glass curtain wall (concrete beyond x 2..22); 2 m north of the glass, a concrete garden wall
+    (y 15..15.2) that a lidar sees *through* the glass. South of the corridor three drywall
+    rooms with doors, furniture in them, a free strip outside. Cells outside the outline
+    (y 13..16 between the glass and the garden wall) are free: outdoors."""
+    W, H = int(round(24.0 / resolution)), int(round(16.0 / resolution))
+    g = GridMap(np.zeros((H, W), dtype=np.int8), resolution, (0.0, 0.0))
+    t = 0.2
+    _box(g, 0, 0, 24, t, CONCRETE)  # south
+    _box(g, 0, 0, t, 13, CONCRETE)  # west
+    _box(g, 24 - t, 0, 24, 13, CONCRETE)  # east
+    _box(g, 0, 13 - t, 2, 13, CONCRETE)  # north, west of the glass
+    _box(g, 22, 13 - t, 24, 13, CONCRETE)  # north, east of the glass
+    _box(g, 2, 13 - 0.1, 22, 13, GLASS)  # curtain wall
+    _box(g, 0, 15.0, 24, 15.2, CONCRETE)  # garden wall beyond the glass
+    _box(g, 0, 10, 24, 10 + t, DRYWALL)  # corridor / rooms
+    for x in (8, 16):
+        _box(g, x, 0, x + t, 10, DRYWALL)
+    for x in (3, 11, 19):  # doors into the corridor
+        _clear(g, x, 10, x + 1.0, 10 + t)
+    _box(g, 2, 3, 3.5, 3.8, FURNITURE)
+    _box(g, 12, 5, 12.6, 7, FURNITURE)
+    _box(g, 19, 2, 21, 2.6, FURNITURE)
+    _box(g, 5, 6.5, 5.4, 6.9, FURNITURE)
+    return g
+
+
+def polyline_poses(waypoints, step=0.1, turn_step=math.radians(10)):
+    """Poses (T, 3) driving along waypoints at ``step`` m, turning on the spot at corners."""
+    out = []
+    pts = [np.asarray(p, dtype=float) for p in waypoints]
+    yaw = math.atan2(*(pts[1] - pts[0])[::-1])
+    for a, b in zip(pts[:-1], pts[1:]):
+        target = math.atan2(b[1] - a[1], b[0] - a[0])
+        d = (target - yaw + math.pi) % (2 * math.pi) - math.pi
+        for k in range(int(abs(d) // turn_step)):
+            yaw += math.copysign(turn_step, d)
+            out.append((a[0], a[1], yaw))
+        yaw = target
+        n = max(int(np.linalg.norm(b - a) / step), 1)
+        for k in range(n):
+            p = a + (b - a) * (k / n)
+            out.append((p[0], p[1], yaw))
+    out.append((pts[-1][0], pts[-1][1], yaw))
+    return np.array(out)
+
+
+def noisy_odometry(poses, rng, trans_sigma=0.05, rot_sigma=0.02, start=(0.0, 0.0, 0.0)):
+    """Odometry poses (T, 3) in an odom frame: the true increments (in the robot frame) plus
+    Gaussian noise, trans_sigma per metre and rot_sigma per radian (and 0.2 * rot_sigma rad per
+    metre), accumulated, so the odometry drifts like a real one."""
+    odom = [np.asarray(start, dtype=float)]
+    for p, q in zip(poses[:-1], poses[1:]):
+        c, s = math.cos(p[2]), math.sin(p[2])
+        dx, dy = q[0] - p[0], q[1] - p[1]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        dth = (q[2] - p[2] + math.pi) % (2 * math.pi) - math.pi
+        dist = math.hypot(lx, ly)
+        lx += rng.normal(0, trans_sigma * dist + 1e-4)
+        ly += rng.normal(0, trans_sigma * dist * 0.3 + 1e-4)
+        dth += rng.normal(0, rot_sigma * abs(dth) + 0.2 * rot_sigma * dist + 1e-4)
+        o = odom[-1]
+        co, so = math.cos(o[2]), math.sin(o[2])
+        odom.append(np.array([o[0] + co * lx - so * ly, o[1] + so * lx + co * ly, o[2] + dth]))
+    return np.array(odom)
+
+
+def simulate_scan(caster, pose, angles, max_range, rng, sigma=0.01, laser=(0.0, 0.0)):
+    """Ranges a lidar at ``pose`` would measure: exact ranges of ``caster`` + N(0, sigma); max_range = no return."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    ox, oy = pose[0] + c * laser[0] - s * laser[1], pose[1] + s * laser[0] + c * laser[1]
+    r = caster.cast(np.full(angles.size, ox), np.full(angles.size, oy), pose[2] + angles, max_range)
+    hit = r < max_range
+    r = np.where(hit, r + rng.normal(0, sigma, r.size), max_range)
+    return np.clip(r, 0.0, max_range)
+
+
+def random_free_poses(grid, n, rng, clearance_cells=0):
+    """(n, 3) poses uniform over free cells (optionally ``clearance_cells`` from any occupied cell)."""
+    free = grid.free_mask()
+    if clearance_cells:
+        from scipy import ndimage
+        free &= ~ndimage.binary_dilation(grid.occupied_mask(), iterations=clearance_cells)
+    rows, cols = np.nonzero(free)
+    k = rng.integers(0, rows.size, n)
+    x = grid.origin[0] + (cols[k] + rng.random(n)) * grid.resolution
+    y = grid.origin[1] + (rows[k] + rng.random(n)) * grid.resolution
+    return np.column_stack([x, y, rng.uniform(-math.pi, math.pi, n)])
+
+
+def bresenham_ranges(smap, x, y, angles, max_range):
+    """ROS amcl's ``map_calc_range``: Bresenham from the start cell to the cell max_range away,
+    stopping at the first blocking cell; the range is the distance between the two cell centres.
+    Here only to show what the exact traversal fixes (one-pixel diagonal walls)."""
+    res = smap.resolution
+    H, W = smap.shape
+    out = np.empty(len(angles))
+    for i, a in enumerate(angles):
+        x0, y0 = int(math.floor((x - smap.origin[0]) / res)), int(math.floor((y - smap.origin[1]) / res))
+        x1 = int(math.floor((x + max_range * math.cos(a) - smap.origin[0]) / res))
+        y1 = int(math.floor((y + max_range * math.sin(a) - smap.origin[1]) / res))
+        steep = abs(y1 - y0) > abs(x1 - x0)
+        if steep:
+            x0, y0, x1, y1 = y0, x0, y1, x1
+        dx, dy = abs(x1 - x0), abs(y1 - y0)
+        err, xs, ys = 0, (1 if x1 > x0 else -1), (1 if y1 > y0 else -1)
+        cx, cy, r = x0, y0, max_range
+        for _ in range(dx + 1):
+            col, row = (cy, cx) if steep else (cx, cy)
+            if not (0 <= col < W and 0 <= row < H):
+                break
+            if smap.blocking[row, col]:
+                sx, sy = (y0, x0) if steep else (x0, y0)
+                r = math.hypot(col - sx, row - sy) * res
+                break
+            cx += xs
+            err += dy
+            if 2 * err >= dx:
+                cy += ys
+                err -= dx
+        out[i] = r
+    return out
