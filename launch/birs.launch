@@ -19,6 +19,7 @@
   <arg name="localization" default="amcl" doc="amcl (semantic AMCL) or truth (the simulator's true map->odom)"/>
   <arg name="rviz" default="false"/>
   <arg name="cruise_vel_x" default="1.0"/>
+  <arg name="survey_lane_spacing" default="2.0" doc="UWB survey: metres between lanes"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -51,6 +52,7 @@
 
   <include file="$(find uwb_equipment)/launch/locator.launch">
     <arg name="anchors" value="$(arg anchors)"/>
+    <arg name="survey_lane_spacing" value="$(arg survey_lane_spacing)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find birs_planner)/../../rviz/birs.rviz"/>

@@ -7,11 +7,13 @@
   <arg name="default_anchor_z" default="1.75"/>
   <arg name="min_positions" default="70"/>
   <arg name="loss" default="soft_l1"/>
+  <arg name="survey_lane_spacing" default="2.0" doc="metres between the lanes of a survey path"/>
 
   <node pkg="uwb_equipment" type="locator" name="locator" output="screen">
     <param name="anchors" value="$(arg anchors)"/>
     <param name="default_anchor_z" value="$(arg default_anchor_z)"/>
     <param name="min_positions" value="$(arg min_positions)"/>
     <param name="loss" value="$(arg loss)"/>
+    <param name="survey_lane_spacing" value="$(arg survey_lane_spacing)"/>
   </node>
 </launch>

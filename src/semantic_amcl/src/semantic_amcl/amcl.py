@@ -16,7 +16,8 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
-(0.001 / 0.1) and its average is weighted by the prior weights, not divided by the count;
+(0.001 / 0.1), its average is weighted by the prior weights, not divided by the count, and
+it is not reset after each injection (see pf.recovery);
 unknown cells do not stop beams; NaN / too-close readings are dropped, not turned into max
 readings; ``laser_max_beams`` defaults to 60 (amcl: 30).
 
@@ -179,6 +180,7 @@ class Amcl:
         self.smap = self.caster = self.field = self.free_space = None
         self._odom_ref = None  # odometry pose at the last filter update
         self._force_update = False
+        self._injected = None  # which particles the last resampling drew at random
         self._updates = 0
         if grid is not None:
             self.set_map(grid)
@@ -234,6 +236,7 @@ class Amcl:
         self.particles = np.array(poses, dtype=np.float64, copy=True)
         n = self.particles.shape[0]
         self.weights = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, dtype=np.float64) / np.sum(weights)
+        self._injected = np.zeros(n, dtype=bool)
         self.recovery.reset()
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
                                       self.params.kld_bin_xy, self.params.kld_bin_yaw)
@@ -267,7 +270,13 @@ class Amcl:
         self._odom_ref = odom
         # 2. measurement
         log_l = self.log_likelihood(self.particles, scan)
-        self.recovery.update(log_mean_likelihood(self.weights, log_l))
+        belief = ~self._injected  # the fit of the belief, not of last resampling's random guesses
+        if not belief.any():
+            belief[:] = True
+        log_w_avg = log_mean_likelihood(self.weights[belief], log_l[belief])
+        if self.params.laser_beam_combination == "product":  # per beam, see pf.recovery
+            log_w_avg /= max(min(len(scan), self.params.laser_max_beams), 1)
+        self.recovery.update(log_w_avg)
         with np.errstate(divide="ignore"):
             self.weights = normalize_log_weights(np.log(self.weights) + log_l)
         # 3. resampling
@@ -295,14 +304,15 @@ class Amcl:
         new = self.particles[idx]
         self.rng.shuffle(new)  # the KLD cut below keeps a prefix: make it a random subset
         p_inject = self.recovery.injection_probability
+        swap = np.zeros(m, dtype=bool)
         if p_inject > 0 and len(self.free_space):
             swap = self.rng.random(m) < p_inject
             k = int(swap.sum())
             if k:
                 new[swap] = self.free_space.sample(k, self.rng)
-            self.recovery.reset()  # amcl: "to avoid spiraling off into complete randomness"
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
                               p.min_particles, p.max_particles)
         self.particles = new[:n].copy()
+        self._injected = swap[:n].copy()
         self.weights = np.full(n, 1.0 / n)
         return p_inject

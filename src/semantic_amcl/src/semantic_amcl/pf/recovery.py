@@ -12,8 +12,22 @@ long-run fit (slow), e.g. after a kidnapping, fresh hypotheses appear everywhere
 ``sum_i w_i p(z | x_i)`` (the estimate of p(z | z_1..t-1)); ROS amcl divides the sum of
 prior-weighted likelihoods by the particle count, which makes w_avg jump whenever KLD
 changes the count. Averages are kept in log space (the product beam combination gives
-likelihoods like e^-300). ROS amcl's defaults are 0 (off); we default to
+likelihoods like e^-300; for it the filter feeds the *per-beam* log average, so that scans
+of different content stay comparable). ROS amcl's defaults are 0 (off); we default to
 ``recovery_alpha_slow`` 0.001 and ``recovery_alpha_fast`` 0.1, its recommended values.
+
+ROS amcl also resets both averages after every resampling that injected anything. Since the
+fast average drifts below the slow one gradually, that reset fires at the first, tiny
+injection after a kidnapping and then takes the bad fit as the new normal: the robot is never
+recovered (seen in the kidnapped-robot test). We follow Probabilistic Robotics: the averages
+are only reset by a new initial pose or a global localisation. What the reset prevented, the
+random particles dragging w_avg down and so causing more of them ("spiraling off into
+complete randomness"), is prevented instead by averaging over the particles resampled from
+the belief only, not over the last injection's random guesses (the filter does that), and by
+letting the fast average rise at once to the current fit: injection stops as soon as the
+belief fits again (with the plain average it went on at 60-90 % for tens of updates and kept
+destroying the recovered hypothesis), while a fit that degrades still ramps it up at
+``alpha_fast``.
 """
 from dataclasses import dataclass
 import math
@@ -62,7 +76,8 @@ class AugmentedMcl:
         if not math.isfinite(log_w_avg):
             return
         self.log_w_slow = self._blend(self.log_w_slow, log_w_avg, self.params.alpha_slow)
-        self.log_w_fast = self._blend(self.log_w_fast, log_w_avg, self.params.alpha_fast)
+        # the fast average falls at alpha_fast but never stays below the current fit
+        self.log_w_fast = max(self._blend(self.log_w_fast, log_w_avg, self.params.alpha_fast), log_w_avg)
 
     @property
     def injection_probability(self):

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""rostest: the merger on jackal_sim2d. The robot drives east along corridor S2 past a pallet the
-BIM does not have; the merger must report it (and nothing else) as one new obstacle in S2, show
+"""rostest node of tests/bim_map_merge.test (not named test_*.py, so pytest does not collect it).
+
+The merger on jackal_sim2d: the robot drives east along corridor S2 past a pallet the BIM does
+not have; the merger must report it (and nothing else) as one new obstacle in S2, show
 it as markers, persist it in the BIRS database and save the merged map; bad scans are skipped."""
 import math
 import os
@@ -29,7 +31,7 @@ def proxy(name, srv, node="/merger/"):
 class MergerWithSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        rospy.init_node("test_bim_map_merge_merger")
+        rospy.init_node("bim_map_merge_merger_check")
         cls.database = rospy.get_param("/merger/database")  # a new path each run ($(anon db))
         assert not os.path.exists(cls.database), cls.database
         cls.building = bim.read(rospy.get_param("~building"))

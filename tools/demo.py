@@ -1,0 +1,334 @@
+#!/usr/bin/env python3
+"""make demo: the paper's experiment on the bundled building, headless, end to end.
+
+Phases (one progress line each):
+  1. start the full stack (launch/birs.launch, simulator on sim time) and off-screen rviz;
+  2. plan west -> east: the high hazard in CORRIDOR SUD 1 forces the north corridor, and the
+     supervisor is told which hazard was avoided;
+  3. drive there, localized by semantic AMCL (not ground truth), merging scans into the map;
+  4. report the unmapped obstacle the merger found (a pallet in the north corridor);
+  5. survey the goal room and register the two UWB-tagged items;
+  6. plan and drive back east -> west, through rooms not just visited;
+  7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots).
+Exit code 0 only when every phase succeeded.
+"""
+import argparse
+import atexit
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+SAMPLE = os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")
+NOW = "2026-12-01"  # the date the sample building's scan dates are relative to
+
+
+def progress(phase, text):
+    print(f"[demo {phase}/7] {text}", flush=True)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Recorder:
+    """Ground truth and AMCL poses during a drive, for the localization error."""
+
+    def __init__(self, rospy, tf_buffer):
+        from geometry_msgs.msg import PoseStamped
+        self.rospy, self.tf = rospy, tf_buffer
+        self.truth = None
+        self.samples = []  # (t, true x, y, yaw, estimated x, y, yaw)
+        self.active = False
+        rospy.Subscriber("/ground_truth/pose", PoseStamped, self.on_truth, queue_size=5)
+        rospy.Timer(rospy.Duration(0.2), self.sample)
+
+    def on_truth(self, msg):
+        self.truth = msg
+
+    def sample(self, _event):
+        from birs_planner import ros_convert as rc
+        if not self.active or self.truth is None:
+            return
+        try:
+            t = self.tf.lookup_transform("map", "base_link", self.rospy.Time(0), self.rospy.Duration(0.1))
+        except Exception:  # tf2 raises several exception types; a missed sample is fine
+            return
+        tx, ty, tyaw = rc.pose_to_xyyaw(self.truth.pose)
+        q = t.transform.rotation
+        self.samples.append((self.rospy.Time.now().to_sec(), tx, ty, tyaw, t.transform.translation.x,
+                             t.transform.translation.y, rc.quaternion_to_yaw(q)))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default=os.path.join(ROOT, "out", "demo"))
+    p.add_argument("--building", default=SAMPLE)
+    p.add_argument("--localization", default="amcl", choices=("amcl", "truth"))
+    p.add_argument("--no-rviz", action="store_true", help="skip the rviz screenshots")
+    p.add_argument("--timeout", type=float, default=600.0, help="seconds allowed per drive")
+    args = p.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    database = os.path.join(args.out, "building.birs.xml")
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
+    os.environ.update(ROS_MASTER_URI=env["ROS_MASTER_URI"], ROS_IP="127.0.0.1")
+    log = open(os.path.join(args.out, "roslaunch.log"), "w")
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), f"building:={args.building}",
+         f"database:={database}", "reset_database:=true", f"now:={NOW}", f"localization:={args.localization}",
+         f"obstacles:={os.path.join(ROOT, 'launch/demo/obstacles.yaml')}",
+         f"anchors:={os.path.join(ROOT, 'launch/demo/anchors.yaml')}", "survey_lane_spacing:=4.0"],
+        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    try:
+        return run(args, database, launch, env)
+    finally:
+        if launch.poll() is None:
+            os.killpg(launch.pid, signal.SIGINT)
+            try:
+                launch.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(launch.pid, signal.SIGKILL)
+
+
+def run(args, database, launch, env):
+    import actionlib
+    import rospy
+    import tf2_ros
+    from actionlib_msgs.msg import GoalStatus
+    from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
+    from birs_msgs.srv import GetMapChanges, PlanSemanticPath, StartSurvey
+    from std_srvs.srv import Trigger
+    import yaml
+
+    from birs_planner import bim
+
+    t_start = time.time()
+    progress(1, "starting the stack (map server, planner, follower, semantic AMCL, merger, UWB locator, simulator)")
+    deadline = time.time() + 120
+    while True:
+        try:
+            import rosgraph
+            if rosgraph.Master("/demo").is_online():
+                break
+        except Exception:
+            pass
+        if launch.poll() is not None or time.time() > deadline:
+            raise SystemExit(f"demo: roslaunch did not start; see {args.out}/roslaunch.log")
+        time.sleep(0.5)
+    rospy.init_node("birs_demo", disable_signals=True)
+    for name in ("/birs/plan_semantic_path", "/merger/get_changes", "/locator/start_survey"):
+        rospy.wait_for_service(name, timeout=120)
+    tf_buffer = tf2_ros.Buffer(rospy.Duration(30))
+    tf2_ros.TransformListener(tf_buffer)
+    tf_buffer.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(120))
+    nav = actionlib.SimpleActionClient("navigate_to_room", NavigateToRoomAction)
+    if not nav.wait_for_server(rospy.Duration(120)):
+        raise SystemExit("demo: navigate_to_room action server did not come up")
+    recorder = Recorder(rospy, tf_buffer)
+    startup = time.time() - t_start
+    progress(1, f"stack ready in {startup:.1f} s")
+
+    viewer = None
+    shots = {}
+    if not args.no_rviz:
+        from birs_planner.screenshot import OffscreenRviz, ScreenshotError
+        try:
+            viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out)
+            atexit.register(viewer.close)
+            viewer.wait_until_rendering()
+        except ScreenshotError as exc:
+            raise SystemExit(f"demo: rviz cannot render off-screen: {exc}")
+
+    def shot(name):
+        if viewer is not None:
+            time.sleep(2.0)  # let rviz draw the latest messages
+            shots[name] = viewer.capture(os.path.join(args.out, f"rviz_{name}.png"))
+
+    plan = rospy.ServiceProxy("/birs/plan_semantic_path", PlanSemanticPath)
+    report = {"startup_s": round(startup, 1), "now": NOW, "routes": [], "localization": {}, "changes": [],
+              "equipment": [], "screenshots": shots}
+
+    def drive(phase, start, goal):
+        route = plan(start=start, goal=goal, now="")
+        if not route.success:
+            raise SystemExit(f"demo: planning {start} -> {goal} failed: {route.message}")
+        rooms = [s.name for s in route.semantic_path if s.kind == s.ROOM]
+        progress(phase, f"route {start} -> {goal}: {' -> '.join(rooms)} (weight {route.total_weight:g})")
+        progress(phase, f"planner says: {route.message}")
+        entry = {"from": start, "to": goal, "rooms": rooms, "total_weight": route.total_weight,
+                 "warning": route.warning, "avoided_hazards": list(route.avoided_hazards), "message": route.message}
+        half = {"done": False}
+
+        def feedback(fb):
+            if not half["done"] and fb.waypoint_index >= max(1, fb.waypoint_count // 2) and phase == 3:
+                half["done"] = True
+                threading.Thread(target=shot, args=("mid_route",), daemon=True).start()
+        samples_before = len(recorder.samples)
+        recorder.active = True
+        t0 = time.time()
+        nav.send_goal(NavigateToRoomGoal(room=goal), feedback_cb=feedback)
+        if not nav.wait_for_result(rospy.Duration(args.timeout)):
+            nav.cancel_goal()
+            raise SystemExit(f"demo: driving to {goal} timed out after {args.timeout:.0f} s")
+        recorder.active = False
+        result = nav.get_result()
+        if nav.get_state() != GoalStatus.SUCCEEDED:
+            raise SystemExit(f"demo: driving to {goal} failed: {result.message if result else 'no result'}")
+        entry.update(distance_m=round(result.distance_m, 2), duration_s=round(result.duration_s, 1),
+                     wall_time_s=round(time.time() - t0, 1), rooms_crossed=list(result.rooms_crossed),
+                     samples=(samples_before, len(recorder.samples)))
+        progress(phase, f"arrived in {goal}: {result.distance_m:.1f} m in {result.duration_s:.0f} s (sim time)")
+        report["routes"].append(entry)
+        return entry
+
+    progress(2, "planning west -> east with the hazard in CORRIDOR SUD 1")
+    shot("start")
+    outbound = drive(3, "CORRIDOR OUEST", "CORRIDOR EST")
+
+    progress(4, "map changes found by merging the scans into the BIM map")
+    changes = rospy.ServiceProxy("/merger/get_changes", GetMapChanges)().changes
+    rospy.ServiceProxy("/merger/commit_changes", Trigger)()
+    truth_obstacles = yaml.safe_load(open(os.path.join(ROOT, "launch/demo/obstacles.yaml")))["obstacles"]
+    for c in changes:
+        kind = ("new_obstacle", "missing_element")[c.kind]
+        nearest = min(truth_obstacles, key=lambda o: math.hypot(o["x"] - c.center.x, o["y"] - c.center.y))
+        err = math.hypot(nearest["x"] - c.center.x, nearest["y"] - c.center.y)
+        report["changes"].append({"id": c.id, "kind": kind, "center": [round(c.center.x, 3), round(c.center.y, 3)],
+                                  "size": [round(c.size.x, 2), round(c.size.y, 2)], "room_id": c.room_id,
+                                  "nearest_true_obstacle": nearest["name"], "error_m": round(err, 3)})
+        progress(4, f"{kind} at ({c.center.x:.2f}, {c.center.y:.2f}), {c.size.x:.2f} x {c.size.y:.2f} m "
+                    f"({err:.2f} m from {nearest['name']})")
+    if not changes:
+        progress(4, "no change found")
+
+    progress(5, "surveying CORRIDOR EST for UWB-tagged equipment")
+    survey = rospy.ServiceProxy("/locator/start_survey", StartSurvey)(room="CORRIDOR EST", positions=70)
+    if not survey.success:
+        raise SystemExit(f"demo: survey failed: {survey.message}")
+    truth_anchors = {a["id"]: a for a in yaml.safe_load(open(os.path.join(ROOT, "launch/demo/anchors.yaml")))["anchors"]}
+    for item in survey.equipment:
+        true = truth_anchors.get(item.id)
+        err = math.hypot(true["x"] - item.position.x, true["y"] - item.position.y) if true else float("nan")
+        report["equipment"].append({"id": item.id, "name": item.name, "estimate": [round(item.position.x, 3),
+                                    round(item.position.y, 3)], "truth": [true["x"], true["y"]] if true else None,
+                                    "error_m": round(err, 3), "room_id": item.room_id})
+        progress(5, f"{item.id} {item.name}: ({item.position.x:.2f}, {item.position.y:.2f}), error {err:.2f} m")
+    shot("goal")
+
+    progress(6, "planning and driving back east -> west")
+    back = drive(6, "CORRIDOR EST", "CORRIDOR OUEST")
+
+    progress(7, "checking the database and writing the report")
+    building = bim.read(database)
+    names = {r.id: r.label for r in building.rooms}
+    for e in report["equipment"]:
+        e["room"] = names.get(e["room_id"], "")
+        truth = e["truth"]
+        expected = building.room_at(*truth) if truth else None
+        e["expected_room"] = expected.label if expected else ""
+        stored = next((q for q in building.equipment if q.id == e["id"]), None)
+        e["in_database"] = stored is not None and stored.room_id == e["room_id"]
+    for c in report["changes"]:
+        c["room"] = names.get(c["room_id"], "")
+    report["changes_in_database"] = len(building.changes)
+    samples = recorder.samples
+    if samples:
+        errs = [math.hypot(s[1] - s[4], s[2] - s[5]) for s in samples]
+        yaw_errs = [abs((s[3] - s[6] + math.pi) % (2 * math.pi) - math.pi) for s in samples]
+        report["localization"] = {"source": args.localization, "samples": len(samples),
+                                  "mean_error_m": round(sum(errs) / len(errs), 3), "max_error_m": round(max(errs), 3),
+                                  "mean_heading_error_deg": round(math.degrees(sum(yaw_errs) / len(yaw_errs)), 2)}
+    report["return_differs"] = outbound["rooms"][1:-1] != back["rooms"][1:-1][::-1]
+    with open(os.path.join(args.out, "report.json"), "w") as f:
+        json.dump(report, f, indent=2)
+    write_plot(args.out, building, samples, report)
+    write_markdown(args.out, report)
+    progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
+    return 0
+
+
+def write_plot(out, building, samples, report):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from birs_planner import grid as bim_grid
+    g = bim_grid.rasterize(building)
+    x0, y0 = g.origin
+    extent = (x0, x0 + g.width * g.resolution, y0, y0 + g.height * g.resolution)
+    fig, ax = plt.subplots(figsize=(15, 8), dpi=110)
+    ax.imshow(bim_grid.class_image(g), extent=extent, interpolation="nearest")
+    for r in building.rooms:
+        ax.text(r.center[0], r.center[1], r.name, ha="center", va="center", fontsize=7,
+                color="darkred" if r.hazard_level == "high" else "dimgray")
+    colours = ("tab:orange", "tab:purple")
+    for k, route in enumerate(report["routes"]):
+        a, b = route["samples"]
+        s = np.array(samples[a:b])
+        if len(s):
+            ax.plot(s[:, 1], s[:, 2], "-", color=colours[k % 2], lw=2.2,
+                    label=f"{route['from']} -> {route['to']} ground truth (W={route['total_weight']:g})")
+            ax.plot(s[:, 4], s[:, 5], "--", color="k", lw=0.8,
+                    label="AMCL estimate" if k == 0 else None)
+    for c in report["changes"]:
+        ax.plot(*c["center"], "rs", ms=10, mfc="none", mew=2, label="map change found")
+    for e in report["equipment"]:
+        ax.plot(*e["estimate"], "g^", ms=9, label="equipment (UWB estimate)")
+        if e["truth"]:
+            ax.plot(*e["truth"], "k+", ms=12, mew=2)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    ax.legend(unique.values(), unique.keys(), loc="lower center", fontsize=8, ncol=2, bbox_to_anchor=(0.5, -0.32))
+    loc = report.get("localization", {})
+    ax.set_title(f"BIRS demo: routes, AMCL vs ground truth (mean error {loc.get('mean_error_m', float('nan'))} m)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "plot.png"))
+    plt.close(fig)
+
+
+def write_markdown(out, report):
+    lines = ["# BIRS demo report", "",
+             f"Scenario date (scan ages): {report['now']}; stack ready in {report['startup_s']} s.", "",
+             "## Routes", "", "| route | rooms | weight | warning | avoided hazards | distance (m) | sim time (s) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in report["routes"]:
+        lines.append(f"| {r['from']} → {r['to']} | {' → '.join(r['rooms'])} | {r['total_weight']:g} | "
+                     f"{'yes' if r['warning'] else 'no'} | {', '.join(r['avoided_hazards']) or '-'} | "
+                     f"{r.get('distance_m', '-')} | {r.get('duration_s', '-')} |")
+    lines += ["", f"Return route differs from the outbound one: **{report['return_differs']}**.", "",
+              "Planner messages:", ""] + [f"- {r['message']}" for r in report["routes"]]
+    loc = report.get("localization", {})
+    lines += ["", "## Localization (vs ground truth)", "",
+              f"Source: {loc.get('source')}; {loc.get('samples', 0)} samples; mean position error "
+              f"{loc.get('mean_error_m')} m, max {loc.get('max_error_m')} m; mean heading error "
+              f"{loc.get('mean_heading_error_deg')}°.", "", "## Map changes found", ""]
+    for c in report["changes"] or [{"kind": "none"}]:
+        if c["kind"] == "none":
+            lines.append("- none")
+        else:
+            lines.append(f"- {c['kind']} at {c['center']} ({c['size'][0]} × {c['size'][1]} m) in {c['room'] or '-'}: "
+                         f"{c['error_m']} m from the true {c['nearest_true_obstacle']}")
+    lines += ["", "## Equipment (UWB)", "", "| id | name | estimate | truth | error (m) | room | expected room | in database |",
+              "|---|---|---|---|---|---|---|---|"]
+    for e in report["equipment"]:
+        lines.append(f"| {e['id']} | {e['name']} | {e['estimate']} | {e['truth']} | {e['error_m']} | {e['room']} | "
+                     f"{e['expected_room']} | {e['in_database']} |")
+    lines += ["", "## Pictures", "", "![plot](plot.png)", ""] + [
+        f"![{name}](rviz_{name}.png)" for name in report["screenshots"]]
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
