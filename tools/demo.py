@@ -265,7 +265,7 @@ def write_plot(out, building, samples, report):
     g = bim_grid.rasterize(building)
     x0, y0 = g.origin
     extent = (x0, x0 + g.width * g.resolution, y0, y0 + g.height * g.resolution)
-    fig, ax = plt.subplots(figsize=(15, 8), dpi=110)
+    fig, ax = plt.subplots(figsize=(15, 9), dpi=110)
     ax.imshow(bim_grid.class_image(g), extent=extent, interpolation="nearest")
     for r in building.rooms:
         ax.text(r.center[0], r.center[1], r.name, ha="center", va="center", fontsize=7,
@@ -287,12 +287,12 @@ def write_plot(out, building, samples, report):
             ax.plot(*e["truth"], "k+", ms=12, mew=2)
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
-    ax.legend(unique.values(), unique.keys(), loc="lower center", fontsize=8, ncol=2, bbox_to_anchor=(0.5, -0.32))
+    ax.legend(unique.values(), unique.keys(), loc="upper center", fontsize=8, ncol=3, bbox_to_anchor=(0.5, -0.08))
     loc = report.get("localization", {})
     ax.set_title(f"BIRS demo: routes, AMCL vs ground truth (mean error {loc.get('mean_error_m', float('nan'))} m)")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.05, right=0.98, top=0.94, bottom=0.2)
     fig.savefig(os.path.join(out, "plot.png"))
     plt.close(fig)
 

@@ -70,6 +70,9 @@ class AmclParams:
     recovery_alpha_slow: float = 0.001  #: augmented MCL slow average rate (amcl default 0 = off)
     recovery_alpha_fast: float = 0.1  #: augmented MCL fast average rate (amcl default 0 = off)
     estimate_from: str = "best_cluster"  #: best_cluster (amcl) or all
+    #: what augmented MCL averages: the likelihood of the best particle of the belief (best) or
+    #: the prior-weighted mean likelihood (mean, Probabilistic Robotics / amcl), see pf.recovery
+    recovery_fit: str = "best"
     # -- odometry (Probabilistic Robotics table 5.6) ---------------------------------------------
     odom_alpha1: float = 0.2  #: rotation noise from rotation
     odom_alpha2: float = 0.2  #: rotation noise from translation
@@ -273,7 +276,8 @@ class Amcl:
         belief = ~self._injected  # the fit of the belief, not of last resampling's random guesses
         if not belief.any():
             belief[:] = True
-        log_w_avg = log_mean_likelihood(self.weights[belief], log_l[belief])
+        log_w_avg = float(np.max(log_l[belief])) if self.params.recovery_fit == "best" else \
+            log_mean_likelihood(self.weights[belief], log_l[belief])
         if self.params.laser_beam_combination == "product":  # per beam, see pf.recovery
             log_w_avg /= max(min(len(scan), self.params.laser_max_beams), 1)
         self.recovery.update(log_w_avg)

@@ -38,7 +38,7 @@ class Scan:
     def from_ranges(cls, ranges, angles, range_min, range_max, laser_pose=(0.0, 0.0, 0.0)):
         """Scan from raw ranges and beam angles in the *laser* frame (``laser_pose`` = x, y, yaw in base).
 
-        Raises :class:`ScanError` for an empty scan or impossible limits."""
+        Raises :class:`ScanError` for an empty scan, one without a usable beam, or impossible limits."""
         r = np.asarray(ranges, dtype=np.float64).ravel()
         a = np.asarray(angles, dtype=np.float64).ravel()
         if r.size == 0:
@@ -52,6 +52,8 @@ class Scan:
             range_min = 0.0
         with np.errstate(invalid="ignore"):
             valid = (~np.isnan(r)) & (r >= range_min) & np.isfinite(a)
+        if not valid.any():
+            raise ScanError(f"no valid beam among {r.size} (all NaN, -inf or below range_min {range_min} m)")
         r = np.minimum(r[valid], range_max)  # +inf and beyond -> max reading
         lx, ly, lyaw = (float(v) for v in laser_pose)
         return cls(r, a[valid] + lyaw, range_max, (lx, ly))

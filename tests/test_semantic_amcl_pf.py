@@ -1,0 +1,104 @@
+"""Particle-filter parts: low-variance resampling, KLD-sampling, clustering, augmented MCL, free space."""
+import math
+
+import numpy as np
+import pytest
+
+from birs_planner.gridmap import GridMap
+from semantic_amcl.pf import (AugmentedMcl, FreeSpaceError, FreeSpaceSampler, RecoveryParams, bin_keys,
+                              cluster_labels, estimate_pose, kld_prefix_length, kld_sample_count,
+                              log_mean_likelihood, low_variance_resample, normalize_log_weights, occupied_bins)
+
+
+def test_low_variance_resampling():
+    rng = np.random.default_rng(0)
+    # equal weights: every particle exactly once, in order
+    assert low_variance_resample(np.full(7, 1 / 7), 7, rng).tolist() == list(range(7))
+    # each particle is copied floor(M w) or ceil(M w) times
+    w = np.array([0.5, 0.25, 0.125, 0.125, 0.0])
+    for _ in range(20):
+        counts = np.bincount(low_variance_resample(w, 10, rng), minlength=5)
+        assert np.all(counts >= np.floor(10 * w)) and np.all(counts <= np.ceil(10 * w)) and counts[4] == 0
+    assert normalize_log_weights([0.0, math.log(3.0), -np.inf]) == pytest.approx([0.25, 0.75, 0.0])
+    assert normalize_log_weights([-np.inf, np.nan]) == pytest.approx([0.5, 0.5])
+
+
+def test_kld_sample_count_formula():
+    # Fox 2003 / amcl pf_resample_limit, by hand for k = 10, err 0.01, z 0.99
+    b = 2 / (9 * 9)
+    by_hand = math.ceil(9 / 0.02 * (1 - b + math.sqrt(b) * 0.99) ** 3)
+    assert kld_sample_count(10, 0.01, 0.99, 1, 100000) == by_hand
+    n = kld_sample_count(np.arange(2, 200), 0.01, 0.99, 100, 5000)
+    assert np.all(np.diff(n) >= 0) and n[0] == 100 and n[-1] == 5000  # grows with bins, clamped
+    assert kld_sample_count(1, 0.01, 0.99, 100, 5000) == 5000  # amcl: one bin -> max
+    assert kld_sample_count(50, 0.05, 0.99, 1, 100000) < kld_sample_count(50, 0.01, 0.99, 1, 100000)
+
+
+def test_kld_prefix_stops_when_enough():
+    rng = np.random.default_rng(1)
+    tight = rng.normal([2.0, 3.0, 0.5], [0.05, 0.05, 0.02], (5000, 3))  # one or a few bins
+    spread = np.column_stack([rng.uniform(0, 40, 5000), rng.uniform(0, 40, 5000), rng.uniform(-3, 3, 5000)])
+    n_tight = kld_prefix_length(bin_keys(tight[:, :3]), 0.01, 0.99, 100, 5000)
+    n_spread = kld_prefix_length(bin_keys(spread), 0.01, 0.99, 100, 5000)
+    assert occupied_bins(tight) <= 8 and n_tight <= 600
+    assert n_spread == 5000
+    k = occupied_bins(tight[:n_tight])
+    assert n_tight >= kld_sample_count(k, 0.01, 0.99, 100, 5000)
+
+
+def test_estimate_takes_the_heaviest_cluster():
+    rng = np.random.default_rng(2)
+    a = rng.normal([1.0, 1.0, 0.2], [0.05, 0.05, 0.02], (300, 3))
+    b = rng.normal([6.0, 4.0, -1.0], [0.05, 0.05, 0.02], (300, 3))
+    poses = np.vstack([a, b])
+    w = np.r_[np.full(300, 0.7 / 300), np.full(300, 0.3 / 300)]
+    labels, n = cluster_labels(poses)
+    assert n == 2 and len(set(labels[:300])) == 1 and labels[0] != labels[-1]
+    est = estimate_pose(poses, w)
+    assert est.mean[:2] == pytest.approx([1.0, 1.0], abs=0.02) and est.weight == pytest.approx(0.7)
+    assert est.n_clusters == 2 and np.sqrt(est.cov[0, 0]) == pytest.approx(0.05, abs=0.01)
+    every = estimate_pose(poses, w, estimate_from="all")
+    assert every.mean[:2] == pytest.approx([0.7 * 1 + 0.3 * 6, 0.7 * 1 + 0.3 * 4], abs=0.03)
+
+
+def test_estimate_heading_wraps_around():
+    rng = np.random.default_rng(3)
+    yaw = np.r_[rng.uniform(math.pi - 0.1, math.pi, 100), rng.uniform(-math.pi, -math.pi + 0.1, 100)]
+    poses = np.column_stack([rng.normal(0, 0.05, 200), rng.normal(0, 0.05, 200), yaw])
+    labels, n = cluster_labels(poses)
+    assert n == 1  # the 350-360 deg and 0-10 deg bins are neighbours
+    est = estimate_pose(poses, np.ones(200))
+    assert abs(abs(est.mean[2]) - math.pi) < 0.02 and est.cov[2, 2] < 0.01
+
+
+def test_augmented_mcl_injection():
+    rec = AugmentedMcl(RecoveryParams(0.001, 0.1))
+    for _ in range(50):
+        rec.update(math.log(30.0))
+    assert rec.injection_probability == 0.0
+    for _ in range(10):  # the fit collapses (kidnapped): the fast average falls below the slow one
+        rec.update(math.log(2.0))
+    p = rec.injection_probability
+    assert 0.5 < p < 1.0
+    rec.update(math.log(30.0))  # a hypothesis fits again: injection stops at once
+    assert rec.injection_probability == 0.0
+    off = AugmentedMcl(RecoveryParams(0.0, 0.0))
+    off.update(0.0)
+    off.update(-10.0)
+    assert off.injection_probability == 0.0
+    with pytest.raises(ValueError, match="recovery_alpha_fast"):
+        RecoveryParams(0.001, 1.5)
+    assert log_mean_likelihood([0.5, 0.5], [math.log(2.0), math.log(4.0)]) == pytest.approx(math.log(3.0))
+
+
+def test_free_space_sampler():
+    occ = np.full((20, 30), -1, dtype=np.int8)
+    occ[5:10, 10:20] = 0
+    occ[7, 15] = 100
+    grid = GridMap(occ, 0.1, (1.0, 2.0))
+    poses = FreeSpaceSampler(grid).sample(2000, np.random.default_rng(4))
+    col, row = grid.world_to_cell(poses[:, 0], poses[:, 1])
+    assert np.all(grid.free_mask()[row, col])
+    assert poses[:, 2].min() < -3 and poses[:, 2].max() > 3
+    with pytest.raises(FreeSpaceError):
+        FreeSpaceSampler(GridMap(np.full((5, 5), 100, dtype=np.int8), 0.1)).sample(3, np.random.default_rng(0))

@@ -1,0 +1,150 @@
+"""Class-aware ray casting: glass transparency, edge cases, fast caster vs exact reference."""
+import math
+
+import numpy as np
+import pytest
+
+from conftest import shared_path
+from semantic_amcl.map import MarchCaster, ReferenceCaster, SensorMap, cast_ray
+from semantic_amcl_helpers import bresenham_ranges, random_free_poses, synthetic_building
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    return synthetic_building()
+
+
+@pytest.fixture(scope="module")
+def sample_grid(sample_building):
+    from birs_planner.grid import rasterize
+    return rasterize(sample_building, resolution=0.05)
+
+
+def agreement(grid, n_poses, n_beams, rng, max_range=30.0, transparent=("glass",)):
+    """(fraction of beams within one cell, max |difference| m, n beams) of march vs reference."""
+    smap = SensorMap.from_grid(grid, transparent)
+    poses = random_free_poses(grid, n_poses, rng)
+    x = np.repeat(poses[:, 0], n_beams)
+    y = np.repeat(poses[:, 1], n_beams)
+    a = (poses[:, 2:3] + np.linspace(-math.pi, math.pi, n_beams, endpoint=False)[None, :]).ravel()
+    fast = MarchCaster(smap).cast(x, y, a, max_range)
+    ref = ReferenceCaster(smap).cast(x, y, a, max_range)
+    d = np.abs(fast - ref)
+    return float(np.mean(d <= grid.resolution)), float(d.max()), d.size
+
+
+# -- semantics -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("caster", [ReferenceCaster, MarchCaster])
+def test_lidar_sees_through_glass_to_the_wall_behind(synthetic, caster):
+    # from the north corridor, straight north: the curtain wall (glass, y 12.9..13) and then the
+    # garden wall at y = 15.0; a class-blind caster stops at the glass
+    x0, y0 = 10.02, 11.51
+    semantic = caster(SensorMap.from_grid(synthetic, ("glass",)))
+    blind = caster(SensorMap.class_blind(synthetic))
+    r_sem = float(semantic.cast(x0, y0, math.pi / 2, 20.0))
+    r_blind = float(blind.cast(x0, y0, math.pi / 2, 20.0))
+    glass_face = synthetic.origin[1] + synthetic.world_to_cell(0, 12.9)[1] * synthetic.resolution
+    wall_face = synthetic.origin[1] + synthetic.world_to_cell(0, 15.0)[1] * synthetic.resolution
+    assert r_sem == pytest.approx(wall_face - y0, abs=1e-9)
+    assert r_blind == pytest.approx(glass_face - y0, abs=1e-9)
+    # and towards the concrete at the west end of the north facade both agree
+    r1 = float(semantic.cast(1.0, 11.5, math.pi / 2, 20.0))
+    r2 = float(blind.cast(1.0, 11.5, math.pi / 2, 20.0))
+    assert r1 == r2 < 2.0
+
+
+def test_sensor_map_blocking_mask(synthetic):
+    glass = synthetic.class_id("glass")
+    smap = SensorMap.from_grid(synthetic, ["glass", "unobtainium"])
+    occupied = synthetic.occupancy >= 50
+    assert not smap.blocking[synthetic.classes == glass].any()
+    assert smap.blocking[occupied & (synthetic.classes != glass)].all()
+    assert not smap.blocking[~occupied].any()
+    assert smap.missing_classes == ("unobtainium",)
+    assert not smap.is_class_blind and SensorMap.class_blind(synthetic).is_class_blind
+    # the cache key changes with the detectable set and with the map content
+    other = synthetic.copy()
+    other.occupancy[5, 5] = 100
+    keys = {smap.key, SensorMap.class_blind(synthetic).key, SensorMap.from_grid(other, ["glass"]).key}
+    assert len(keys) == 3
+    assert SensorMap.from_grid(synthetic, ["glass"]).key == SensorMap.from_grid(synthetic.copy(), ["glass"]).key
+
+
+@pytest.mark.parametrize("caster", [ReferenceCaster, MarchCaster])
+def test_edge_cases(synthetic, caster):
+    c = caster(SensorMap.from_grid(synthetic))
+    # exact entry distance into an axis-aligned wall: east outline face at x = 23.8
+    face = synthetic.origin[0] + synthetic.world_to_cell(23.8, 0)[0] * synthetic.resolution
+    assert float(c.cast(20.123, 5.0, 0.0, 10.0)) == pytest.approx(face - 20.123, abs=1e-9)
+    # oblique: the same face along 30 degrees
+    assert float(c.cast(20.123, 5.0, math.radians(30), 10.0)) == pytest.approx((face - 20.123) / math.cos(math.radians(30)), abs=1e-9)
+    assert float(c.cast(0.1, 5.0, 0.0, 10.0)) == 0.0  # starts inside the west wall
+    assert float(c.cast(-3.0, 5.0, 0.0, 10.0)) == 10.0  # starts outside the grid
+    assert float(c.cast(20.0, 5.0, 0.0, 1.5)) == 1.5  # wall beyond max range
+    assert float(c.cast(10.0, 14.0, 0.0, 30.0)) == 30.0  # leaves the grid (outdoors, going east)
+    assert float(c.cast(float("nan"), 5.0, 0.0, 7.0)) == 7.0
+    # broadcasting keeps the shape
+    assert c.cast(np.full((2, 3), 20.0), 5.0, np.zeros((2, 3)), 10.0).shape == (2, 3)
+
+
+def test_exact_traversal_never_slips_through_a_diagonal_one_pixel_wall():
+    from birs_planner.gridmap import GridMap
+    occ = np.zeros((80, 80), dtype=np.int8)
+    idx = np.arange(80)
+    occ[idx, 79 - idx] = 100  # anti-diagonal wall, one pixel wide, corners touching only
+    grid = GridMap(occ, 0.1, (0.0, 0.0))
+    smap = SensorMap.from_grid(grid)
+    rng = np.random.default_rng(0)
+    n = 400
+    x, y = rng.uniform(0.2, 3.0, n), rng.uniform(0.2, 3.0, n)  # below the wall x + y < 7.9
+    a = rng.uniform(0.1, math.pi / 2 - 0.1, n)  # towards it
+    ref = ReferenceCaster(smap).cast(x, y, a, 20.0)
+    fast = MarchCaster(smap).cast(x, y, a, 20.0)
+    assert np.all(ref < 20.0) and np.all(fast < 20.0)  # every beam stops at the wall
+    assert np.allclose(ref, fast, atol=1e-9)
+    # ROS amcl's Bresenham steps diagonally through the corners and misses the wall on many beams
+    bres = np.array([bresenham_ranges(smap, x[i], y[i], [a[i]], 20.0)[0] for i in range(n)])
+    assert np.mean(bres >= 20.0) > 0.2
+
+
+def test_cast_ray_function_matches_caster(synthetic):
+    smap = SensorMap.from_grid(synthetic)
+    assert cast_ray(smap, 10.02, 11.51, math.pi / 2, 20.0) == float(ReferenceCaster(smap).cast(10.02, 11.51, math.pi / 2, 20.0))
+
+
+# -- fast vs reference -----------------------------------------------------------------------------
+# Measured: 100 % of beams within one cell and max |difference| < 1e-9 m on every map below
+# (the march caster is an exact traversal too; only a beam clipping a cell corner by < 1e-6
+# cell could differ). The bound asserted is the issue's: >= 99 % within one cell.
+def test_fast_matches_reference_on_synthetic_building(synthetic):
+    rng = np.random.default_rng(1)
+    frac, dmax, n = agreement(synthetic, 60, 60, rng)
+    assert n == 3600 and frac >= 0.99 and dmax < 1e-6
+    frac_blind, dmax_blind, _ = agreement(synthetic, 30, 60, rng, transparent=())
+    assert frac_blind >= 0.99 and dmax_blind < 1e-6
+
+
+def test_fast_matches_reference_on_sample_building(sample_grid):
+    assert (sample_grid.classes == sample_grid.class_id("glass")).any()
+    frac, dmax, n = agreement(sample_grid, 40, 60, np.random.default_rng(2))
+    assert n == 2400 and frac >= 0.99 and dmax < 1e-6
+
+
+@pytest.mark.parametrize("name", ["map.yaml", "willow-full.yaml"])
+def test_fast_matches_reference_on_real_maps(name):
+    from birs_planner.gridmap import load_map_yaml
+    grid = load_map_yaml(str(shared_path("data", "maps", name)))
+    frac, dmax, n = agreement(grid, 40, 60, np.random.default_rng(3))
+    assert n == 2400 and frac >= 0.99 and dmax < 1e-6
+
+
+def test_table_cache_on_disk(synthetic, tmp_path):
+    smap = SensorMap.from_grid(synthetic)
+    a = MarchCaster(smap, cache_dir=str(tmp_path))
+    files = list(tmp_path.iterdir())
+    assert len(files) == 1 and smap.key in files[0].name
+    b = MarchCaster(smap, cache_dir=str(tmp_path))  # loaded, not rebuilt
+    assert np.array_equal(a.table, b.table)
+    files[0].write_bytes(b"garbage")  # a corrupt cache file is rebuilt, not fatal
+    c = MarchCaster(smap, cache_dir=str(tmp_path))
+    assert np.array_equal(a.table, c.table)
