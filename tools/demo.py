@@ -25,8 +25,9 @@ import threading
 import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")
-NOW = "2026-12-01"  # the date the sample building's scan dates are relative to
+from scenario import NOW, SCENARIO_DIR  # noqa: E402  (tools/ is not a package)
 
 
 def progress(phase, text):
@@ -37,35 +38,6 @@ def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-class Recorder:
-    """Ground truth and AMCL poses during a drive, for the localization error."""
-
-    def __init__(self, rospy, tf_buffer):
-        from geometry_msgs.msg import PoseStamped
-        self.rospy, self.tf = rospy, tf_buffer
-        self.truth = None
-        self.samples = []  # (t, true x, y, yaw, estimated x, y, yaw)
-        self.active = False
-        rospy.Subscriber("/ground_truth/pose", PoseStamped, self.on_truth, queue_size=5)
-        rospy.Timer(rospy.Duration(0.2), self.sample)
-
-    def on_truth(self, msg):
-        self.truth = msg
-
-    def sample(self, _event):
-        from birs_planner import ros_convert as rc
-        if not self.active or self.truth is None:
-            return
-        try:
-            t = self.tf.lookup_transform("map", "base_link", self.rospy.Time(0), self.rospy.Duration(0.1))
-        except Exception:  # tf2 raises several exception types; a missed sample is fine
-            return
-        tx, ty, tyaw = rc.pose_to_xyyaw(self.truth.pose)
-        q = t.transform.rotation
-        self.samples.append((self.rospy.Time.now().to_sec(), tx, ty, tyaw, t.transform.translation.x,
-                             t.transform.translation.y, rc.quaternion_to_yaw(q)))
 
 
 def main():
@@ -85,8 +57,8 @@ def main():
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), f"building:={args.building}",
          f"database:={database}", "reset_database:=true", f"now:={NOW}", f"localization:={args.localization}",
-         f"obstacles:={os.path.join(ROOT, 'launch/demo/obstacles.yaml')}",
-         f"anchors:={os.path.join(ROOT, 'launch/demo/anchors.yaml')}", "survey_lane_spacing:=4.0"],
+         f"obstacles:={os.path.join(SCENARIO_DIR, 'obstacles.yaml')}",
+         f"anchors:={os.path.join(SCENARIO_DIR, 'anchors.yaml')}", "survey_lane_spacing:=4.0"],
         stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     try:
         return run(args, database, launch, env)
@@ -100,40 +72,26 @@ def main():
 
 
 def run(args, database, launch, env):
-    import actionlib
+    import rosgraph
     import rospy
-    import tf2_ros
     from actionlib_msgs.msg import GoalStatus
-    from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
-    from birs_msgs.srv import GetMapChanges, PlanSemanticPath, StartSurvey
-    from std_srvs.srv import Trigger
-    import yaml
 
     from birs_planner import bim
+    from scenario import GOAL_ROOM, START_ROOM, StackClient, scenario_truth
 
     t_start = time.time()
     progress(1, "starting the stack (map server, planner, follower, semantic AMCL, merger, UWB locator, simulator)")
     deadline = time.time() + 120
-    while True:
-        try:
-            import rosgraph
-            if rosgraph.Master("/demo").is_online():
-                break
-        except Exception:
-            pass
+    while not _master_online(rosgraph):
         if launch.poll() is not None or time.time() > deadline:
             raise SystemExit(f"demo: roslaunch did not start; see {args.out}/roslaunch.log")
         time.sleep(0.5)
     rospy.init_node("birs_demo", disable_signals=True)
-    for name in ("/birs/plan_semantic_path", "/merger/get_changes", "/locator/start_survey"):
-        rospy.wait_for_service(name, timeout=120)
-    tf_buffer = tf2_ros.Buffer(rospy.Duration(30))
-    tf2_ros.TransformListener(tf_buffer)
-    tf_buffer.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(120))
-    nav = actionlib.SimpleActionClient("navigate_to_room", NavigateToRoomAction)
-    if not nav.wait_for_server(rospy.Duration(120)):
-        raise SystemExit("demo: navigate_to_room action server did not come up")
-    recorder = Recorder(rospy, tf_buffer)
+    stack = StackClient()
+    try:
+        stack.wait_ready(120)
+    except (rospy.ROSException, RuntimeError) as exc:
+        raise SystemExit(f"demo: the stack did not come up: {exc}; see {args.out}/roslaunch.log")
     startup = time.time() - t_start
     progress(1, f"stack ready in {startup:.1f} s")
 
@@ -153,12 +111,12 @@ def run(args, database, launch, env):
             time.sleep(2.0)  # let rviz draw the latest messages
             shots[name] = viewer.capture(os.path.join(args.out, f"rviz_{name}.png"))
 
-    plan = rospy.ServiceProxy("/birs/plan_semantic_path", PlanSemanticPath)
     report = {"startup_s": round(startup, 1), "now": NOW, "routes": [], "localization": {}, "changes": [],
               "equipment": [], "screenshots": shots}
+    samples = []
 
     def drive(phase, start, goal):
-        route = plan(start=start, goal=goal, now="")
+        route = stack.plan(start, goal)
         if not route.success:
             raise SystemExit(f"demo: planning {start} -> {goal} failed: {route.message}")
         rooms = [s.name for s in route.semantic_path if s.kind == s.ROOM]
@@ -169,54 +127,50 @@ def run(args, database, launch, env):
         half = {"done": False}
 
         def feedback(fb):
-            if not half["done"] and fb.waypoint_index >= max(1, fb.waypoint_count // 2) and phase == 3:
+            if phase == 3 and not half["done"] and fb.waypoint_index >= max(1, fb.waypoint_count // 2):
                 half["done"] = True
                 threading.Thread(target=shot, args=("mid_route",), daemon=True).start()
-        samples_before = len(recorder.samples)
-        recorder.active = True
         t0 = time.time()
-        nav.send_goal(NavigateToRoomGoal(room=goal), feedback_cb=feedback)
-        if not nav.wait_for_result(rospy.Duration(args.timeout)):
-            nav.cancel_goal()
-            raise SystemExit(f"demo: driving to {goal} timed out after {args.timeout:.0f} s")
-        recorder.active = False
-        result = nav.get_result()
-        if nav.get_state() != GoalStatus.SUCCEEDED:
+        try:
+            state, result, drive_samples = stack.drive(goal, args.timeout, feedback)
+        except RuntimeError as exc:
+            raise SystemExit(f"demo: {exc}")
+        if state != GoalStatus.SUCCEEDED:
             raise SystemExit(f"demo: driving to {goal} failed: {result.message if result else 'no result'}")
         entry.update(distance_m=round(result.distance_m, 2), duration_s=round(result.duration_s, 1),
                      wall_time_s=round(time.time() - t0, 1), rooms_crossed=list(result.rooms_crossed),
-                     samples=(samples_before, len(recorder.samples)))
-        progress(phase, f"arrived in {goal}: {result.distance_m:.1f} m in {result.duration_s:.0f} s (sim time)")
+                     samples=(len(samples), len(samples) + len(drive_samples)),
+                     localization=stack.localization_stats(drive_samples))
+        samples.extend(drive_samples)
+        progress(phase, f"arrived in {goal}: {result.distance_m:.1f} m in {result.duration_s:.0f} s (sim time), "
+                        f"AMCL mean error {entry['localization'].get('mean_error_m')} m")
         report["routes"].append(entry)
         return entry
 
+    obstacles, anchors = scenario_truth()
     progress(2, "planning west -> east with the hazard in CORRIDOR SUD 1")
     shot("start")
-    outbound = drive(3, "CORRIDOR OUEST", "CORRIDOR EST")
+    outbound = drive(3, START_ROOM, GOAL_ROOM)
 
     progress(4, "map changes found by merging the scans into the BIM map")
-    changes = rospy.ServiceProxy("/merger/get_changes", GetMapChanges)().changes
-    rospy.ServiceProxy("/merger/commit_changes", Trigger)()
-    truth_obstacles = yaml.safe_load(open(os.path.join(ROOT, "launch/demo/obstacles.yaml")))["obstacles"]
-    for c in changes:
+    for c in stack.changes(commit=True):
         kind = ("new_obstacle", "missing_element")[c.kind]
-        nearest = min(truth_obstacles, key=lambda o: math.hypot(o["x"] - c.center.x, o["y"] - c.center.y))
+        nearest = min(obstacles, key=lambda o: math.hypot(o["x"] - c.center.x, o["y"] - c.center.y))
         err = math.hypot(nearest["x"] - c.center.x, nearest["y"] - c.center.y)
         report["changes"].append({"id": c.id, "kind": kind, "center": [round(c.center.x, 3), round(c.center.y, 3)],
                                   "size": [round(c.size.x, 2), round(c.size.y, 2)], "room_id": c.room_id,
                                   "nearest_true_obstacle": nearest["name"], "error_m": round(err, 3)})
         progress(4, f"{kind} at ({c.center.x:.2f}, {c.center.y:.2f}), {c.size.x:.2f} x {c.size.y:.2f} m "
                     f"({err:.2f} m from {nearest['name']})")
-    if not changes:
+    if not report["changes"]:
         progress(4, "no change found")
 
-    progress(5, "surveying CORRIDOR EST for UWB-tagged equipment")
-    survey = rospy.ServiceProxy("/locator/start_survey", StartSurvey)(room="CORRIDOR EST", positions=70)
+    progress(5, f"surveying {GOAL_ROOM} for UWB-tagged equipment")
+    survey = stack.survey(GOAL_ROOM)
     if not survey.success:
         raise SystemExit(f"demo: survey failed: {survey.message}")
-    truth_anchors = {a["id"]: a for a in yaml.safe_load(open(os.path.join(ROOT, "launch/demo/anchors.yaml")))["anchors"]}
     for item in survey.equipment:
-        true = truth_anchors.get(item.id)
+        true = anchors.get(item.id)
         err = math.hypot(true["x"] - item.position.x, true["y"] - item.position.y) if true else float("nan")
         report["equipment"].append({"id": item.id, "name": item.name, "estimate": [round(item.position.x, 3),
                                     round(item.position.y, 3)], "truth": [true["x"], true["y"]] if true else None,
@@ -225,28 +179,21 @@ def run(args, database, launch, env):
     shot("goal")
 
     progress(6, "planning and driving back east -> west")
-    back = drive(6, "CORRIDOR EST", "CORRIDOR OUEST")
+    back = drive(6, GOAL_ROOM, START_ROOM)
 
     progress(7, "checking the database and writing the report")
     building = bim.read(database)
     names = {r.id: r.label for r in building.rooms}
     for e in report["equipment"]:
         e["room"] = names.get(e["room_id"], "")
-        truth = e["truth"]
-        expected = building.room_at(*truth) if truth else None
+        expected = building.room_at(*e["truth"]) if e["truth"] else None
         e["expected_room"] = expected.label if expected else ""
         stored = next((q for q in building.equipment if q.id == e["id"]), None)
         e["in_database"] = stored is not None and stored.room_id == e["room_id"]
     for c in report["changes"]:
         c["room"] = names.get(c["room_id"], "")
     report["changes_in_database"] = len(building.changes)
-    samples = recorder.samples
-    if samples:
-        errs = [math.hypot(s[1] - s[4], s[2] - s[5]) for s in samples]
-        yaw_errs = [abs((s[3] - s[6] + math.pi) % (2 * math.pi) - math.pi) for s in samples]
-        report["localization"] = {"source": args.localization, "samples": len(samples),
-                                  "mean_error_m": round(sum(errs) / len(errs), 3), "max_error_m": round(max(errs), 3),
-                                  "mean_heading_error_deg": round(math.degrees(sum(yaw_errs) / len(yaw_errs)), 2)}
+    report["localization"] = dict(stack.localization_stats(samples), source=args.localization)
     report["return_differs"] = outbound["rooms"][1:-1] != back["rooms"][1:-1][::-1]
     with open(os.path.join(args.out, "report.json"), "w") as f:
         json.dump(report, f, indent=2)
@@ -254,6 +201,13 @@ def run(args, database, launch, env):
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
     return 0
+
+
+def _master_online(rosgraph):
+    try:
+        return rosgraph.Master("/demo").is_online()
+    except Exception:  # no master yet
+        return False
 
 
 def write_plot(out, building, samples, report):
