@@ -130,6 +130,8 @@ def run(args, database, launch, env):
             if phase == 3 and not half["done"] and fb.waypoint_index >= max(1, fb.waypoint_count // 2):
                 half["done"] = True
                 threading.Thread(target=shot, args=("mid_route",), daemon=True).start()
+        if phase == 3:
+            shot("start")  # the planned route is on screen now
         t0 = time.time()
         try:
             state, result, drive_samples = stack.drive(goal, args.timeout, feedback)
@@ -149,7 +151,6 @@ def run(args, database, launch, env):
 
     obstacles, anchors = scenario_truth()
     progress(2, "planning west -> east with the hazard in CORRIDOR SUD 1")
-    shot("start")
     outbound = drive(3, START_ROOM, GOAL_ROOM)
 
     progress(4, "map changes found by merging the scans into the BIM map")

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""rostest: the paper's scenario end to end, asserting on outcomes (see e2e_scenario.test)."""
+import math
+import os
+import sys
+import unittest
+
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+from scenario import GOAL_ROOM, START_ROOM, StackClient, scenario_truth  # noqa: E402
+
+from birs_msgs.srv import GetBuilding  # noqa: E402
+from birs_planner import bim, ros_convert as rc  # noqa: E402
+
+
+class PaperScenario(unittest.TestCase):
+    def test_scenario(self):
+        rospy.init_node("e2e_check")
+        database = rospy.get_param("~database")
+        stack = StackClient()
+        stack.wait_ready(180)
+        obstacles, anchors = scenario_truth()
+        building = bim.read(database)
+        hazard = building.room("S1")
+
+        out = stack.plan(START_ROOM, GOAL_ROOM)
+        self.assertTrue(out.success, out.message)
+        out_ids = [s.id for s in out.semantic_path if s.kind == s.ROOM]
+        self.assertNotIn(hazard.id, out_ids, "the outbound route crosses the high-hazard room")
+        self.assertIn(hazard.label, out.avoided_hazards)
+        self.assertFalse(out.warning)
+
+        state, result, samples = stack.drive(GOAL_ROOM, 600)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10)
+        x, y, _ = rc.pose_to_xyyaw(truth.pose)
+        self.assertTrue(building.room("E").contains(x, y), f"robot at ({x:.2f}, {y:.2f}) is not in {GOAL_ROOM}")
+        stats = stack.localization_stats(samples)
+        rospy.loginfo("e2e: outbound localization %s", stats)
+        self.assertGreater(stats["samples"], 100)
+        self.assertLess(stats["mean_error_m"], 0.15, f"AMCL mean error {stats}")
+
+        changes = stack.changes(commit=True)
+        pallet = obstacles[0]
+        near = [c for c in changes if c.kind == c.NEW_OBSTACLE
+                and math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 0.3]
+        self.assertEqual(len(near), 1, f"pallet not found within 0.3 m: {[(c.center.x, c.center.y) for c in changes]}")
+
+        survey = stack.survey(GOAL_ROOM)
+        self.assertTrue(survey.success, survey.message)
+        found = {e.id: e for e in survey.equipment}
+        self.assertEqual(set(found), set(anchors))
+        for aid, a in anchors.items():
+            e = found[aid]
+            self.assertLess(math.hypot(e.position.x - a["x"], e.position.y - a["y"]), 0.3, f"{aid} too far")
+            self.assertEqual(e.room_id, building.room_at(a["x"], a["y"]).id, f"{aid} in the wrong room")
+
+        back = stack.plan(GOAL_ROOM, START_ROOM)
+        self.assertTrue(back.success, back.message)
+        back_ids = [s.id for s in back.semantic_path if s.kind == s.ROOM]
+        self.assertNotEqual(back_ids[1:-1], out_ids[1:-1][::-1], "the return trip repeats the outbound rooms")
+        state, result, _ = stack.drive(START_ROOM, 600)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+
+        # nothing written to the database is lost: reload it and compare with the server's view
+        served = rospy.ServiceProxy("/birs/get_building", GetBuilding)()
+        stored = bim.read(database)
+        self.assertEqual({q.id: q.room_id for q in stored.equipment}, {q.id: q.room_id for q in served.equipment})
+        self.assertEqual(sorted(c.id for c in stored.changes), sorted(c.id for c in served.changes))
+        self.assertTrue(any(math.hypot(c.center[0] - pallet["x"], c.center[1] - pallet["y"]) < 0.3
+                            for c in stored.changes))
+        served_scans = {r.id: r.last_scan for r in served.rooms}
+        for r in stored.rooms:
+            self.assertEqual(bim.format_time(r.last_scan), served_scans[r.id], r.name)
+        for rid in out_ids + back_ids:
+            self.assertIsNotNone(stored.room_by_id(rid).last_scan, "a crossed room was not marked visited")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "e2e_check", PaperScenario, sys.argv)
