@@ -84,8 +84,8 @@ def test_kld_particle_count_shrinks_once_converged(building, truth_caster):
     for combination, final in (("cube_sum", 1700), ("product", 600)):
         amcl = Amcl(AmclParams(laser_beam_combination=combination, **alphas), building, seed=3)
         amcl.initialize(truth[0], np.diag([0.5, 0.5, 0.2]))
+        assert amcl.particles.shape[0] == 5000  # max_particles
         errors, counts = run(amcl, truth, odom, scans)
-        assert counts[0] == 5000, combination  # max_particles
         assert np.median(counts[-10:]) < final, combination  # measured: ~1200 (cube_sum), ~250 (product)
         assert errors[-5:].max() < 0.1, combination
 
@@ -156,5 +156,22 @@ def test_bad_input_is_rejected_with_a_reason(building):
         AmclParams(laser_model_type="sonar")
     with pytest.raises(ValueError, match="min_particles"):
         AmclParams(min_particles=10, max_particles=5)
-    assert AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 0.1,
-                                 "use_map_topic": True}).laser_transparent_classes == ("glass", "door")
+    p = AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 1, "max_particles": 2000.0,
+                              "use_map_topic": True})
+    assert p.laser_transparent_classes == ("glass", "door") and p.max_particles == 2000 and p.odom_alpha1 == 1.0
+    assert isinstance(p.max_particles, int)
+    with pytest.raises(ValueError, match="max_particles"):
+        AmclParams.from_dict({"max_particles": 10.5})
+    with pytest.raises(ValueError, match="kld_err"):
+        AmclParams.from_dict({"kld_err": "lots"})
+
+
+def test_poses_outside_free_space_are_impossible(building, truth_caster):
+    rng = np.random.default_rng(16)
+    amcl = Amcl(AmclParams(**FAST), building, seed=9)
+    pose = np.array([5.0, 11.5, 0.0])
+    scan = scans_along(truth_caster, [pose], rng)[0]
+    poses = np.array([pose, [5.0, 14.0, 0.0], [0.1, 5.0, 0.0], [-3.0, 5.0, 0.0], [30.0, 5.0, 0.0]])
+    log_l = amcl.log_likelihood(poses, scan)
+    # outdoors (free) is possible, in a wall or off the map is not
+    assert np.isfinite(log_l[:2]).all() and np.isneginf(log_l[2:]).all()

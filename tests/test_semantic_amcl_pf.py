@@ -44,6 +44,8 @@ def test_kld_prefix_stops_when_enough():
     assert n_spread == 5000
     k = occupied_bins(tight[:n_tight])
     assert n_tight >= kld_sample_count(k, 0.01, 0.99, 100, 5000)
+    # everything in one bin: as converged as it gets -> min_particles (amcl would keep max)
+    assert kld_prefix_length(np.zeros(5000, dtype=np.int64), 0.01, 0.99, 100, 5000) == 100
 
 
 def test_estimate_takes_the_heaviest_cluster():

@@ -148,3 +148,38 @@ def test_table_cache_on_disk(synthetic, tmp_path):
     files[0].write_bytes(b"garbage")  # a corrupt cache file is rebuilt, not fatal
     c = MarchCaster(smap, cache_dir=str(tmp_path))
     assert np.array_equal(a.table, c.table)
+
+
+@pytest.mark.parametrize("name", ["synthetic", "willow-full.yaml"])
+def test_safe_jumps_are_safe(synthetic, name):
+    """The fast caster's tables: from any point of a cell, along any direction of the octant a
+    table block serves, the first blocking cell (or the grid's edge) is at least the tabulated
+    safe distance away (what makes skipping ahead exact)."""
+    from birs_planner.gridmap import GridMap, load_map_yaml
+    from semantic_amcl.map.raycast_march import BLOCK, OUTSIDE, RUN_UNIT, SAFE_SCALE
+    grid = synthetic if name == "synthetic" else load_map_yaml(str(shared_path("data", "maps", name)))
+    smap = SensorMap.from_grid(grid)
+    caster = MarchCaster(smap)
+    # the same grid with its edge made of walls: leaving the grid becomes a hit, as in the tables
+    occ = np.full((grid.height + 2, grid.width + 2), 100, dtype=np.int8)
+    occ[1:-1, 1:-1] = np.where(smap.blocking, 100, 0)
+    res = grid.resolution
+    walled = ReferenceCaster(SensorMap.class_blind(GridMap(occ, res, (grid.origin[0] - res, grid.origin[1] - res))))
+    rng = np.random.default_rng(7)
+    poses = random_free_poses(grid, 3000, rng)
+    x, y, a = poses[:, 0], poses[:, 1], poses[:, 2]
+    exact = walled.cast(x, y, a, 1e4) / res  # cells
+    ux, uy = np.cos(a), np.sin(a)
+    xmaj = np.abs(ux) >= np.abs(uy)
+    ua, ub = np.where(xmaj, ux, uy), np.where(xmaj, uy, ux)
+    block = np.where(xmaj, 0, 4) + np.where(ua > 0, 0, 2) + np.where(ub < 0, 1, 0)
+    Hp, Wp = caster.padded_shape
+    gx, gy = smap.to_grid_units(x, y)
+    cx, cy = np.floor(gx).astype(int) + 1, np.floor(gy).astype(int) + 1
+    cell = np.where(xmaj, cy * Wp + cx, cx * Hp + cy)  # row-major in the frame (transposed for y-major)
+    entry = caster.table[block * Hp * Wp + cell]
+    code = entry - np.floor(entry / RUN_UNIT) * RUN_UNIT
+    assert np.all(code < OUTSIDE) and BLOCK > OUTSIDE
+    safe = code / SAFE_SCALE
+    assert np.all(exact >= safe - 1e-9)
+    assert np.mean(safe) > 0.25 * np.mean(exact)  # and the jumps are worth having

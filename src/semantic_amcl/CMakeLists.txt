@@ -7,3 +7,4 @@ catkin_python_setup()
 catkin_package(CATKIN_DEPENDS birs_msgs)
 
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

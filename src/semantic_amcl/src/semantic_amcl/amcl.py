@@ -8,7 +8,7 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
    (:mod:`.sensors.odometry`);
 2. weight every particle with the laser model, ``beam`` (class-aware ray casting,
    :mod:`.sensors.beam_model`) or ``likelihood_field`` (class-aware distance field);
-   feed the mean likelihood to augmented MCL (:mod:`.pf.recovery`);
+   poses outside free space get likelihood 0; feed the fit to augmented MCL (:mod:`.pf.recovery`);
 3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
    each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
    free-space pose, the set cut to the KLD-sampling size (:mod:`.pf.kld`);
@@ -16,10 +16,11 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
-(0.001 / 0.1), its average is weighted by the prior weights, not divided by the count, and
-it is not reset after each injection (see pf.recovery);
-unknown cells do not stop beams; NaN / too-close readings are dropped, not turned into max
-readings; ``laser_max_beams`` defaults to 60 (amcl: 30).
+(0.001 / 0.1), averages the likelihood of the *best* particle of the belief (``recovery_fit``;
+amcl: the mean), and is not reset after each injection (see pf.recovery);
+unknown cells do not stop beams (but a particle must be in a free cell, as amcl's ray casting
+implies); NaN / too-close readings are dropped, not turned into max readings;
+``laser_max_beams`` defaults to 60 (amcl: 30).
 
 Typical use::
 
@@ -29,7 +30,7 @@ Typical use::
         result = amcl.update(odom_pose, scan)
         print(result.estimate.mean)
 """
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 import math
 from typing import Optional, Tuple
 
@@ -120,12 +121,29 @@ class AmclParams:
 
     @classmethod
     def from_dict(cls, values):
-        """From a dict of ROS parameter names (unknown names ignored); lists become tuples."""
-        names = {f.name for f in fields(cls)}
+        """From a dict of ROS parameter names (unknown names ignored), converted to each field's
+        type (so ``max_particles: 2000.0`` works); raises ValueError naming a bad value."""
         kw = {}
-        for k, v in values.items():
-            if k in names:
-                kw[k] = tuple(v) if isinstance(v, list) else v
+        for f in fields(cls):
+            if f.name not in values:
+                continue
+            v, default = values[f.name], f.default
+            try:
+                if isinstance(default, tuple):
+                    v = tuple(str(c) for c in (v if isinstance(v, (list, tuple)) else [v]))
+                elif isinstance(default, bool):
+                    v = bool(v)
+                elif isinstance(default, int):
+                    if float(v) != int(float(v)):
+                        raise ValueError
+                    v = int(float(v))
+                elif isinstance(default, float):
+                    v = float(v)
+                else:
+                    v = str(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"parameter {f.name}: {values[f.name]!r} is not a valid {type(default).__name__}") from None
+            kw[f.name] = v
         return cls(**kw)
 
     @property
@@ -151,6 +169,14 @@ class AmclParams:
         lo = max(float(range_min), self.laser_min_range) if self.laser_min_range > 0 else float(range_min)
         hi = min(float(range_max), self.laser_max_range) if self.laser_max_range > 0 else float(range_max)
         return lo, hi
+
+
+@dataclass(frozen=True)
+class MapModels:
+    smap: SensorMap
+    caster: object  #: ray caster (beam model) or None
+    field: object  #: LikelihoodField (likelihood_field model) or None
+    free_space: FreeSpaceSampler
 
 
 @dataclass(frozen=True)
@@ -191,16 +217,24 @@ class Amcl:
     # -- map ------------------------------------------------------------------------------------
     def set_map(self, grid, class_aware=True):
         """Use ``grid`` from now on (particles are kept). ``class_aware=False``: every occupied cell blocks."""
+        models = self.build_map_models(grid, class_aware)
+        self.use_map_models(models)
+        return models.smap
+
+    def build_map_models(self, grid, class_aware=True):
+        """The map-derived models (SensorMap, caster or field, free space) without installing them:
+        a node builds them outside its lock, then swaps them in with :meth:`use_map_models`."""
         transparent = self.params.laser_transparent_classes if class_aware else ()
         smap = SensorMap.from_grid(grid, transparent)
-        caster = field = None
+        caster = dist_field = None
         if self.params.laser_model_type == "beam":
             caster = make_caster(smap, self.params.laser_range_method, cache_dir=self.cache_dir)
         else:
-            field = LikelihoodField(smap, self.params.laser_likelihood_max_dist)
-        free_space = FreeSpaceSampler(grid)
-        self.smap, self.caster, self.field, self.free_space = smap, caster, field, free_space
-        return smap
+            dist_field = LikelihoodField(smap, self.params.laser_likelihood_max_dist)
+        return MapModels(smap, caster, dist_field, FreeSpaceSampler(grid))
+
+    def use_map_models(self, models):
+        self.smap, self.caster, self.field, self.free_space = models.smap, models.caster, models.field, models.free_space
 
     @property
     def has_map(self):
@@ -230,7 +264,6 @@ class Amcl:
         if self.free_space is None:
             raise AmclError("global localization needs a map")
         self._set_particles(self.free_space.sample(int(n or self.params.max_particles), self.rng))
-        self._force_update = True
 
     def set_particles(self, poses, weights=None):
         self._set_particles(np.asarray(poses, dtype=np.float64), weights)
@@ -240,6 +273,7 @@ class Amcl:
         n = self.particles.shape[0]
         self.weights = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, dtype=np.float64) / np.sum(weights)
         self._injected = np.zeros(n, dtype=bool)
+        self._odom_ref = None  # the next scan is a first one: sensor update where we are
         self.recovery.reset()
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
                                       self.params.kld_bin_xy, self.params.kld_bin_yaw)
@@ -295,18 +329,26 @@ class Amcl:
         return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate)
 
     def log_likelihood(self, particles, scan):
-        """Log measurement likelihood (N,) of each pose for a Scan (subsampled to laser_max_beams)."""
+        """Log measurement likelihood (N,) of each pose for a Scan (subsampled to laser_max_beams).
+
+        A pose outside the map's free space (in a wall, in unknown space, off the map) has
+        likelihood 0: ROS amcl gets the same from its ray casting, which reads 0 from such cells;
+        without it a cloud can drift off the map, where a scan of mostly max readings fits as
+        well as the truth under the cube-sum combination."""
         scan = scan.subsample(self.params.laser_max_beams)
         if self.params.laser_model_type == "beam":
-            return beam_log_weights(self.caster, particles, scan, self.params.beam)
-        return likelihood_field_log_weights(self.field, particles, scan, self.params.likelihood_field)
+            log_l = beam_log_weights(self.caster, particles, scan, self.params.beam)
+        else:
+            log_l = likelihood_field_log_weights(self.field, particles, scan, self.params.likelihood_field)
+        p = np.asarray(particles)
+        log_l[~self.free_space.contains(p[:, 0], p[:, 1])] = -np.inf
+        return log_l
 
     def _resample(self):
         p = self.params
         m = p.max_particles
         idx = low_variance_resample(self.weights, m, self.rng)
-        new = self.particles[idx]
-        self.rng.shuffle(new)  # the KLD cut below keeps a prefix: make it a random subset
+        new = self.particles[idx[self.rng.permutation(m)]]  # the KLD cut keeps a prefix: a random subset
         p_inject = self.recovery.injection_probability
         swap = np.zeros(m, dtype=bool)
         if p_inject > 0 and len(self.free_space):

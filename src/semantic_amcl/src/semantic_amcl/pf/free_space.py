@@ -16,9 +16,20 @@ class FreeSpaceError(ValueError):
 class FreeSpaceSampler:
     def __init__(self, grid, free_mask=None):
         mask = grid.free_mask() if free_mask is None else np.asarray(free_mask, dtype=bool)
+        self.mask = np.ascontiguousarray(mask)
         self.rows, self.cols = np.nonzero(mask)
         self.resolution = float(grid.resolution)
         self.origin = (float(grid.origin[0]), float(grid.origin[1]))
+
+    def contains(self, x, y):
+        """Bool array: world points (x, y) in a free cell (False outside the map)."""
+        with np.errstate(invalid="ignore"):
+            col = np.floor((np.asarray(x, dtype=np.float64) - self.origin[0]) / self.resolution)
+            row = np.floor((np.asarray(y, dtype=np.float64) - self.origin[1]) / self.resolution)
+            H, W = self.mask.shape
+            inside = (col >= 0) & (col < W) & (row >= 0) & (row < H)
+        flat = np.where(inside, row * W + col, 0).astype(np.int64)
+        return inside & self.mask.ravel().take(flat)
 
     def __len__(self):
         return int(self.rows.size)

@@ -44,7 +44,9 @@ def kld_prefix_length(keys, err, z, min_particles, max_particles):
 
     amcl draws samples one at a time and stops as soon as the count exceeds the limit for
     the bins seen so far; this is the same rule, vectorised: bins seen after i samples
-    = cumulative count of first occurrences."""
+    = cumulative count of first occurrences. One difference: amcl's limit for a single bin is
+    max_particles (the formula is 0 there), so a set that collapsed into one bin -- the
+    tightest possible -- is drawn at the *maximum* size; we keep min_particles of it."""
     keys = np.asarray(keys)
     n = keys.size
     if n == 0:
@@ -53,6 +55,8 @@ def kld_prefix_length(keys, err, z, min_particles, max_particles):
     new = np.zeros(n, dtype=np.int64)
     new[first] = 1
     seen = np.cumsum(new)
+    if seen[-1] <= 1:
+        return min(n, int(min_particles))
     limit = kld_sample_count(seen, err, z, min_particles, max_particles)
     count = np.arange(1, n + 1)
     ok = np.flatnonzero((count >= limit) & (count >= min_particles))

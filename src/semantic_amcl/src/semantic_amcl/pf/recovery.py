@@ -8,10 +8,14 @@ and, at each resampling, every new particle is drawn uniformly from free space w
 probability ``max(0, 1 - w_fast / w_slow)``: when the recent fit (fast) drops below the
 long-run fit (slow), e.g. after a kidnapping, fresh hypotheses appear everywhere.
 
-``w_avg`` here is the likelihood averaged over the *normalised prior* weights,
-``sum_i w_i p(z | x_i)`` (the estimate of p(z | z_1..t-1)); ROS amcl divides the sum of
-prior-weighted likelihoods by the particle count, which makes w_avg jump whenever KLD
-changes the count. Averages are kept in log space (the product beam combination gives
+What is averaged is a fit of the measurement to the belief. Probabilistic Robotics uses the
+mean likelihood of the particles; ROS amcl divides the sum of prior-weighted likelihoods by the
+particle count (which makes it jump whenever KLD changes the count). The filter's default
+(``recovery_fit: best``) is the likelihood of the *best* particle: the mean measures how spread
+the cloud is as much as whether the robot is where the cloud says, so while a freshly found
+hypothesis is still being narrowed down it stays low and injection goes on, destroying it (in
+the kidnapped-robot test the mean never let the filter recover; the best did within ~30
+updates); ``recovery_fit: mean`` is the prior-weighted mean ``sum_i w_i p(z | x_i)``. Averages are kept in log space (the product beam combination gives
 likelihoods like e^-300; for it the filter feeds the *per-beam* log average, so that scans
 of different content stay comparable). ROS amcl's defaults are 0 (off); we default to
 ``recovery_alpha_slow`` 0.001 and ``recovery_alpha_fast`` 0.1, its recommended values.

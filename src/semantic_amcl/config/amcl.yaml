@@ -1,0 +1,40 @@
+# semantic_amcl parameters: ROS amcl's names, amcl's defaults unless noted.
+# Loaded by launch/amcl.launch into the node's private namespace.
+min_particles: 100
+max_particles: 5000
+kld_err: 0.01
+kld_z: 0.99
+update_min_d: 0.2
+update_min_a: 0.5236          # pi / 6
+resample_interval: 1
+recovery_alpha_slow: 0.001    # amcl default 0 (off)
+recovery_alpha_fast: 0.1      # amcl default 0 (off)
+recovery_fit: best            # new: best particle (default) or mean (amcl), see semantic_amcl.pf.recovery
+transform_tolerance: 0.1
+odom_frame_id: odom
+base_frame_id: base_link
+global_frame_id: map
+# amcl's default 0.2 is a poor odometry (0.09 m and 5 deg of noise per 0.2 m step); the
+# Jackal's (and jackal_sim2d's: 0.0004 m^2 per m, i.e. alpha3 ~ 0.002) is far better. Too much
+# motion noise lets the cloud drift along featureless corridors such as N along the glass
+# (bench/amcl_glass.py: mean error 0.18 m at 0.05, 0.10 m at 0.02, 0.08 m at 0.01).
+odom_alpha1: 0.02
+odom_alpha2: 0.02
+odom_alpha3: 0.02
+odom_alpha4: 0.02
+laser_model_type: beam        # beam | likelihood_field
+laser_max_beams: 60           # amcl default 30
+laser_min_range: -1.0
+laser_max_range: -1.0
+laser_z_hit: 0.95
+laser_z_short: 0.1
+laser_z_max: 0.05
+laser_z_rand: 0.05
+laser_sigma_hit: 0.2
+laser_lambda_short: 0.1
+laser_likelihood_max_dist: 2.0
+laser_beam_combination: cube_sum   # cube_sum (amcl) | product (the paper's equation)
+laser_transparent_classes: [glass]   # new: material classes the lidar sees through
+laser_range_method: march     # new: march (fast, exact) | reference (slow, exact)
+estimate_from: best_cluster   # amcl: the heaviest cluster's mean | all
+save_pose_rate: 0.5

@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""rostest: semantic AMCL follows the simulated Jackal along the glass corridor N of the sample building."""
+import math
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+import tf2_ros
+from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, Twist, Vector3
+from std_srvs.srv import Empty
+
+from birs_planner.ros_convert import pose_to_xyyaw, pose_xyyaw, quaternion_to_yaw
+
+#: from the spawn (2, 28) in corridor W: through door D04 (x = 4, y = 28), east along N (y 26..30)
+WAYPOINTS = [(5.0, 28.0), (9.0, 28.3), (14.0, 28.6), (18.0, 28.0)]
+
+
+def wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class AmclAlongTheGlass(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("amcl_glass_check")
+        cls.tf = tf2_ros.Buffer()
+        cls.listener = tf2_ros.TransformListener(cls.tf)
+        cls.cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+        cls.initial = rospy.Publisher("/initialpose", PoseWithCovarianceStamped, queue_size=1, latch=True)
+        cls.truth = None
+        rospy.Subscriber("/ground_truth/pose", PoseStamped, lambda m: setattr(cls, "truth", pose_to_xyyaw(m.pose)))
+        cls.amcl_pose = None
+        rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped, lambda m: setattr(cls, "amcl_pose", m))
+        cls.cloud = None
+        rospy.Subscriber("/particlecloud", PoseArray, lambda m: setattr(cls, "cloud", m))
+        rospy.wait_for_service("/global_localization", timeout=120)
+
+    def estimate(self):
+        t = self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(5.0)).transform
+        return t.translation.x, t.translation.y, quaternion_to_yaw(t.rotation)
+
+    def errors_now(self):
+        x, y, a = self.estimate()
+        tx, ty, ta = self.truth
+        return math.hypot(x - tx, y - ty), abs(wrap(a - ta))
+
+    def wait_for(self, cond, seconds):
+        deadline = rospy.Time.now() + rospy.Duration(seconds)
+        while not cond() and rospy.Time.now() < deadline and not rospy.is_shutdown():
+            rospy.sleep(0.1)
+        return cond()
+
+    def test_1_localized_at_start(self):
+        self.assertTrue(self.wait_for(lambda: self.truth is not None and self.amcl_pose is not None, 60))
+        self.assertEqual(self.amcl_pose.header.frame_id, "map")
+        self.assertTrue(self.wait_for(lambda: self.cloud is not None, 30))
+        self.assertGreaterEqual(len(self.cloud.poses), 100)
+        d, a = self.errors_now()
+        self.assertLess(d, 0.3)
+
+    def test_2_follows_the_robot_along_the_glass(self):
+        rate = rospy.Rate(10)  # sim time
+        samples = []
+        for wx, wy in WAYPOINTS:
+            deadline = rospy.Time.now() + rospy.Duration(40.0)
+            while rospy.Time.now() < deadline and not rospy.is_shutdown():
+                x, y, yaw = self.truth
+                dist = math.hypot(wx - x, wy - y)
+                if dist < 0.3:
+                    break
+                turn = wrap(math.atan2(wy - y, wx - x) - yaw)
+                v = 0.0 if abs(turn) > 0.6 else min(0.8, dist)
+                self.cmd.publish(Twist(linear=Vector3(v, 0, 0), angular=Vector3(0, 0, max(-1.0, min(1.0, 2.0 * turn)))))
+                samples.append(self.errors_now())
+                rate.sleep()
+            self.assertLess(math.hypot(wx - self.truth[0], wy - self.truth[1]), 0.3, "waypoint not reached")
+        self.cmd.publish(Twist())
+        rospy.sleep(1.0)
+        errors = np.array(samples)
+        rospy.loginfo("amcl_glass_check: %d samples, position error mean %.3f max %.3f m, heading mean %.3f rad",
+                      len(errors), errors[:, 0].mean(), errors[:, 0].max(), errors[:, 1].mean())
+        self.assertGreater(len(errors), 50)
+        # measured on a quiet machine: mean 0.05-0.07, max 0.11-0.18 m (a ~5 cm northward bias:
+        # the rasterised walls vs the simulator's meshes); a loaded machine makes updates late
+        self.assertLess(errors[:, 0].mean(), 0.15)
+        self.assertLess(np.percentile(errors[:, 0], 95), 0.4)
+        self.assertLess(errors[:, 1].mean(), 0.1)
+        d, _ = self.errors_now()
+        self.assertLess(d, 0.25)
+
+    def test_3_bad_initial_pose_is_refused(self):
+        before = self.estimate()
+        bad = PoseWithCovarianceStamped()
+        bad.header.frame_id = "map"
+        bad.pose.pose = pose_xyyaw(float("nan"), 3.0, 0.0)
+        self.initial.publish(bad)
+        rospy.sleep(1.0)
+        wrong_frame = PoseWithCovarianceStamped()
+        wrong_frame.header.frame_id = "odom"
+        wrong_frame.pose.pose = pose_xyyaw(40.0, 10.0, 0.0)
+        self.initial.publish(wrong_frame)
+        rospy.sleep(1.0)
+        after = self.estimate()
+        self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.3)  # still where it was
+
+    def test_4_initial_pose_and_services(self):
+        # a good initial pose moves the estimate there (the robot really is at the truth)
+        tx, ty, ta = self.truth
+        good = PoseWithCovarianceStamped()
+        good.header.frame_id = "map"
+        good.header.stamp = rospy.Time.now()
+        good.pose.pose = pose_xyyaw(tx, ty - 0.35, ta)  # 0.35 m off, across the corridor
+        cov = [0.0] * 36
+        cov[0] = cov[7] = 0.1
+        cov[35] = 0.02
+        good.pose.covariance = cov
+        type(self).amcl_pose = None
+        self.initial.publish(good)
+        self.assertTrue(self.wait_for(lambda: self.amcl_pose is not None, 10))
+        p = pose_to_xyyaw(self.amcl_pose.pose.pose)
+        self.assertLess(math.hypot(p[0] - tx, p[1] - ty + 0.35), 0.25)
+        rospy.sleep(0.3)
+        est = self.estimate()  # tf follows the new pose at once
+        self.assertLess(math.hypot(est[0] - p[0], est[1] - p[1]), 0.1)
+        # no-motion updates pull it back onto the truth without moving the robot
+        nomotion = rospy.ServiceProxy("/request_nomotion_update", Empty)
+        for _ in range(12):
+            nomotion()
+            rospy.sleep(0.5)
+        after = self.estimate()
+        self.assertLess(abs(after[1] - ty), 0.15)  # from 0.35
+        self.assertLess(math.hypot(after[0] - tx, after[1] - ty), 0.3)
+        # global localization spreads the particles over the building
+        rospy.ServiceProxy("/global_localization", Empty)()
+        type(self).cloud = None
+        nomotion()
+        self.assertTrue(self.wait_for(lambda: self.cloud is not None and len(self.cloud.poses) > 1000, 20))
+        xs = [p.position.x for p in self.cloud.poses]
+        self.assertGreater(max(xs) - min(xs), 30.0)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "amcl_glass_check", AmclAlongTheGlass)

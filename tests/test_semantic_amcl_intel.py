@@ -1,0 +1,64 @@
+"""AMCL on real laser data: the Intel Research Lab log (CARMEN, 910 scans of 180 beams).
+
+The map is built from the same log (bim_map_merge's CARMEN reader and log-odds mapper, 0.05 m);
+the log's corrected poses are the ground truth. The log has no raw odometry, so the odometry is
+synthetic: the true increments between scans (median 0.67 m) with Gaussian noise of 5 % of the
+distance along, 1.5 % across, 2 % of the rotation plus 0.4 mrad per m, accumulated (it drifts;
+semantic_amcl_helpers.noisy_odometry). Readings >= 40 m (the SICK's 81.83 m "no return"
+included) are max readings. The map has no classes: this is the class-blind filter, i.e. what
+ROS amcl would do, on real data.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from conftest import shared_path
+from semantic_amcl.amcl import Amcl, AmclParams
+from semantic_amcl.sensors import Scan
+from semantic_amcl_helpers import noisy_odometry
+
+MAX_RANGE = 40.0
+#: odometry noise the filter assumes: 2x the std dev of the synthetic noise (alpha3 = 0.0025 exact)
+ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
+
+
+@pytest.fixture(scope="module")
+def intel():
+    from bim_map_merge import carmen, mapping
+    log = carmen.read(str(shared_path("data", "logs", "intel-corrected.log.gz")))
+    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    odom = noisy_odometry(log.poses, np.random.default_rng(0))
+    scans = [Scan.from_ranges(r, log.angles, 0.0, MAX_RANGE) for r in log.ranges]
+    return grid, log.poses, odom, scans
+
+
+def errors(amcl, truth, odom, scans):
+    out = []
+    for p, o, s in zip(truth, odom, scans):
+        amcl.update(o, s)
+        m = amcl.estimate.mean
+        out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
+    return np.array(out)
+
+
+def test_tracks_the_whole_log(intel):
+    grid, truth, odom, scans = intel
+    assert len(scans) == 910 and len(scans[0]) == 180
+    amcl = Amcl(AmclParams(max_particles=1000, laser_max_beams=30, **ALPHAS), grid, seed=1)
+    amcl.initialize(truth[0], np.diag([0.5 ** 2, 0.5 ** 2, 0.3 ** 2]))  # 0.5 m / 0.3 rad spread
+    e = errors(amcl, truth, odom, scans)
+    # measured: mean 0.064, median 0.052, p95 0.16, max 0.35 m; odometry alone drifts by metres
+    assert e.mean() < 0.15 and np.percentile(e, 95) < 0.4 and e.max() < 1.0
+    drift = np.hypot(*(odom[:, :2] - truth[:, :2] - (odom[0, :2] - truth[0, :2])).T)
+    assert drift.max() > 2.0  # the filter is doing the work, not the odometry
+
+
+def test_global_localization_converges(intel):
+    grid, truth, odom, scans = intel
+    amcl = Amcl(AmclParams(max_particles=5000, laser_max_beams=30, **ALPHAS), grid, seed=2)
+    amcl.global_localization()
+    assert amcl.estimate.n_clusters > 100
+    e = errors(amcl, truth[:90], odom[:90], scans[:90])
+    # measured: first below 0.3 m after 30 scans, then within 0.15 m
+    assert e[:5].min() > 1.0 and e[-20:].max() < 0.3
