@@ -48,13 +48,14 @@ def main():
     p.add_argument("--size", type=int, default=2000, help="grid side in cells (default 2000)")
     p.add_argument("--queries", type=int, default=3)
     p.add_argument("--skip-networkx", action="store_true", help="only time BIRS's A*")
+    p.add_argument("--landmarks", type=int, default=4, help="ALT landmarks (0 = octile heuristic only)")
     args = p.parse_args()
     grid = floor_plan(args.size)
     t0 = time.perf_counter()
-    planner = AStar(Costmap(grid))
+    planner = AStar(Costmap(grid), landmarks=args.landmarks)
     build = time.perf_counter() - t0
     print(f"grid {args.size} x {args.size} ({args.size * grid.resolution:.0f} m square), "
-          f"{len(planner.costs)} edges; costmap + graph built in {build:.2f} s")
+          f"{len(planner.costs)} edges; costmap + graph + {args.landmarks} landmarks built in {build:.2f} s")
     rng = np.random.default_rng(1)
     free = np.argwhere(~planner.costmap.lethal)
     queries = []

@@ -41,11 +41,12 @@ def networkx_cost(costmap):
 PARAMS = CostParams(robot_radius=0.0, inflation_radius=0.3, wall_cost=2.0, glass_radius=0.0)
 
 
+@pytest.mark.parametrize("landmarks", [0, 4])
 @pytest.mark.parametrize("seed", range(6))
-def test_astar_cost_is_optimal_against_networkx(seed):
+def test_astar_cost_is_optimal_against_networkx(seed, landmarks):
     grid = random_grid(seed)
     cm = Costmap(grid, PARAMS)
-    planner = AStar(cm)
+    planner = AStar(cm, landmarks=landmarks)
     g = networkx_cost(cm)
     start, goal = (0.05, 0.05), (3.95, 3.95)
     s, t = (0, 0), (39, 39)

@@ -18,6 +18,7 @@ doubles until the goal is reached: exactly the nodes A* would expand, at C speed
 from dataclasses import dataclass
 import math
 import threading
+import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -102,7 +103,11 @@ class GridPath:
 class AStar:
     """8-connected A* over a Costmap; the graph is built once, queries only re-weight it."""
 
-    def __init__(self, costmap):
+    def __init__(self, costmap, landmarks=0):
+        """``landmarks`` > 0 adds the ALT heuristic (Goldberg & Harrelson): exact distances from
+        that many landmark cells, computed once here, bound the remaining cost far better than
+        the octile distance in a maze of rooms, so A* settles fewer nodes. Worth it for grids
+        planned on many times; each landmark costs one full Dijkstra at construction."""
         self.costmap = costmap
         h, w = costmap.lethal.shape
         self.shape = (h, w)
@@ -134,6 +139,36 @@ class AStar:
         self.graph = sp.csr_matrix((self.costs.copy(), self.cols, self.indptr), shape=(h * w, h * w))
         self._graph_lock = threading.Lock()  # queries share self.graph.data
         self.coarse = _coarse_planner(costmap) if max(h, w) > 400 else None
+        self.landmark_dist = self._landmark_distances(landmarks) if landmarks > 0 else None
+
+    def _landmark_distances(self, count):
+        """(count, cells) exact costs from free cells near the map's corners and edge midpoints."""
+        h, w = self.shape
+        free = np.argwhere(~self.costmap.lethal)
+        if not len(free):
+            return None
+        anchors = [(0, 0), (h - 1, w - 1), (0, w - 1), (h - 1, 0), (0, w // 2), (h - 1, w // 2),
+                   (h // 2, 0), (h // 2, w - 1)][:count]
+        picks = sorted({int(np.argmin(((free - a) ** 2).sum(axis=1))) for a in anchors})
+        sources = [int(free[k, 0] * w + free[k, 1]) for k in picks]
+        self.graph.data[:] = self.costs
+        dist = dijkstra(self.graph, directed=True, indices=sources)
+        return np.where(np.isfinite(dist), dist, np.nan)
+
+    def _heuristic(self, goal_cell):
+        """Octile distance, raised by the landmark bound |d(L, v) - d(L, goal)| when available
+        (both are lower bounds of the remaining cost on this symmetric graph, so is their max)."""
+        heur = self._octile(goal_cell)
+        if self.landmark_dist is not None:
+            gi = goal_cell[1] * self.shape[1] + goal_cell[0]
+            to_goal = self.landmark_dist[:, gi]
+            usable = np.isfinite(to_goal)
+            if usable.any():
+                with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)  # cells no landmark reaches
+                    bound = np.nanmax(np.abs(self.landmark_dist[usable] - to_goal[usable, None]), axis=0)
+                heur = np.fmax(heur, np.nan_to_num(bound, nan=0.0))
+        return heur
 
     def _octile(self, goal_cell):
         h, w = self.shape
@@ -195,7 +230,7 @@ class AStar:
 
     def _search(self, start, goal, s, g, si, gi):
         grid, (h, w) = self.costmap.grid, self.shape
-        heur = self._octile(g)
+        heur = self._heuristic(g)
         graph = self.graph
         np.add(self.costs, heur[self.cols], out=graph.data)
         graph.data -= heur[self.rows]
@@ -208,7 +243,7 @@ class AStar:
             if not np.isfinite(limit):
                 raise PathError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is unreachable from "
                                 f"({start[0]:.2f}, {start[1]:.2f})")
-            limit = limit * 4.0 if limit < 1e6 else np.inf
+            limit = limit * (2.0 if self.landmark_dist is not None else 4.0) if limit < 1e6 else np.inf
         cells = [gi]
         while cells[-1] != si:
             cells.append(int(pred[cells[-1]]))
@@ -223,6 +258,8 @@ class AStar:
     def _first_limit(self, start, goal, h_start):
         """An f-bound for the first search: from a quick plan on a coarse copy of the grid when
         the grid is large (so one pass usually suffices), else half the heuristic."""
+        if self.landmark_dist is not None:
+            return max(40.0, 0.1 * h_start)  # a tight heuristic leaves little slack: grow from small
         if self.coarse is not None:
             try:
                 estimate = self.coarse.plan(start, goal, goal_tolerance_m=1.0).cost / self.res
@@ -245,7 +282,6 @@ def _coarse_planner(costmap, target=250):
     factor = np.where(np.isfinite(costmap.factor), costmap.factor, np.nan)
     padded = np.full((hh * k, ww * k), np.nan)
     padded[:h, :w] = factor
-    import warnings
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-lethal blocks average to NaN
         coarse_factor = np.nanmean(padded.reshape(hh, k, ww, k), axis=(1, 3))
