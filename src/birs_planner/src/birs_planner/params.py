@@ -1,0 +1,26 @@
+"""Parameter dataclasses from a parameter source (e.g. the ROS parameter server), without rospy.
+
+Nodes pass ``get = lambda name, default: rospy.get_param("~" + name, default)``.
+"""
+import dataclasses
+
+
+def dataclass_from_params(cls, get, none_if_zero=()):
+    """``cls`` with each field read as ``get(field_name, default)``.
+
+    Numbers take the field default's type (an int parameter given as 3.0 stays an int); tuple
+    fields accept a list or a space-separated string; fields in ``none_if_zero`` (whose default
+    is None) read 0 or less as None. The dataclass's own checks then validate the values.
+    """
+    values = {}
+    for f in dataclasses.fields(cls):
+        default = getattr(cls(), f.name)
+        value = get(f.name, default if default is not None else 0.0)
+        if f.name in none_if_zero and (value is None or float(value) <= 0):
+            value = None
+        elif isinstance(default, tuple):
+            value = tuple(value.split()) if isinstance(value, str) else tuple(value)
+        elif isinstance(default, (int, float)) and not isinstance(default, bool):
+            value = type(default)(value)
+        values[f.name] = value
+    return cls(**values)
