@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""A* on a 2 000 x 2 000 grid: BIRS's A* (heuristic-reduced Dijkstra in scipy's C code) vs
-networkx.astar_path on the very same graph (same edges, same costs, same octile heuristic).
+"""A* on a 2 000 x 2 000 grid: BIRS's A* (the C kernel libbirs_astar.so behind
+birs_planner.astar) vs networkx.astar_path on the very same graph (same edges, same costs, same
+octile heuristic; --landmarks N additionally gives BIRS the ALT heuristic, which networkx lacks).
 
 The grid is a generated floor plan: a 100 x 100 m building at 0.05 m with corridors, rooms,
 door gaps and glass walls. Target: >= 20x faster than networkx. Graph construction is timed
@@ -48,14 +49,15 @@ def main():
     p.add_argument("--size", type=int, default=2000, help="grid side in cells (default 2000)")
     p.add_argument("--queries", type=int, default=3)
     p.add_argument("--skip-networkx", action="store_true", help="only time BIRS's A*")
-    p.add_argument("--landmarks", type=int, default=4, help="ALT landmarks (0 = octile heuristic only)")
+    p.add_argument("--landmarks", type=int, default=0,
+                   help="ALT landmarks for BIRS (default 0: the octile heuristic, like networkx)")
     args = p.parse_args()
     grid = floor_plan(args.size)
     t0 = time.perf_counter()
     planner = AStar(Costmap(grid), landmarks=args.landmarks)
     build = time.perf_counter() - t0
     print(f"grid {args.size} x {args.size} ({args.size * grid.resolution:.0f} m square), "
-          f"{len(planner.costs)} edges; costmap + graph + {args.landmarks} landmarks built in {build:.2f} s")
+          f"costmap + {args.landmarks} landmarks built in {build:.2f} s")
     rng = np.random.default_rng(1)
     free = np.argwhere(~planner.costmap.lethal)
     queries = []
@@ -77,7 +79,8 @@ def main():
     import networkx as nx
     t0 = time.perf_counter()
     g = nx.DiGraph()
-    g.add_weighted_edges_from(zip(planner.rows.tolist(), planner.cols.tolist(), planner.costs.tolist()))
+    rows, cols, costs = planner.edges()
+    g.add_weighted_edges_from(zip(rows.tolist(), cols.tolist(), costs.tolist()))
     nx_build = time.perf_counter() - t0
     w = args.size
 
@@ -93,7 +96,9 @@ def main():
         theirs.append(time.perf_counter() - t0)
         cost = sum(g[a][b]["weight"] for a, b in zip(nodes, nodes[1:])) * grid.resolution
         print(f"  networkx.astar_path: {theirs[-1]:.2f} s, cost {cost:.2f} (BIRS {path.cost:.2f})", flush=True)
-    print(f"networkx graph built in {nx_build:.1f} s")
+    print(f"networkx graph ({g.number_of_edges()} edges) built in {nx_build:.1f} s")
+    ratios = [t / o for t, o in zip(theirs, ours)]
+    print("per-query ratio networkx / BIRS: " + ", ".join(f"{r:.1f}x" for r in ratios))
     print(f"median BIRS A* {np.median(ours):.2f} s vs networkx {np.median(theirs):.2f} s: "
           f"{np.median(theirs) / np.median(ours):.1f}x faster (target >= 20x)")
 

@@ -11,19 +11,18 @@ Costmap (like ROS costmap_2d's inflation layer, computed with numpy distance tra
 
 A step between neighbouring cells costs its length times the mean factor of its two cells
 (diagonals may not cut a lethal corner). The octile distance is a consistent heuristic
-(factors are >= 1), so A* is run as Dijkstra on the heuristic-reduced costs
-``c'(u,v) = c(u,v) - h(u) + h(v)`` in scipy's C implementation, bounded by an f-limit that
-doubles until the goal is reached: exactly the nodes A* would expand, at C speed.
+(factors are >= 1). The search itself runs in a small C kernel (src/birs_astar.c, built by
+catkin_make into libbirs_astar.so and called through ctypes): a binary-heap A* that computes
+step costs on the fly from the factor grid, so a query touches only the cells it expands.
 """
+import ctypes
 from dataclasses import dataclass
 import math
-import threading
-import warnings
+import os
+import pathlib
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.ndimage import distance_transform_edt
-from scipy.sparse.csgraph import dijkstra
 
 SQRT2 = math.sqrt(2.0)
 #: (d_row, d_col, length in cells) of the 8 moves
@@ -101,7 +100,7 @@ class GridPath:
 
 
 class AStar:
-    """8-connected A* over a Costmap; the graph is built once, queries only re-weight it."""
+    """8-connected A* over a Costmap, searched by the C kernel ``libbirs_astar.so``."""
 
     def __init__(self, costmap, landmarks=0):
         """``landmarks`` > 0 adds the ALT heuristic (Goldberg & Harrelson): exact distances from
@@ -109,11 +108,21 @@ class AStar:
         the octile distance in a maze of rooms, so A* settles fewer nodes. Worth it for grids
         planned on many times; each landmark costs one full Dijkstra at construction."""
         self.costmap = costmap
-        h, w = costmap.lethal.shape
-        self.shape = (h, w)
+        self.shape = costmap.lethal.shape
+        self.res = costmap.grid.resolution
+        self._kernel = _kernel()
+        # the kernel reads factors directly: finite = traversable, inf = lethal
+        self._factor = np.ascontiguousarray(np.where(costmap.lethal, np.inf, costmap.factor), dtype=np.float64)
+        self.landmark_dist = None
+        self.landmark_dist = self._landmark_distances(landmarks) if landmarks > 0 else None
+
+    def edges(self):
+        """The search graph as arrays (source cell, target cell, cost in cells x factor), cell =
+        row * width + col: what the kernel searches implicitly, for tools such as networkx."""
+        h, w = self.shape
+        ok = ~self.costmap.lethal
+        f = self.costmap.factor
         rows, cols, costs = [], [], []
-        ok = ~costmap.lethal
-        f = costmap.factor
         for dr, dc, length in MOVES:
             r0, r1 = max(0, -dr), h - max(0, dr)
             c0, c1 = max(0, -dc), w - max(0, dc)
@@ -123,26 +132,14 @@ class AStar:
             rr, cc = np.nonzero(src)
             rr += r0
             cc += c0
-            u = rr * w + cc
-            v = (rr + dr) * w + (cc + dc)
-            rows.append(u)
-            cols.append(v)
+            rows.append(rr * w + cc)
+            cols.append((rr + dr) * w + (cc + dc))
             costs.append(length * 0.5 * (f[rr, cc] + f[rr + dr, cc + dc]))
-        rows = np.concatenate(rows)
-        cols = np.concatenate(cols)
-        costs = np.concatenate(costs)
-        order = np.argsort(rows, kind="stable")
-        self.rows, self.cols, self.costs = rows[order], cols[order].astype(np.int32), costs[order]
-        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=h * w))]).astype(np.int64)
-        self.res = costmap.grid.resolution
-        # one CSR matrix for every query: only its data (the reduced costs) changes
-        self.graph = sp.csr_matrix((self.costs.copy(), self.cols, self.indptr), shape=(h * w, h * w))
-        self._graph_lock = threading.Lock()  # queries share self.graph.data
-        self.coarse = _coarse_planner(costmap) if max(h, w) > 400 else None
-        self.landmark_dist = self._landmark_distances(landmarks) if landmarks > 0 else None
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
 
     def _landmark_distances(self, count):
-        """(count, cells) exact costs from free cells near the map's corners and edge midpoints."""
+        """(count, cells) exact costs from free cells near the map's corners and edge midpoints
+        (NaN where a landmark does not reach)."""
         h, w = self.shape
         free = np.argwhere(~self.costmap.lethal)
         if not len(free):
@@ -150,32 +147,11 @@ class AStar:
         anchors = [(0, 0), (h - 1, w - 1), (0, w - 1), (h - 1, 0), (0, w // 2), (h - 1, w // 2),
                    (h // 2, 0), (h // 2, w - 1)][:count]
         picks = sorted({int(np.argmin(((free - a) ** 2).sum(axis=1))) for a in anchors})
-        sources = [int(free[k, 0] * w + free[k, 1]) for k in picks]
-        self.graph.data[:] = self.costs
-        dist = dijkstra(self.graph, directed=True, indices=sources)
-        return np.where(np.isfinite(dist), dist, np.nan)
-
-    def _heuristic(self, goal_cell):
-        """Octile distance, raised by the landmark bound |d(L, v) - d(L, goal)| when available
-        (both are lower bounds of the remaining cost on this symmetric graph, so is their max)."""
-        heur = self._octile(goal_cell)
-        if self.landmark_dist is not None:
-            gi = goal_cell[1] * self.shape[1] + goal_cell[0]
-            to_goal = self.landmark_dist[:, gi]
-            usable = np.isfinite(to_goal)
-            if usable.any():
-                with np.errstate(invalid="ignore"), warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)  # cells no landmark reaches
-                    bound = np.nanmax(np.abs(self.landmark_dist[usable] - to_goal[usable, None]), axis=0)
-                heur = np.fmax(heur, np.nan_to_num(bound, nan=0.0))
-        return heur
-
-    def _octile(self, goal_cell):
-        h, w = self.shape
-        gc, gr = goal_cell
-        rr, cc = np.divmod(np.arange(h * w), w)
-        dx, dy = np.abs(cc - gc), np.abs(rr - gr)
-        return (np.maximum(dx, dy) + (SQRT2 - 1.0) * np.minimum(dx, dy)).astype(np.float64)
+        dist = np.empty((len(picks), h * w))
+        for row, k in zip(dist, picks):
+            self._run(int(free[k, 0] * w + free[k, 1]), -1, g_out=row)
+        dist[~np.isfinite(dist)] = np.nan
+        return dist
 
     def nearest_free(self, cell, radius_m):
         """The non-lethal cell nearest to ``cell`` within ``radius_m`` (or None)."""
@@ -225,71 +201,66 @@ class AStar:
         si, gi = s[1] * w + s[0], g[1] * w + g[0]
         if si == gi:
             return GridPath([tuple(start), tuple(goal)], 0.0, [s], 0)
-        with self._graph_lock:
-            return self._search(start, goal, s, g, si, gi)
+        return self._search(start, goal, s, g, si, gi)
+
+    def _run(self, si, gi, g_out=None):
+        """One kernel call; returns (cells, cost in cells x factor, nodes expanded)."""
+        h, w = self.shape
+        lm = self.landmark_dist
+        path = np.empty(h * w if gi >= 0 else 0, dtype=np.int32)
+        path_len, cost, expanded = ctypes.c_int64(path.size), ctypes.c_double(), ctypes.c_int64()
+        rc = self._kernel.birs_astar(
+            h, w, self._factor.ctypes.data, si, gi,
+            lm.ctypes.data if lm is not None and gi >= 0 else None, len(lm) if lm is not None and gi >= 0 else 0,
+            g_out.ctypes.data if g_out is not None else None,
+            path.ctypes.data, ctypes.byref(path_len), ctypes.byref(cost), ctypes.byref(expanded))
+        if rc not in (_OK, _UNREACHABLE):
+            raise RuntimeError(f"A* kernel failed with code {rc} ({_KERNEL_ERRORS.get(rc, 'unknown')})")
+        if rc == _UNREACHABLE:
+            return None, math.inf, expanded.value
+        return path[:path_len.value], cost.value, expanded.value
 
     def _search(self, start, goal, s, g, si, gi):
         grid, (h, w) = self.costmap.grid, self.shape
-        heur = self._heuristic(g)
-        graph = self.graph
-        np.add(self.costs, heur[self.cols], out=graph.data)
-        graph.data -= heur[self.rows]
-        np.maximum(graph.data, 0.0, out=graph.data)
-        limit = self._first_limit(start, goal, heur[si])
-        while True:
-            dist, pred = dijkstra(graph, directed=True, indices=si, return_predecessors=True, limit=limit)
-            if np.isfinite(dist[gi]):
-                break
-            if not np.isfinite(limit):
-                raise PathError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is unreachable from "
-                                f"({start[0]:.2f}, {start[1]:.2f})")
-            limit = limit * (2.0 if self.landmark_dist is not None else 4.0) if limit < 1e6 else np.inf
-        cells = [gi]
-        while cells[-1] != si:
-            cells.append(int(pred[cells[-1]]))
-        cells.reverse()
-        cost = float(dist[gi] + heur[si] - heur[gi]) * self.res
-        cr = [(c % w, c // w) for c in cells]
-        xs, ys = grid.cell_to_world(np.array([c for c, _ in cr]), np.array([r for _, r in cr]))
+        cells, cost, expanded = self._run(si, gi)
+        if cells is None:
+            raise PathError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is unreachable from "
+                            f"({start[0]:.2f}, {start[1]:.2f})")
+        rows, cols = np.divmod(cells.astype(np.int64), w)
+        xs, ys = grid.cell_to_world(cols, rows)
+        cr = list(zip(cols.tolist(), rows.tolist()))
         points = [tuple(start)] + list(zip(xs.tolist(), ys.tolist()))[1:-1] + [tuple(goal) if g == tuple(
             int(v) for v in grid.world_to_cell(*goal)) else (float(xs[-1]), float(ys[-1]))]
-        return GridPath(points, cost, cr, int(np.isfinite(dist).sum()))
-
-    def _first_limit(self, start, goal, h_start):
-        """An f-bound for the first search: from a quick plan on a coarse copy of the grid when
-        the grid is large (so one pass usually suffices), else half the heuristic."""
-        if self.landmark_dist is not None:
-            return max(40.0, 0.1 * h_start)  # a tight heuristic leaves little slack: grow from small
-        if self.coarse is not None:
-            try:
-                estimate = self.coarse.plan(start, goal, goal_tolerance_m=1.0).cost / self.res
-            except PathError:
-                return np.inf  # the coarse grid found no way: search everything
-            return max(8.0, estimate - h_start + 40.0)
-        return max(8.0, 0.5 * h_start)
+        return GridPath(points, cost * self.res, cr, expanded)
 
 
-def _coarse_planner(costmap, target=250):
-    """An AStar on a block-averaged copy of the costmap (about target cells a side)."""
-    from .gridmap import GridMap
-    h, w = costmap.lethal.shape
-    k = int(math.ceil(max(h, w) / target))
-    hh, ww = int(math.ceil(h / k)), int(math.ceil(w / k))
-    lethal = np.ones((hh * k, ww * k), dtype=bool)
-    lethal[:h, :w] = costmap.lethal
-    blocks = lethal.reshape(hh, k, ww, k)
-    coarse_lethal = blocks.all(axis=(1, 3))  # optimistic: a door gap narrower than a block stays open
-    factor = np.where(np.isfinite(costmap.factor), costmap.factor, np.nan)
-    padded = np.full((hh * k, ww * k), np.nan)
-    padded[:h, :w] = factor
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-lethal blocks average to NaN
-        coarse_factor = np.nanmean(padded.reshape(hh, k, ww, k), axis=(1, 3))
-    g = costmap.grid
-    coarse = GridMap(np.where(coarse_lethal, 100, 0).astype(np.int8), g.resolution * k, g.origin)
-    cm = Costmap.__new__(Costmap)
-    cm.grid, cm.params = coarse, costmap.params
-    cm.obstacle = cm.lethal = coarse_lethal
-    cm.factor = np.where(coarse_lethal | ~np.isfinite(coarse_factor), np.inf, coarse_factor)
-    cm.d_obstacle = None
-    return AStar(cm)
+_OK, _UNREACHABLE = 0, 1
+_KERNEL_ERRORS = {2: "bad argument", 3: "out of memory", 4: "path buffer too small"}
+_KERNEL_NAME = "libbirs_astar.so"
+_kernel_lib = None
+
+
+def _kernel():
+    """The C search kernel built by catkin_make (devel/lib or an install's lib/), found on
+    BIRS_ASTAR_LIB, LD_LIBRARY_PATH, the catkin prefixes, or the workspace this source is in."""
+    global _kernel_lib
+    if _kernel_lib is not None:
+        return _kernel_lib
+    here = pathlib.Path(__file__).resolve()
+    dirs = [d for var in ("LD_LIBRARY_PATH",) for d in os.environ.get(var, "").split(os.pathsep) if d]
+    dirs += [os.path.join(p, "lib") for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
+    dirs += [str(here.parents[4] / "devel" / "lib")] if len(here.parents) > 4 else []
+    candidates = ([os.environ["BIRS_ASTAR_LIB"]] if os.environ.get("BIRS_ASTAR_LIB") else []) + [
+        os.path.join(d, _KERNEL_NAME) for d in dirs]
+    for path in candidates:
+        if os.path.isfile(path):
+            lib = ctypes.CDLL(path)  # CDLL releases the GIL during calls
+            lib.birs_astar.restype = ctypes.c_int
+            lib.birs_astar.argtypes = [
+                ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_int32, ctypes.c_int32,
+                ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
+                ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int64)]
+            _kernel_lib = lib
+            return lib
+    raise RuntimeError(f"A* kernel {_KERNEL_NAME} not found (looked in: {', '.join(candidates) or 'nothing'}); "
+                       "build the workspace with 'make setup' (catkin_make) or set BIRS_ASTAR_LIB")
