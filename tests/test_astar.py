@@ -126,6 +126,37 @@ def test_astar_on_the_sample_building(sample_building):
     assert not cm.lethal[row[1:], col[1:]].any()
 
 
+def test_edges_match_the_searched_graph_and_concurrent_plans_agree():
+    """edges() is the graph the kernel searches (networkx on it gives the same cost), and plans
+    from several threads at once (the kernel runs without the GIL) all return that cost."""
+    import threading
+    grid = random_grid(7, size=60, density=0.2)
+    planner = AStar(Costmap(grid, PARAMS))
+    rows, cols, costs = planner.edges()
+    g = nx.DiGraph()
+    g.add_weighted_edges_from(zip(rows.tolist(), cols.tolist(), costs.tolist()))
+    expected = nx.dijkstra_path_length(g, 0, 60 * 60 - 1) * grid.resolution
+    results = []
+
+    def plan():
+        results.append(planner.plan((0.05, 0.05), (5.95, 5.95)).cost)
+    threads = [threading.Thread(target=plan) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert results == pytest.approx([expected] * 4, rel=1e-9)
+
+
+def test_missing_kernel_is_reported_clearly(monkeypatch, tmp_path):
+    from birs_planner import astar
+    monkeypatch.setattr(astar, "_kernel_lib", None)
+    monkeypatch.setattr(astar, "_KERNEL_NAME", "libbirs_astar_missing.so")
+    monkeypatch.setenv("BIRS_ASTAR_LIB", str(tmp_path / "nope.so"))
+    with pytest.raises(RuntimeError, match="A\\* kernel libbirs_astar_missing.so not found.*make setup"):
+        AStar(Costmap(corridor()))
+
+
 # -- the controller ----------------------------------------------------------------------------------
 def drive(points, start, params=FollowerParams(), goal_yaw=None, steps=3000, dt=0.05):
     x, y, yaw = start
