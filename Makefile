@@ -22,7 +22,8 @@ APT_PACKAGES := \
   python3-numpy python3-scipy python3-networkx python3-lxml python3-yaml \
   python3-matplotlib python3-pil python3-pytest python3-venv python3-pip \
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libactionlib-msgs-dev \
-  rviz xvfb imagemagick
+  rviz xvfb imagemagick \
+  chromium chromium-driver python3-selenium
 
 CATKIN_INPUTS := $(shell find $(ROOT)/src -name package.xml -o -name CMakeLists.txt -o -name setup.py \
   -o -name '*.msg' -o -name '*.srv' -o -name '*.action' 2>/dev/null | grep -v '^$(ROOT)/src/CMakeLists.txt$$')

@@ -20,6 +20,9 @@
   <arg name="rviz" default="false"/>
   <arg name="cruise_vel_x" default="1.0"/>
   <arg name="survey_lane_spacing" default="2.0" doc="UWB survey: metres between lanes"/>
+  <arg name="gui" default="false" doc="operator web GUI on http://localhost:gui_port/"/>
+  <arg name="gui_port" default="8080"/>
+  <arg name="gui_host" default="127.0.0.1" doc="0.0.0.0 to serve a tablet on the robot's network"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -53,6 +56,12 @@
   <include file="$(find uwb_equipment)/launch/locator.launch">
     <arg name="anchors" value="$(arg anchors)"/>
     <arg name="survey_lane_spacing" value="$(arg survey_lane_spacing)"/>
+  </include>
+
+  <include if="$(arg gui)" file="$(find birs_planner)/launch/operator_gui.launch">
+    <arg name="host" value="$(arg gui_host)"/>
+    <arg name="port" value="$(arg gui_port)"/>
+    <arg name="now" value="$(arg now)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find birs_planner)/../../rviz/birs.rviz"/>

@@ -96,3 +96,22 @@ def test_without_fresh_commands_the_robot_stops(sample_building):
             sim.step()
         assert sim.robot.linear_velocity == 0.0
         assert sim.true_pose[0] == pytest.approx(24.5, abs=0.1)  # 0.5 s at 1 m/s, then braking
+
+
+def test_teleport_moves_the_robot_but_not_its_odometry(sample_building):
+    with make_sim(sample_building, x=2.0, y=15.0) as sim:
+        odom_before = sim.odom_pose
+        sim.teleport((60.0, 15.0, 1.0))
+        assert sim.true_pose == pytest.approx((60.0, 15.0, 1.0))
+        sim.step()
+        assert sim.odom_pose == pytest.approx(odom_before)  # a kidnapping: odometry saw nothing
+        assert not sim.in_collision()
+        with pytest.raises(ValueError, match="inside or touching"):
+            sim.teleport((WALL_X4_WEST_FACE + 0.05, 15.0, 0.0))  # in the wall
+        with pytest.raises(ValueError, match="finite"):
+            sim.teleport((math.nan, 15.0, 0.0))
+        assert sim.true_pose == pytest.approx((60.0, 15.0, 1.0))  # refused: it stays
+        sim.set_command(1.0, 0.0)
+        for _ in range(100):
+            sim.step()
+        assert sim.true_pose[0] > 60.2  # and drives on from there (scans see the new place)

@@ -6,10 +6,14 @@ if [ ! -f "$root/devel/setup.bash" ]; then
   echo "with_ros: $root/devel/setup.bash missing — run 'make setup' first" >&2
   exit 1
 fi
+# catkin's setup.bash hands its positional arguments to _setup_util.py, which would swallow
+# e.g. a --help meant for the command: source it with none.
+cmd_args=("$@")
+set --
 # shellcheck disable=SC1091
 source "$root/devel/setup.bash"
 export PATH="$root/.venv/bin:$PATH"
 export ROS_HOME="${ROS_HOME:-$root/build/ros_home}"
 export ROS_PACKAGE_PATH="$root/tests:$ROS_PACKAGE_PATH"
 export PYTHONDONTWRITEBYTECODE=1
-exec "$@"
+exec "${cmd_args[@]}"

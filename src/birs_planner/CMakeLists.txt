@@ -12,4 +12,4 @@ target_compile_options(birs_astar PRIVATE -O2 -std=c99 -Wall -Wextra)
 target_link_libraries(birs_astar m)
 
 install(TARGETS birs_astar LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch web DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

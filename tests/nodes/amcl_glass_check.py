@@ -7,17 +7,14 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
-from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, Twist, Vector3
+from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, Twist
 from std_srvs.srv import Empty
 
 from birs_planner.ros_convert import pose_to_xyyaw, pose_xyyaw, quaternion_to_yaw
+from truth_driving import drive_through, wrap
 
 #: from the spawn (2, 28) in corridor W: through door D04 (x = 4, y = 28), east along N (y 26..30)
 WAYPOINTS = [(5.0, 28.0), (9.0, 28.3), (14.0, 28.6), (18.0, 28.0)]
-
-
-def wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class AmclAlongTheGlass(unittest.TestCase):
@@ -60,22 +57,9 @@ class AmclAlongTheGlass(unittest.TestCase):
         self.assertLess(d, 0.3)
 
     def test_2_follows_the_robot_along_the_glass(self):
-        rate = rospy.Rate(10)  # sim time
         samples = []
-        for wx, wy in WAYPOINTS:
-            deadline = rospy.Time.now() + rospy.Duration(40.0)
-            while rospy.Time.now() < deadline and not rospy.is_shutdown():
-                x, y, yaw = self.truth
-                dist = math.hypot(wx - x, wy - y)
-                if dist < 0.3:
-                    break
-                turn = wrap(math.atan2(wy - y, wx - x) - yaw)
-                v = 0.0 if abs(turn) > 0.6 else min(0.8, dist)
-                self.cmd.publish(Twist(linear=Vector3(v, 0, 0), angular=Vector3(0, 0, max(-1.0, min(1.0, 2.0 * turn)))))
-                samples.append(self.errors_now())
-                rate.sleep()
-            self.assertLess(math.hypot(wx - self.truth[0], wy - self.truth[1]), 0.3, "waypoint not reached")
-        self.cmd.publish(Twist())
+        reached = drive_through(self.cmd, lambda: self.truth, WAYPOINTS, lambda: samples.append(self.errors_now()))
+        self.assertTrue(reached, "waypoint not reached")
         rospy.sleep(1.0)
         errors = np.array(samples)
         rospy.loginfo("amcl_glass_check: %d samples, position error mean %.3f max %.3f m, heading mean %.3f rad",

@@ -10,6 +10,7 @@ sequence give the same run. Sim time is ``step count * physics_step``; outputs c
     sim.close()
 """
 from dataclasses import dataclass
+import math
 from typing import List, Optional, Tuple
 
 import numpy as np
@@ -87,6 +88,19 @@ class Simulation:
         """Command (v m/s, w rad/s), held until the next command or cmd_vel_timeout."""
         self.robot.set_command(linear, angular)
         self._last_command_step = self.steps
+
+    def teleport(self, pose):
+        """Kidnap the robot: put it at (x, y, yaw) standing still, without odometry noticing.
+        Raises ValueError (the robot stays where it was) if it would touch the world there."""
+        x, y, yaw = (float(v) for v in pose)
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ValueError(f"teleport pose ({x}, {y}, {yaw}) must be finite")
+        if self.robot.in_collision((x, y, yaw)):
+            self.robot.in_collision()  # the check moved the collision body: put it back
+            raise ValueError(f"teleport pose ({x:.2f}, {y:.2f}, {yaw:.2f}) is inside or touching the building "
+                             "or an obstacle")
+        self.robot.teleport((x, y, yaw))
+        self.robot.set_command(0.0, 0.0)
 
     def _command_expired(self):
         timeout = self.config.robot.cmd_vel_timeout

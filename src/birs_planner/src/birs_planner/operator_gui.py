@@ -1,0 +1,401 @@
+"""Operator web GUI: one page and a JSON API on a stdlib HTTP server (no rospy).
+
+The ROS side lives in a *backend* object (``nodes/operator_gui``); unit tests pass a fake one.
+The server validates every request body strictly and answers:
+
+* 200 with a JSON object on success;
+* 400 ``{"error": ...}`` for bad input (the message names the field and the problem);
+* 503 ``{"error": "stack not running: <what> unavailable"}`` when the backend cannot reach ROS;
+* 404 / 405 for unknown paths and methods; 500 (logged, no traceback sent) for bugs.
+
+API::
+
+    GET  /api/building   rooms (with scan_age_days), doors, equipment, map changes, now
+    GET  /api/map        the BIM grid's geometry; GET /api/map.png its picture (north up)
+    GET  /api/weights    {"weights": {name: value}, "names": [...]}
+    POST /api/weights    {"weights": {every name: number}}           -> set_weights (persisted)
+    POST /api/plan       {"goal": room, "start": room or ""}         -> route ("" = robot's room)
+    POST /api/navigate   {"room": room, "confirm_hazard": bool}      -> NavigateToRoom goal
+    POST /api/cancel     {}                                          -> cancels the goal
+    GET  /api/status     robot pose and room, navigation progress, live route, equipment, changes
+"""
+from dataclasses import dataclass
+import http.server
+import json
+import math
+import mimetypes
+import os
+import struct
+import threading
+import traceback
+import urllib.parse
+import zlib
+
+import numpy as np
+
+from . import bim
+from .weights import Weights
+
+DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
+MAX_BODY_BYTES = 64 * 1024
+#: Fixed here because mimetypes depends on the host's /etc/mime.types (browsers refuse a
+#: stylesheet served with the wrong type).
+CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
+                 ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png",
+                 ".ico": "image/x-icon", ".json": "application/json"}
+
+
+class BackendUnavailable(Exception):
+    """The stack cannot be reached; the message says what is missing (HTTP 503)."""
+
+
+class RequestError(ValueError):
+    """Bad input from the page or refused by the stack; the message says why (HTTP 400)."""
+
+
+@dataclass(frozen=True)
+class GuiParams:
+    """Parameters of the operator_gui node (``~<field>``)."""
+
+    host: str = "127.0.0.1"  #: interface to listen on; 0.0.0.0 to serve a tablet on the robot's network
+    port: int = 8080  #: 0 picks a free port (the node publishes the URL as ~url)
+    service_namespace: str = "/birs"
+    navigate_action: str = "navigate_to_room"
+    changes_service: str = "/merger/get_changes"  #: live map changes; "" to use the database's only
+    global_frame: str = "map"
+    base_frame: str = "base_link"
+    service_timeout: float = 2.0  #: seconds to wait for a service before answering 503
+    now: str = ""  #: fixed ISO date for scan ages (as the planner server's ~now); "" = wall clock
+    web_root: str = ""  #: directory of index.html, app.js, style.css; "" = the package's web/
+
+    def __post_init__(self):
+        if not self.host.strip():
+            raise ValueError("host must not be empty")
+        if isinstance(self.port, bool) or not isinstance(self.port, int) or not 0 <= self.port <= 65535:
+            raise ValueError(f"port must be an integer in 0..65535, got {self.port!r}")
+        if not (math.isfinite(self.service_timeout) and self.service_timeout > 0):
+            raise ValueError(f"service_timeout must be a number > 0, got {self.service_timeout!r}")
+        if self.now:
+            bim.parse_time(self.now, "now")
+        if self.web_root and not os.path.isfile(os.path.join(self.web_root, "index.html")):
+            raise ValueError(f"web_root {self.web_root!r} has no index.html")
+
+
+class Backend:
+    """What the server needs from the robot. Every method may raise BackendUnavailable
+    (stack down) or RequestError (input refused by the stack)."""
+
+    def building(self):
+        """{"name", "rooms": [room dicts], "doors", "equipment", "changes"}; a room dict has
+        id, name, long_name, label, center [x, y], area_m2, footprint [[x, y]...], wall_materials,
+        has_curtain_wall, last_scan (ISO or ""), hazard_level, construction_activity, equipment_ids."""
+        raise NotImplementedError
+
+    def now(self):
+        """The time scan ages are measured at (aware datetime)."""
+        return bim.now_utc()
+
+    def semantic_map(self):
+        """The BIM grid (birs_planner.gridmap.GridMap)."""
+        raise NotImplementedError
+
+    def weights(self):
+        """The planner's current Weights."""
+        raise NotImplementedError
+
+    def set_weights(self, weights):
+        """Persist ``weights`` (a valid Weights); returns a message."""
+        raise NotImplementedError
+
+    def plan(self, start, goal):
+        """Route dict: semantic_path [{kind, id, name, position [x, y], weight}], waypoints
+        [[x, y]], total_weight, warning, hazard_rooms, avoided_hazards, message, start."""
+        raise NotImplementedError
+
+    def navigate(self, room, confirm_hazard):
+        """Send a NavigateToRoom goal; returns a message."""
+        raise NotImplementedError
+
+    def cancel(self):
+        """Cancel the current goal; returns a message."""
+        raise NotImplementedError
+
+    def status(self):
+        """{"pose": {x, y, yaw} or None, "pose_error", "room", "navigation": {state, goal,
+        message, feedback}, "route": [[x, y]], "equipment": [...], "changes": [...],
+        "stack": {"ok", "message"}}."""
+        raise NotImplementedError
+
+
+# -- pure helpers ---------------------------------------------------------------------------------
+def scan_age_days(last_scan, now):
+    """Days between ``last_scan`` (ISO text, "" = never) and ``now``; None when never scanned."""
+    if not last_scan:
+        return None
+    return round((now - bim.parse_time(last_scan, "last_scan")).total_seconds() / 86400.0, 2)
+
+
+def room_containing(rooms, x, y):
+    """The first room dict whose footprint contains (x, y), else None."""
+    for room in rooms:
+        if bim.point_in_polygon(x, y, [tuple(p) for p in room["footprint"]]):
+            return room
+    return None
+
+
+def parse_weights_body(body):
+    """``{"weights": {...}}`` -> Weights. Every weight must be given (the API replaces them all);
+    the values are validated by Weights itself (numbers, finite, >= 0, thresholds ordered)."""
+    check_keys(body, required={"weights"})
+    values = body["weights"]
+    if not isinstance(values, dict):
+        raise RequestError(f"weights must be an object of name: number, got {type(values).__name__}")
+    missing = [n for n in Weights.names() if n not in values]
+    if missing:
+        raise RequestError(f"missing weight(s): {', '.join(missing)}")
+    try:
+        return Weights.from_dict(values)
+    except ValueError as exc:
+        raise RequestError(str(exc)) from None
+
+
+def json_safe(value):
+    """``value`` with every NaN or infinity replaced by None (JSON has no such numbers, and one
+    bad reading, e.g. a NaN pose, must not make the whole status unreadable)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def check_keys(body, required=(), optional=()):
+    if not isinstance(body, dict):
+        raise RequestError(f"request body must be a JSON object, got {type(body).__name__}")
+    unknown = sorted(set(body) - set(required) - set(optional))
+    if unknown:
+        raise RequestError(f"unknown field(s): {', '.join(unknown)}")
+    missing = [k for k in required if k not in body]
+    if missing:
+        raise RequestError(f"missing field(s): {', '.join(missing)}")
+
+
+def text_field(body, key, required=True):
+    value = body.get(key, "")
+    if not isinstance(value, str):
+        raise RequestError(f"{key} must be a string, got {json.dumps(value)}")
+    value = value.strip()
+    if required and not value:
+        raise RequestError(f"{key} must not be empty")
+    return value
+
+
+#: RGB of map cells: free, unknown, and occupied cells by material class.
+FREE_RGB, UNKNOWN_RGB = (250, 250, 247), (205, 205, 205)
+CLASS_RGB = {"concrete": (60, 60, 60), "drywall": (140, 110, 80), "glass": (0, 170, 220), "door": (190, 150, 60),
+             "furniture": (150, 150, 170), "other": (100, 100, 100), "free": (40, 40, 40)}
+
+
+def map_image(grid):
+    """(H, W, 3) uint8 picture of a GridMap, north up (row 0 = largest y)."""
+    lut = np.array([CLASS_RGB.get(n, CLASS_RGB["other"]) for n in grid.class_names], dtype=np.uint8)
+    rgb = lut[np.minimum(grid.classes, len(lut) - 1)]
+    rgb[grid.occupancy < 50] = FREE_RGB
+    rgb[grid.occupancy < 0] = UNKNOWN_RGB
+    return np.ascontiguousarray(rgb[::-1])
+
+
+def encode_png(rgb):
+    """PNG bytes of an (H, W, 3) uint8 array (stdlib zlib; no imaging library needed)."""
+    h, w, _ = rgb.shape
+    raw = np.concatenate([np.zeros((h, 1), np.uint8), rgb.reshape(h, w * 3)], axis=1).tobytes()
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+# -- the server --------------------------------------------------------------------------------------
+class OperatorGuiServer:
+    """Serves the page from ``web_root`` and the API backed by ``backend``.
+
+    ``start()`` runs it on a daemon thread; ``serve_forever()`` in the caller's thread.
+    ``log(text)`` receives one line per error (default: print to stderr).
+    """
+
+    def __init__(self, backend, host="127.0.0.1", port=8080, web_root="", log=None):
+        self.backend = backend
+        self.web_root = os.path.realpath(web_root or DEFAULT_WEB_ROOT)
+        if not os.path.isfile(os.path.join(self.web_root, "index.html")):
+            raise ValueError(f"web root {self.web_root} has no index.html")
+        self.log = log or (lambda text: print(f"operator_gui: {text}", flush=True))
+        self._png_cache = (None, b"")
+        self._png_lock = threading.Lock()
+        self.httpd = http.server.ThreadingHTTPServer((host, port), self._handler_class())
+        self.httpd.daemon_threads = True
+        self._thread = None
+
+    @property
+    def port(self):
+        return self.httpd.server_address[1]
+
+    @property
+    def url(self):
+        host = self.httpd.server_address[0]
+        return f"http://{'localhost' if host in ('127.0.0.1', '0.0.0.0', '') else host}:{self.port}/"
+
+    def start(self):
+        self._thread = threading.Thread(target=self.httpd.serve_forever, name="operator_gui_http", daemon=True)
+        self._thread.start()
+        return self
+
+    def serve_forever(self):
+        self.httpd.serve_forever()
+
+    def shutdown(self):
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+    # -- API implementation (method, path) -> callable(body) -> (status, payload) -----------------
+    def api_building(self):
+        b = self.backend.building()
+        now = self.backend.now()
+        for room in b["rooms"]:
+            room["scan_age_days"] = scan_age_days(room.get("last_scan", ""), now)
+        b["now"] = bim.format_time(now)
+        return b
+
+    def api_map(self):
+        grid = self.backend.semantic_map()
+        return {"width": grid.width, "height": grid.height, "resolution": grid.resolution,
+                "origin": list(grid.origin), "image": f"/api/map.png?v={id(grid)}"}
+
+    def map_png(self):
+        grid = self.backend.semantic_map()
+        with self._png_lock:  # the grid object only changes when a new map arrives
+            if self._png_cache[0] is not grid:
+                self._png_cache = (grid, encode_png(map_image(grid)))
+            return self._png_cache[1]
+
+    def api_weights(self):
+        return {"weights": self.backend.weights().to_dict(), "names": Weights.names()}
+
+    def api_set_weights(self, body):
+        weights = parse_weights_body(body)
+        return {"message": self.backend.set_weights(weights), "weights": weights.to_dict()}
+
+    def api_plan(self, body):
+        check_keys(body, required={"goal"}, optional={"start"})
+        return self.backend.plan(text_field(body, "start", required=False), text_field(body, "goal"))
+
+    def api_navigate(self, body):
+        check_keys(body, required={"room"}, optional={"confirm_hazard"})
+        confirm = body.get("confirm_hazard", False)
+        if not isinstance(confirm, bool):
+            raise RequestError(f"confirm_hazard must be true or false, got {json.dumps(confirm)}")
+        return {"message": self.backend.navigate(text_field(body, "room"), confirm)}
+
+    def api_cancel(self, body):
+        check_keys(body)
+        return {"message": self.backend.cancel()}
+
+    def api_status(self):
+        return self.backend.status()
+
+    def _handler_class(self):
+        server = self
+        get_routes = {"/api/building": server.api_building, "/api/map": server.api_map,
+                      "/api/weights": server.api_weights, "/api/status": server.api_status}
+        post_routes = {"/api/weights": server.api_set_weights, "/api/plan": server.api_plan,
+                       "/api/navigate": server.api_navigate, "/api/cancel": server.api_cancel}
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            server_version = "BIRSOperatorGUI/1.0"
+
+            def log_message(self, fmt, *args):  # quiet: one line per request would flood the ROS log
+                pass
+
+            def send_json(self, status, payload):
+                data = json.dumps(json_safe(payload), allow_nan=False).encode()
+                self.send_response(status)
+                self.send_header("Content-Type", "application/json; charset=utf-8")
+                self.send_header("Content-Length", str(len(data)))
+                self.send_header("Cache-Control", "no-store")
+                self.end_headers()
+                self.wfile.write(data)
+
+            def send_bytes(self, data, content_type):
+                self.send_response(200)
+                self.send_header("Content-Type", content_type)
+                self.send_header("Content-Length", str(len(data)))
+                self.send_header("Cache-Control", "no-cache")
+                self.end_headers()
+                self.wfile.write(data)
+
+            def answer(self, call):
+                try:
+                    self.send_json(200, call())
+                except RequestError as exc:
+                    self.send_json(400, {"error": str(exc)})
+                except BackendUnavailable as exc:
+                    self.send_json(503, {"error": str(exc)})
+                except Exception as exc:  # a bug: log it, answer without the traceback
+                    server.log(f"{self.command} {self.path}: {exc!r}\n{traceback.format_exc()}")
+                    self.send_json(500, {"error": f"internal error: {exc}"})
+
+            def read_body(self):
+                try:
+                    length = int(self.headers.get("Content-Length", "0"))
+                except ValueError:
+                    raise RequestError("bad Content-Length") from None
+                if length > MAX_BODY_BYTES:
+                    raise RequestError(f"request body too large ({length} bytes, at most {MAX_BODY_BYTES})")
+                raw = self.rfile.read(length) if length > 0 else b""
+                if not raw.strip():
+                    return {}
+                try:
+                    return json.loads(raw.decode("utf-8"))
+                except (UnicodeDecodeError, ValueError) as exc:
+                    raise RequestError(f"request body is not valid JSON: {exc}") from None
+
+            def do_GET(self):
+                path = urllib.parse.urlsplit(self.path).path
+                if path in get_routes:
+                    return self.answer(get_routes[path])
+                if path == "/api/map.png":
+                    try:
+                        return self.send_bytes(server.map_png(), "image/png")
+                    except BackendUnavailable as exc:
+                        return self.send_json(503, {"error": str(exc)})
+                if path.startswith("/api/"):
+                    return self.send_json(404 if path not in post_routes else 405,
+                                          {"error": f"no such API endpoint: GET {path}"})
+                self.serve_static(path)
+
+            def do_POST(self):
+                path = urllib.parse.urlsplit(self.path).path
+                if path not in post_routes:
+                    status = 405 if path in get_routes else 404
+                    return self.send_json(status, {"error": f"no such API endpoint: POST {path}"})
+                try:
+                    body = self.read_body()
+                except RequestError as exc:
+                    return self.send_json(400, {"error": str(exc)})
+                self.answer(lambda: post_routes[path](body))
+
+            def serve_static(self, path):
+                rel = urllib.parse.unquote(path).lstrip("/") or "index.html"
+                full = os.path.realpath(os.path.join(server.web_root, rel))
+                # realpath + commonpath refuse "..", encoded "%2e%2e" and symlinks out of the root
+                if os.path.commonpath([full, server.web_root]) != server.web_root or not os.path.isfile(full):
+                    return self.send_json(404, {"error": f"not found: {path}"})
+                with open(full, "rb") as f:
+                    data = f.read()
+                ext = os.path.splitext(full)[1].lower()
+                self.send_bytes(data, CONTENT_TYPES.get(ext) or mimetypes.guess_type(full)[0]
+                                or "application/octet-stream")
+
+        return Handler

@@ -1,0 +1,602 @@
+// BIRS operator GUI (vanilla JS, no external assets). Talks to the JSON API of the
+// operator_gui node: /api/building, /api/map, /api/weights, /api/plan, /api/navigate,
+// /api/cancel, /api/status (polled at 4 Hz).
+"use strict";
+
+const SVG_NS = "http://www.w3.org/2000/svg";
+const POLL_MS = 250;
+const RETRY_MS = 3000;
+
+// Labels and grouping of the weights (the API gives the names; unknown names go in "Other").
+const WEIGHT_GROUPS = [
+  ["Wall material (w_m)", ["material_curtain_wall", "material_other"]],
+  ["Room area (w_a)", ["area_small", "area_medium", "area_large", "area_small_below_m2", "area_large_above_m2"]],
+  ["Scan age (w_s)", ["scan_recent", "scan_medium", "scan_old", "scan_recent_below_days", "scan_old_above_days"]],
+  ["Hazard (w_h)", ["hazard_high", "hazard_low"]],
+  ["Doors (W_E)", ["door_push", "door_pull"]],
+];
+const WEIGHT_LABELS = {
+  material_curtain_wall: ["curtain wall (glass)", ""], material_other: ["other walls", ""],
+  area_small: ["small room", ""], area_medium: ["medium room", ""], area_large: ["large room", ""],
+  area_small_below_m2: ["small below", "m²"], area_large_above_m2: ["large above", "m²"],
+  scan_recent: ["recent scan", ""], scan_medium: ["medium age", ""], scan_old: ["old or never", ""],
+  scan_recent_below_days: ["recent below", "days"], scan_old_above_days: ["old above", "days"],
+  hazard_high: ["high hazard", ""], hazard_low: ["low hazard", ""],
+  door_push: ["pushed door", ""], door_pull: ["pulled door", ""],
+};
+// A plain non-negative decimal: what the server accepts (it also rejects NaN and infinities).
+const NUMBER_RE = /^\s*\+?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$/;
+
+const state = {
+  building: null, rooms: [], roomsById: {}, weights: null, weightNames: [], route: null,
+  bounds: null, mapMeta: null, status: null, navSeq: null, navStartRemaining: null,
+  pendingHazardGoal: null, liveExtrasKey: "", loading: false,
+};
+
+const $ = (id) => document.getElementById(id);
+
+class ApiError extends Error {
+  constructor(status, message) { super(message); this.status = status; }
+}
+
+async function api(method, path, body) {
+  const options = { method, cache: "no-store", headers: {} };
+  if (body !== undefined) {
+    options.headers["Content-Type"] = "application/json";
+    options.body = JSON.stringify(body);
+  }
+  let resp;
+  try {
+    resp = await fetch(path, options);
+  } catch (e) {
+    throw new ApiError(0, "operator GUI server unreachable (is the operator_gui node running?)");
+  }
+  let data = null;
+  try { data = await resp.json(); } catch (e) { data = null; }
+  if (!resp.ok) throw new ApiError(resp.status, (data && data.error) || `HTTP ${resp.status} from ${path}`);
+  return data;
+}
+
+function showMessage(text, kind = "error") {
+  const el = $("message");
+  el.textContent = text;
+  el.className = kind;
+  el.hidden = !text;
+}
+
+function fmt(x, digits = 2) {
+  return Number(Number(x).toFixed(digits)).toString();
+}
+
+function roomLabel(room) { return room.long_name || room.name; }
+
+function optionText(room) {
+  return room.long_name && room.long_name !== room.name ? `${room.long_name} (${room.name})` : room.name;
+}
+
+// One pending retry per loader, however many times it failed.
+const retryTimers = new Map();
+function scheduleRetry(fn) {
+  if (retryTimers.has(fn)) return;
+  retryTimers.set(fn, setTimeout(() => { retryTimers.delete(fn); fn(); }, RETRY_MS));
+}
+
+// -- loading ------------------------------------------------------------------------------------
+async function loadAll() {
+  if (state.loading) return;
+  state.loading = true;
+  try {
+    await loadWeights();
+    await loadBuilding();
+    await loadMap();
+  } finally {
+    state.loading = false;
+  }
+}
+
+function loadIfMissing() {
+  if (!state.building) loadAll();
+}
+
+async function loadBuilding() {
+  try {
+    const b = await api("GET", "/api/building");
+    state.building = b;
+    state.rooms = b.rooms.slice().sort((a, c) => roomLabel(a).localeCompare(roomLabel(c)));
+    state.roomsById = Object.fromEntries(b.rooms.map((r) => [r.id, r]));
+    $("building-name").textContent = b.name || "";
+    populateRooms();
+    computeBounds();
+    drawBuilding();
+    showAttributes();
+    return true;
+  } catch (e) {
+    showMessage(e.message);
+    scheduleRetry(loadIfMissing);  // the stack may come up later
+    return false;
+  }
+}
+
+async function loadMap() {
+  try {
+    state.mapMeta = await api("GET", "/api/map");
+    drawMapImage();
+  } catch (e) {
+    scheduleRetry(loadMap);  // the map may not be published yet; the rooms still show
+  }
+}
+
+async function loadWeights() {
+  try {
+    const w = await api("GET", "/api/weights");
+    state.weights = w.weights;
+    state.weightNames = w.names;
+    buildWeightsForm();
+    return true;
+  } catch (e) {
+    showMessage(e.message);
+    return false;
+  }
+}
+
+// -- rooms --------------------------------------------------------------------------------------
+function populateRooms() {
+  const query = $("room-search").value.trim().toLowerCase();
+  const dest = $("destination");
+  const selected = dest.value;
+  dest.replaceChildren();
+  for (const room of state.rooms) {
+    const text = optionText(room);
+    if (query && !`${text} ${room.id}`.toLowerCase().includes(query)) continue;
+    dest.append(new Option(text, room.id, false, room.id === selected));
+  }
+  const start = $("start-room");
+  if (start.options.length !== state.rooms.length + 1) {
+    const keep = start.value;
+    start.replaceChildren(new Option("the robot's room", ""));
+    for (const room of state.rooms) start.append(new Option(optionText(room), room.id, false, room.id === keep));
+  }
+}
+
+function destination() { return $("destination").value; }
+
+function selectRoom(id) {
+  if (!state.roomsById[id]) return;
+  if (![...$("destination").options].some((o) => o.value === id)) {
+    $("room-search").value = "";
+    populateRooms();
+  }
+  $("destination").value = id;
+  showAttributes();
+}
+
+function scanClass(room) {
+  const w = state.weights || { scan_recent_below_days: 7, scan_old_above_days: 14 };
+  const age = room.scan_age_days;
+  if (age === null || age === undefined) return "scan-old";
+  if (age < w.scan_recent_below_days) return "scan-recent";
+  if (age > w.scan_old_above_days) return "scan-old";
+  return "scan-medium";
+}
+
+function liveEquipment() {
+  const items = {};
+  for (const q of (state.building && state.building.equipment) || []) items[q.id] = q;
+  for (const q of (state.status && state.status.equipment) || []) items[q.id] = q;
+  return Object.values(items);
+}
+
+function liveChanges() {
+  const live = state.status && state.status.changes;
+  return live && live.length ? live : (state.building && state.building.changes) || [];
+}
+
+function showAttributes() {
+  const room = state.roomsById[destination()];
+  for (const el of document.querySelectorAll(".room")) el.classList.toggle("selected", room && el.dataset.roomId === room.id);
+  const set = (id, text, cls = "") => { $(id).textContent = text; $(id).className = cls; };
+  if (!room) {
+    for (const id of ["attr-name", "attr-area", "attr-walls", "attr-last-scan", "attr-hazard", "attr-activity", "attr-equipment"]) set(id, "–");
+    return;
+  }
+  set("attr-name", optionText(room));
+  set("attr-area", `${fmt(room.area_m2, 1)} m²`);
+  set("attr-walls", (room.wall_materials.join(", ") || "unknown")
+      + (room.has_curtain_wall ? " (curtain wall: the lidar sees through it)" : ""));
+  set("attr-last-scan", room.last_scan
+      ? `${room.last_scan.slice(0, 10)} (${fmt(room.scan_age_days, 1)} days ago)` : "never scanned",
+      scanClass(room) === "scan-old" ? "hazard-high" : "");
+  set("attr-hazard", room.hazard_level, room.hazard_level === "high" ? "hazard-high" : "");
+  set("attr-activity", room.construction_activity || "none");
+  const equipment = new Map(room.equipment_ids.map((id) => [id, id]));  // id -> what to show
+  const known = Object.fromEntries(liveEquipment().map((q) => [q.id, q]));
+  for (const q of Object.values(known)) if (q.room_id === room.id) equipment.set(q.id, q.id);
+  for (const id of equipment.keys()) if (known[id] && known[id].name) equipment.set(id, `${id} (${known[id].name})`);
+  set("attr-equipment", equipment.size ? [...equipment.values()].join(", ") : "none");
+}
+
+// -- map ----------------------------------------------------------------------------------------
+function svg(tag, attrs, parent) {
+  const el = document.createElementNS(SVG_NS, tag);
+  for (const [k, v] of Object.entries(attrs || {})) el.setAttribute(k, v);
+  if (parent) parent.append(el);
+  return el;
+}
+
+function computeBounds() {
+  let minx = Infinity, miny = Infinity, maxx = -Infinity, maxy = -Infinity;
+  for (const room of state.rooms) {
+    for (const [x, y] of room.footprint) {
+      minx = Math.min(minx, x); maxx = Math.max(maxx, x); miny = Math.min(miny, y); maxy = Math.max(maxy, y);
+    }
+  }
+  if (!isFinite(minx)) { minx = 0; miny = 0; maxx = 10; maxy = 10; }
+  const m = 1.0;
+  state.bounds = { minx: minx - m, maxx: maxx + m, miny: miny - m, maxy: maxy + m };
+  const b = state.bounds;
+  $("map").setAttribute("viewBox", `${b.minx} 0 ${b.maxx - b.minx} ${b.maxy - b.miny}`);
+}
+
+// SVG y grows downwards; the map's y grows north.
+const X = (x) => x;
+const Y = (y) => state.bounds.maxy - y;
+const pointsAttr = (pts) => pts.map(([x, y]) => `${fmt(X(x), 3)},${fmt(Y(y), 3)}`).join(" ");
+
+function drawMapImage() {
+  const layer = $("map-image-layer");
+  layer.replaceChildren();
+  const m = state.mapMeta;
+  if (!m || !state.bounds) return;
+  const w = m.width * m.resolution, h = m.height * m.resolution;
+  svg("image", { id: "map-image", href: m.image, x: X(m.origin[0]), y: Y(m.origin[1] + h), width: w, height: h,
+                 preserveAspectRatio: "none", opacity: 0.8 }, layer);
+}
+
+function drawBuilding() {
+  const rooms = $("rooms-layer"), labels = $("labels-layer");
+  rooms.replaceChildren();
+  labels.replaceChildren();
+  for (const room of state.rooms) {
+    const poly = svg("polygon", { points: pointsAttr(room.footprint), class: `room ${scanClass(room)}`,
+                                  "data-room-id": room.id }, rooms);
+    svg("title", {}, poly).textContent = `${optionText(room)}: last scan ${room.last_scan ? room.last_scan.slice(0, 10) : "never"}, hazard ${room.hazard_level}`;
+    poly.addEventListener("click", () => selectRoom(room.id));
+    const [cx, cy] = room.center;
+    const high = room.hazard_level === "high";
+    if (high) svg("polygon", { points: pointsAttr(room.footprint), class: "hazard-overlay" }, rooms);
+    const xs = room.footprint.map((p) => p[0]), ys = room.footprint.map((p) => p[1]);
+    const tall = Math.max(...ys) - Math.min(...ys) > 2 * (Math.max(...xs) - Math.min(...xs));
+    // labels of tall narrow rooms (corridors) run along them, so they stay inside
+    const g = svg("g", tall ? { transform: `rotate(-90 ${fmt(X(cx), 3)} ${fmt(Y(cy), 3)})` } : {}, labels);
+    const code = svg("text", { x: X(cx), y: Y(cy), class: "room-label" + (high ? " hazard-label" : "") }, g);
+    code.textContent = (high ? "⚠ " : "") + room.name;
+    if (room.long_name && room.long_name !== room.name) {
+      const long = svg("text", { x: X(cx), y: Y(cy) + 0.75, class: "room-label", "font-size": "0.5" }, g);
+      long.textContent = room.long_name;
+    }
+  }
+  drawExtras();
+  drawRoute();
+  showAttributes();
+}
+
+function drawExtras() {
+  const eq = $("equipment-layer"), ch = $("changes-layer");
+  eq.replaceChildren();
+  ch.replaceChildren();
+  if (!state.bounds) return;
+  for (const c of liveChanges()) {
+    const [sx, sy] = [Math.max(c.size[0], 0.2), Math.max(c.size[1], 0.2)];
+    const r = svg("rect", { x: X(c.center[0] - sx / 2), y: Y(c.center[1] + sy / 2), width: sx, height: sy,
+                            class: "change-mark", "data-change-id": c.id }, ch);
+    svg("title", {}, r).textContent = `map change ${c.id}: ${c.kind.replace("_", " ")}`;
+  }
+  for (const q of liveEquipment()) {
+    const g = svg("g", { class: "equipment", "data-equipment-id": q.id }, eq);
+    svg("rect", { x: X(q.position[0]) - 0.3, y: Y(q.position[1]) - 0.3, width: 0.6, height: 0.6, class: "equipment-mark" }, g);
+    const t = svg("text", { x: X(q.position[0]) + 0.45, y: Y(q.position[1]) + 0.25, class: "equipment-label" }, g);
+    t.textContent = q.name || q.id;
+  }
+}
+
+function drawRoute() {
+  const layer = $("route-layer");
+  layer.replaceChildren();
+  if (!state.bounds) return;
+  const live = state.status && state.status.route;
+  if (live && live.length > 1) svg("polyline", { id: "live-route-line", points: pointsAttr(live) }, layer);
+  const route = state.route;
+  if (!route || !route.waypoints.length) return;
+  svg("polyline", { id: "route-line", points: pointsAttr(route.waypoints) }, layer);
+  route.waypoints.forEach(([x, y], i) => {
+    svg("circle", { cx: X(x), cy: Y(y), r: 0.45, class: "waypoint" }, layer);
+    svg("text", { x: X(x), y: Y(y) + 0.25, class: "waypoint-label" }, layer).textContent = String(i + 1);
+  });
+}
+
+function drawRobot(pose) {
+  const layer = $("robot-layer");
+  if (!pose || !state.bounds) { layer.replaceChildren(); return; }
+  let g = $("robot-marker");
+  if (!g) {
+    g = svg("g", { id: "robot-marker" }, layer);
+    svg("circle", { r: 0.7 }, g);
+    svg("line", { x1: 0, y1: 0, x2: 1.1, y2: 0 }, g);
+  }
+  const deg = -pose.yaw * 180 / Math.PI;  // minus: the SVG y axis points south
+  g.setAttribute("transform", `translate(${fmt(X(pose.x), 3)} ${fmt(Y(pose.y), 3)}) rotate(${fmt(deg, 1)})`);
+}
+
+// -- route --------------------------------------------------------------------------------------
+function showRoute(route) {
+  state.route = route;
+  $("route-text").textContent = route.semantic_path.map((s) => s.name).join(" → ");
+  $("total-weight").textContent = fmt(route.total_weight);
+  const warn = $("route-warning");
+  warn.hidden = !route.warning;
+  warn.textContent = route.warning
+    ? `Crosses high-hazard room(s): ${route.hazard_rooms.join(", ")}. Moving needs your confirmation.` : "";
+  $("route-message").textContent = route.message;
+  drawRoute();
+}
+
+async function planRoute() {
+  const goal = destination();
+  if (!goal) { showMessage("choose a destination room first"); return null; }
+  try {
+    const route = await api("POST", "/api/plan", { start: $("start-room").value, goal });
+    showRoute(route);
+    showMessage(`route to ${roomLabel(state.roomsById[goal] || { name: goal })}: total weight ${fmt(route.total_weight)}`
+                + (route.warning ? " (hazardous)" : ""), route.warning ? "error" : "info");
+    return route;
+  } catch (e) {
+    showMessage(e.message);
+    return null;
+  }
+}
+
+// -- weights ------------------------------------------------------------------------------------
+function buildWeightsForm() {
+  const form = $("weights-form");
+  form.replaceChildren();
+  const groups = WEIGHT_GROUPS.map(([title, names]) => [title, names.filter((n) => state.weightNames.includes(n))]);
+  groups.push(["Other", state.weightNames.filter((n) => !WEIGHT_GROUPS.some(([, names]) => names.includes(n)))]);
+  for (const [title, names] of groups) {
+    if (!names.length) continue;
+    const set = document.createElement("fieldset");
+    const legend = document.createElement("legend");
+    legend.textContent = title;
+    set.append(legend);
+    for (const name of names) {
+      const [label, unit] = WEIGHT_LABELS[name] || [name, ""];
+      const row = document.createElement("div");
+      row.className = "weight-row";
+      const l = document.createElement("label");
+      l.htmlFor = `weight-${name}`;
+      l.textContent = label;
+      l.title = name;
+      const input = document.createElement("input");
+      Object.assign(input, { id: `weight-${name}`, name, type: "text", inputMode: "decimal", autocomplete: "off" });
+      input.value = String(state.weights[name]);
+      input.addEventListener("input", () => markWeight(input, checkWeight(input).error));
+      const u = document.createElement("span");
+      u.className = "unit";
+      u.textContent = unit;
+      row.append(l, input, u);
+      set.append(row);
+    }
+    form.append(set);
+  }
+}
+
+function checkWeight(input) {
+  const text = input.value;
+  if (/^\s*-/.test(text) && NUMBER_RE.test(text.replace("-", ""))) {
+    return { error: `weight ${input.name} must be a number >= 0, got ${text.trim()}` };
+  }
+  if (!NUMBER_RE.test(text)) {
+    return { error: `weight ${input.name} must be a number >= 0, got "${text}" (not a number)` };
+  }
+  const value = Number(text);
+  if (!isFinite(value)) return { error: `weight ${input.name} must be a finite number, got ${text.trim()}` };
+  return { value };
+}
+
+function markWeight(input, error) {
+  input.classList.toggle("invalid", Boolean(error));
+  input.setAttribute("aria-invalid", error ? "true" : "false");
+  input.title = error || "";
+}
+
+async function saveWeights() {
+  const values = {};
+  let first = null;
+  for (const name of state.weightNames) {
+    const input = $(`weight-${name}`);
+    const { value, error } = checkWeight(input);
+    markWeight(input, error);
+    if (error && !first) first = { input, error };
+    values[name] = value;
+  }
+  if (first) {
+    showMessage(`not saved: ${first.error}`);
+    first.input.focus();
+    return false;
+  }
+  try {
+    const r = await api("POST", "/api/weights", { weights: values });
+    state.weights = r.weights;
+    showMessage(r.message, "info");
+    await loadBuilding();  // scan-age colours follow the thresholds
+    return true;
+  } catch (e) {
+    showMessage(`not saved: ${e.message}`);
+    for (const name of state.weightNames) if (e.message.includes(name)) markWeight($(`weight-${name}`), e.message);
+    return false;
+  }
+}
+
+// -- navigation ---------------------------------------------------------------------------------
+async function moveRobot() {
+  const goal = destination();
+  if (!goal) { showMessage("choose a destination room first"); return; }
+  const route = await planRoute();  // always decide on a fresh route
+  if (!route) return;
+  if (route.warning) { openHazardModal(goal, route); return; }
+  await sendGoal(goal, false);
+}
+
+async function sendGoal(goal, confirmHazard) {
+  try {
+    await api("POST", "/api/navigate", { room: goal, confirm_hazard: confirmHazard });
+    state.navStartRemaining = null;
+    const name = roomLabel(state.roomsById[goal] || { name: goal });
+    showMessage(`robot moving to ${name}` + (confirmHazard ? " (hazard confirmed by the supervisor)" : ""), "info");
+  } catch (e) {
+    showMessage(e.message);
+  }
+}
+
+async function cancelGoal() {
+  try {
+    const r = await api("POST", "/api/cancel", {});
+    showMessage(r.message, "info");
+  } catch (e) {
+    showMessage(e.message);
+  }
+}
+
+function modalOpen() { return !$("hazard-modal").hidden; }
+
+function openHazardModal(goal, route) {
+  state.pendingHazardGoal = goal;
+  $("hazard-goal").textContent = roomLabel(state.roomsById[goal] || { name: goal });
+  $("hazard-rooms").replaceChildren(...route.hazard_rooms.map((name) => {
+    const li = document.createElement("li");
+    li.textContent = name;
+    return li;
+  }));
+  $("hazard-modal").hidden = false;
+  $("hazard-cancel").focus();  // the safe choice has the focus
+}
+
+function closeHazardModal(confirmed) {
+  const goal = state.pendingHazardGoal;
+  state.pendingHazardGoal = null;
+  $("hazard-modal").hidden = true;
+  if (confirmed && goal) return sendGoal(goal, true);
+  showMessage("not moving: the hazardous route was not confirmed", "info");
+}
+
+// -- status -------------------------------------------------------------------------------------
+function setStack(ok, text) {
+  const el = $("stack-state");
+  el.textContent = ok ? "stack running" : text || "stack not running";
+  el.className = ok ? "stack-ok" : "stack-down";
+}
+
+function showStatus(s) {
+  state.status = s;
+  const pose = $("pose");
+  if (s.pose && !(Number.isFinite(s.pose.x) && Number.isFinite(s.pose.y))) {
+    s.pose_error = "the localization gave a non-finite pose";
+    s.pose = null;
+  }
+  if (s.pose) {
+    s.pose.yaw = Number.isFinite(s.pose.yaw) ? s.pose.yaw : 0;
+    pose.textContent = `x ${s.pose.x.toFixed(2)} m, y ${s.pose.y.toFixed(2)} m, heading ${Math.round(s.pose.yaw * 180 / Math.PI)}°`;
+    pose.dataset.x = s.pose.x;
+    pose.dataset.y = s.pose.y;
+  } else {
+    pose.textContent = `unknown${s.pose_error ? ` (${s.pose_error})` : ""}`;
+    delete pose.dataset.x;
+    delete pose.dataset.y;
+  }
+  drawRobot(s.pose);
+  $("robot-room").textContent = s.room || "–";
+
+  const nav = s.navigation || { state: "idle" };
+  const fb = nav.feedback;
+  const active = nav.state === "active";
+  let text = nav.state;
+  if (active) text = `driving to ${nav.goal_label || nav.goal}`;
+  else if (nav.message && nav.state !== "idle") text = `${nav.state}: ${nav.message}`;
+  $("nav-state").textContent = text;
+  $("nav-state").dataset.state = nav.state;
+  $("cancel").disabled = !active;
+  const bar = $("progress-bar");
+  if (active && fb) {
+    if (state.navStartRemaining === null || fb.distance_remaining_m > state.navStartRemaining) {
+      state.navStartRemaining = Math.max(fb.distance_remaining_m, 0.01);
+    }
+    bar.value = Math.min(1, Math.max(0, 1 - fb.distance_remaining_m / state.navStartRemaining));
+    $("progress-text").textContent = `waypoint ${fb.waypoint_index + 1}/${fb.waypoint_count}: next ${fb.next_waypoint}, `
+      + `${fb.distance_remaining_m.toFixed(1)} m left, in ${fb.current_room || "?"}`;
+  } else if (nav.state === "succeeded") {
+    bar.value = 1;
+    $("progress-text").textContent = "";
+  } else if (!active) {
+    $("progress-text").textContent = "";
+  }
+  if (nav.seq !== state.navSeq) {  // a goal ended: say how, once
+    if (state.navSeq !== null && !active && nav.state === "aborted") showMessage(`robot stopped: ${nav.message}`);
+    if (!active) state.navSeq = nav.seq;
+  }
+  const key = JSON.stringify([s.equipment, s.changes, s.route]);
+  if (key !== state.liveExtrasKey) {
+    state.liveExtrasKey = key;
+    drawExtras();
+    drawRoute();
+  }
+}
+
+async function pollStatus() {
+  try {
+    const s = await api("GET", "/api/status");
+    showStatus(s);
+    setStack(s.stack.ok, s.stack.message);
+    if (s.stack.ok && !state.building && !state.loading) scheduleRetry(loadIfMissing);
+  } catch (e) {
+    setStack(false, e.message);
+  } finally {
+    setTimeout(pollStatus, POLL_MS);
+  }
+}
+
+// -- wiring -------------------------------------------------------------------------------------
+function guarded(fn) {
+  return (...args) => { if (!modalOpen()) fn(...args); };  // the modal blocks everything else
+}
+
+function init() {
+  $("room-search").addEventListener("input", () => { populateRooms(); showAttributes(); });
+  $("room-search").addEventListener("keydown", (e) => {
+    if (e.key === "Enter" && $("destination").options.length) {
+      $("destination").value = $("destination").options[0].value;
+      showAttributes();
+    }
+  });
+  $("destination").addEventListener("change", showAttributes);
+  $("plan").addEventListener("click", guarded(planRoute));
+  $("replan").addEventListener("click", guarded(planRoute));
+  $("move").addEventListener("click", guarded(moveRobot));
+  $("cancel").addEventListener("click", guarded(cancelGoal));
+  $("save-weights").addEventListener("click", guarded(saveWeights));
+  $("reload-weights").addEventListener("click", guarded(async () => {
+    if (await loadWeights()) showMessage("weights reloaded from the planner", "info");
+  }));
+  $("hazard-confirm").addEventListener("click", () => closeHazardModal(true));
+  $("hazard-cancel").addEventListener("click", () => closeHazardModal(false));
+  document.addEventListener("keydown", (e) => {
+    if (!modalOpen()) return;
+    if (e.key === "Escape") closeHazardModal(false);
+    if (e.key === "Tab") {  // keep the focus inside the dialog
+      e.preventDefault();
+      ($(document.activeElement && document.activeElement.id === "hazard-cancel" ? "hazard-confirm" : "hazard-cancel")).focus();
+    }
+  });
+  loadAll();
+  pollStatus();
+}
+
+document.addEventListener("DOMContentLoaded", init);

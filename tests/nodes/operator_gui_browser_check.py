@@ -1,0 +1,294 @@
+#!/usr/bin/env python3
+"""rostest: the operator GUI driven in headless Chromium against the running stack.
+
+Choose a room and see its attributes, plan, raise a weight and see the route change, have
+bad weights refused by the page and the server, meet the hazard confirmation (it blocks until
+Confirm), press Move Robot and see the pose move, Cancel and see it stop. Screenshots go to
+out/gui/*.png in the repository.
+"""
+import json
+import math
+import os
+import sys
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+import rospy
+import rostest
+from selenium import webdriver
+from selenium.common.exceptions import ElementClickInterceptedException, StaleElementReferenceException
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import Select, WebDriverWait
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+OUT = os.path.join(ROOT, "out", "gui")
+CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+
+class OperatorGuiBrowser(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("operator_gui_browser_check")
+        deadline = time.monotonic() + 120
+        while not rospy.has_param("/operator_gui/url"):  # set once the node listens
+            if time.monotonic() > deadline:
+                raise RuntimeError("operator_gui never set /operator_gui/url")
+            time.sleep(0.5)
+        cls.url = rospy.get_param("/operator_gui/url")
+        cls.wait_stack_ready()
+        os.makedirs(OUT, exist_ok=True)
+        options = webdriver.ChromeOptions()
+        options.binary_location = CHROMIUM
+        for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                    "--window-size=1280,1000"):
+            options.add_argument(arg)
+        cls.driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+        cls.driver.get(cls.url)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.driver.quit()
+
+    @classmethod
+    def api(cls, method, path, body=None):
+        data = json.dumps(body).encode() if body is not None else None
+        req = urllib.request.Request(cls.url.rstrip("/") + path, data=data, method=method,
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=10) as resp:
+                return resp.status, json.loads(resp.read())
+        except urllib.error.HTTPError as err:
+            return err.code, json.loads(err.read())
+
+    @classmethod
+    def wait_stack_ready(cls, timeout=120):
+        deadline = time.monotonic() + timeout
+        status = None
+        while time.monotonic() < deadline:
+            try:
+                code, status = cls.api("GET", "/api/status")
+                if code == 200 and status["stack"]["ok"] and status["pose"] and cls.api("GET", "/api/building")[0] == 200:
+                    return
+            except (OSError, ValueError):
+                pass
+            time.sleep(0.5)
+        raise RuntimeError(f"stack not ready after {timeout} s: last status {status}")
+
+    # -- page helpers ---------------------------------------------------------------------------------
+    def el(self, element_id):
+        return self.driver.find_element(By.ID, element_id)
+
+    def text(self, element_id):
+        return self.el(element_id).text
+
+    def wait(self, condition, timeout=20, what=""):
+        # the page rebuilds some elements (e.g. the weights form on Reload) while we look
+        return WebDriverWait(self.driver, timeout, ignored_exceptions=[StaleElementReferenceException]).until(
+            lambda _d: condition(), what)
+
+    def wait_text(self, element_id, expected, timeout=20):
+        self.wait(lambda: expected in self.text(element_id), timeout,
+                  f"#{element_id} never showed {expected!r} (shows {self.text(element_id)!r})")
+
+    def shot(self, name):
+        path = os.path.join(OUT, name)
+        self.assertTrue(self.driver.save_screenshot(path), path)
+
+    def choose(self, query, option_text):
+        search = self.el("room-search")
+        search.clear()
+        search.send_keys(query)
+        options = [o.text for o in Select(self.el("destination")).options]
+        self.assertIn(option_text, options)
+        Select(self.el("destination")).select_by_visible_text(option_text)
+        self.wait_text("attr-name", option_text)
+        return options
+
+    def set_weight(self, name, value):
+        field = self.el(f"weight-{name}")
+        self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'})", field)
+        field.clear()
+        field.send_keys(value)
+        self.assertEqual(field.get_attribute("value"), value)
+        return field
+
+    def tearDown(self):
+        if not getattr(self._outcome, "success", True):  # what the page showed when it failed
+            self.driver.save_screenshot(os.path.join(OUT, f"failed_{self._testMethodName}.png"))
+
+    def page_pose(self):
+        pose = self.el("pose")
+        x, y = pose.get_attribute("data-x"), pose.get_attribute("data-y")
+        return (float(x), float(y)) if x is not None and y is not None else None
+
+    def nav_state(self):
+        return self.el("nav-state").get_attribute("data-state")
+
+    def save_weights_and_wait(self):
+        self.el("save-weights").click()
+        self.wait_text("message", "weights saved")
+
+    def plan_and_wait(self, button, expected_room):
+        before = self.text("route-message")
+        self.el(button).click()
+        self.wait(lambda: self.text("route-message") != before and expected_room in self.text("route-text"), 20,
+                  f"route never went through {expected_room} (route: {self.text('route-text')!r})")
+
+    # -- tests ----------------------------------------------------------------------------------------
+    def test_1_page_shows_building_and_robot(self):
+        self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30, "the 15 rooms never appeared")
+        self.wait(lambda: self.page_pose() is not None, 30, "the robot pose never appeared")
+        self.wait(lambda: self.driver.find_elements(By.ID, "map-image"), 30, "the BIM map never appeared")
+        x, y = self.page_pose()
+        self.assertLess(math.hypot(x - 2.0, y - 15.0), 0.5, "the robot starts at (2, 15)")
+        self.assertEqual(self.text("robot-room"), "CORRIDOR OUEST")
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#rooms-layer .room")), 15)
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, ".hazard-overlay")), 1, "one high hazard: S1")
+        labels = [t.text for t in self.driver.find_elements(By.CSS_SELECTOR, "#labels-layer text")]
+        self.assertIn("⚠ S1", labels)
+        self.assertTrue(self.driver.find_elements(By.ID, "robot-marker"))
+        self.assertEqual(self.text("stack-state"), "stack running")
+        self.shot("01_page.png")
+
+    def test_2_choose_room_and_see_attributes(self):
+        options = self.choose("corridor est", "CORRIDOR EST (E)")
+        self.assertEqual(options, ["CORRIDOR EST (E)"], "the search filters the rooms")
+        self.assertEqual(self.text("attr-area"), "240 m²")
+        self.assertIn("Concrete", self.text("attr-walls"))
+        self.assertIn("2026-11-21 (10 days ago)", self.text("attr-last-scan"))
+        self.assertEqual(self.text("attr-hazard"), "none")
+        self.assertEqual(self.text("attr-activity"), "none")
+        self.shot("02_room_attributes.png")
+        self.choose("sud 1", "CORRIDOR SUD 1 (S1)")
+        self.assertEqual(self.text("attr-hazard"), "high")
+        self.assertEqual(self.text("attr-activity"), "Concrete slab pouring")
+        self.assertIn("2026-10-15", self.text("attr-last-scan"))
+        rooms = {p.get_attribute("data-room-id"): p.get_attribute("class")
+                 for p in self.driver.find_elements(By.CSS_SELECTOR, "#rooms-layer .room")}
+        building = self.api("GET", "/api/building")[1]
+        by_name = {r["name"]: r["id"] for r in building["rooms"]}
+        self.assertIn("scan-old", rooms[by_name["S1"]], "47 days since the last scan: needs scanning")
+        self.assertIn("scan-old", rooms[by_name["S2"]], "never scanned: needs scanning")
+        self.assertIn("scan-recent", rooms[by_name["W"]], "scanned 3 days ago")
+        self.assertIn("scan-medium", rooms[by_name["E"]], "scanned 10 days ago")
+        self.assertIn("selected", rooms[by_name["S1"]])
+
+    def test_3_plan_shows_route_and_weight(self):
+        self.choose("corridor est", "CORRIDOR EST (E)")
+        self.plan_and_wait("plan", "CORRIDOR NORD")
+        self.assertEqual(self.text("route-text"),
+                         "CORRIDOR OUEST → D04 → CORRIDOR NORD → D05 → CORRIDOR EST")
+        self.assertEqual(self.text("total-weight"), "82")
+        self.assertFalse(self.el("route-warning").is_displayed())
+        self.assertIn("avoid high-hazard room(s) CORRIDOR SUD 1", self.text("route-message"))
+        points = self.el("route-line").get_attribute("points").split()
+        self.assertEqual(len(points), 5)
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#route-layer .waypoint")), 5)
+        self.shot("03_route.png")
+
+    def test_4_raised_weight_changes_the_route(self):
+        self.choose("corridor est", "CORRIDOR EST (E)")
+        self.set_weight("material_curtain_wall", "200")
+        self.save_weights_and_wait()
+        self.assertEqual(self.api("GET", "/api/weights")[1]["weights"]["material_curtain_wall"], 200.0,
+                         "Save persisted the weight through set_weights")
+        try:
+            self.plan_and_wait("replan", "ENTREPOT 1")
+            self.assertNotIn("CORRIDOR NORD", self.text("route-text"))
+            self.assertEqual(self.text("total-weight"), "98")
+            self.shot("04_weight_changed_route.png")
+        finally:
+            self.set_weight("material_curtain_wall", "12")
+            self.save_weights_and_wait()
+        self.plan_and_wait("replan", "CORRIDOR NORD")
+        self.assertEqual(self.text("total-weight"), "82")
+
+    def test_5_invalid_weights_are_refused(self):
+        before = self.api("GET", "/api/weights")[1]["weights"]
+        field = self.set_weight("door_push", "-3")
+        self.el("save-weights").click()
+        self.wait_text("message", "not saved: weight door_push must be a number >= 0, got -3")
+        self.assertIn("invalid", field.get_attribute("class"))
+        field = self.set_weight("door_push", "abc")
+        self.assertIn("invalid", field.get_attribute("class"), "marked while typing")
+        self.el("save-weights").click()
+        self.wait_text("message", 'weight door_push must be a number >= 0, got "abc" (not a number)')
+        self.shot("05_invalid_weight.png")
+        self.assertEqual(self.api("GET", "/api/weights")[1]["weights"], before, "nothing was saved")
+
+        # the server refuses them too, whatever the page does
+        code, reply = self.api("POST", "/api/weights", {"weights": {**before, "door_push": -3}})
+        self.assertEqual(code, 400)
+        self.assertIn("door_push must be a finite number >= 0", reply["error"])
+        code, reply = self.api("POST", "/api/weights", {"weights": {**before, "door_push": "abc"}})
+        self.assertEqual(code, 400)
+        self.assertIn("door_push must be a number, got 'abc'", reply["error"])
+
+        # a rule only the server checks (ordered thresholds) is shown on the page
+        self.el("reload-weights").click()
+        self.wait(lambda: self.el("weight-door_push").get_attribute("value") == "2", 10, "reload restores 2")
+        self.assertNotIn("invalid", self.el("weight-door_push").get_attribute("class"))
+        self.set_weight("scan_recent_below_days", "30")
+        self.el("save-weights").click()
+        self.wait_text("message", "not saved: scan_recent_below_days (30.0) must not exceed scan_old_above_days")
+        self.assertIn("invalid", self.el("weight-scan_recent_below_days").get_attribute("class"))
+        self.assertEqual(self.api("GET", "/api/weights")[1]["weights"], before)
+        self.el("reload-weights").click()
+        self.wait(lambda: self.el("weight-scan_recent_below_days").get_attribute("value") == "7", 10)
+
+    def test_6_hazard_confirmation_then_move_and_cancel(self):
+        self.choose("sud 1", "CORRIDOR SUD 1 (S1)")
+        start = self.page_pose()
+        # without the confirmation the stack itself refuses the hazardous route, and the page says so
+        code, reply = self.api("POST", "/api/navigate", {"room": "S1", "confirm_hazard": False})
+        self.assertEqual(code, 200, reply)
+        self.wait(lambda: self.nav_state() == "aborted", 20, "an unconfirmed hazardous goal was not refused")
+        self.assertIn("confirm_hazard=true", self.text("nav-state"))
+        self.wait_text("message", "robot stopped: the route crosses high-hazard room(s) CORRIDOR SUD 1")
+        self.assertLess(math.hypot(self.page_pose()[0] - start[0], self.page_pose()[1] - start[1]), 0.05)
+        seq = self.api("GET", "/api/status")[1]["navigation"]["seq"]
+        self.el("move").click()
+        self.wait(lambda: self.el("hazard-modal").is_displayed(), 20, "no hazard confirmation")
+        self.assertIn("CORRIDOR SUD 1", self.text("hazard-rooms"))
+        self.assertTrue(self.el("route-warning").is_displayed())
+        with self.assertRaises(ElementClickInterceptedException, msg="the dialog must block the page"):
+            self.el("plan").click()
+        time.sleep(2.0)
+        status = self.api("GET", "/api/status")[1]
+        self.assertEqual(status["navigation"]["seq"], seq, "no goal may be sent before Confirm")
+        self.assertLess(math.hypot(status["pose"]["x"] - start[0], status["pose"]["y"] - start[1]), 0.05)
+        self.shot("06_hazard_confirmation.png")
+
+        self.el("hazard-cancel").click()
+        self.wait(lambda: not self.el("hazard-modal").is_displayed(), 5)
+        self.wait_text("message", "not moving")
+        self.assertEqual(self.api("GET", "/api/status")[1]["navigation"]["seq"], seq)
+
+        self.el("move").click()
+        self.wait(lambda: self.el("hazard-modal").is_displayed(), 20, "no hazard confirmation the second time")
+        self.el("hazard-confirm").click()
+        self.wait(lambda: self.nav_state() == "active", 15, "the goal never became active")
+        self.wait_text("message", "hazard confirmed")
+        self.wait(lambda: math.hypot(self.page_pose()[0] - start[0], self.page_pose()[1] - start[1]) > 0.5, 40,
+                  "the displayed pose never moved")
+        self.wait_text("progress-text", "waypoint", 10)
+        self.assertIn("driving to CORRIDOR SUD 1", self.text("nav-state"))
+        self.shot("07_moving.png")
+
+        self.assertTrue(self.el("cancel").is_enabled())
+        self.el("cancel").click()
+        self.wait(lambda: self.nav_state() == "cancelled", 20, "the goal was never cancelled")
+        time.sleep(1.0)  # the robot brakes
+        stopped = self.page_pose()
+        time.sleep(2.0)
+        moved = math.hypot(self.page_pose()[0] - stopped[0], self.page_pose()[1] - stopped[1])
+        self.assertLess(moved, 0.1, f"the robot kept moving {moved:.2f} m after Cancel")
+        self.assertFalse(self.el("cancel").is_enabled())
+        self.shot("08_cancelled.png")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "operator_gui_browser_check", OperatorGuiBrowser, sys.argv)

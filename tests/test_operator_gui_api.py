@@ -1,0 +1,422 @@
+"""Operator GUI core server (birs_planner.operator_gui) against fake backends, no ROS master:
+request validation, 503 when the stack is down, static files, path traversal; and the page
+itself in headless Chromium showing "stack not running" when every backend call fails."""
+import json
+import math
+import os
+import pathlib
+import socket
+import struct
+import urllib.error
+import urllib.request
+import zlib
+
+import numpy as np
+import pytest
+
+from birs_planner import bim, operator_gui as gui
+from birs_planner.gridmap import GridMap
+from birs_planner.weights import Weights
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "out" / "gui"
+CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+ROOM_W = {"id": "w-id", "name": "W", "long_name": "CORRIDOR OUEST", "label": "CORRIDOR OUEST", "storey": "0",
+          "center": [2.0, 15.0], "area_m2": 113.24, "footprint": [[0, 0], [4, 0], [4, 30], [0, 30]],
+          "wall_materials": ["Concrete"], "has_curtain_wall": False, "last_scan": "2026-11-28T00:00:00+00:00",
+          "hazard_level": "none", "construction_activity": "", "equipment_ids": []}
+ROOM_S1 = dict(ROOM_W, id="s1-id", name="S1", long_name="CORRIDOR SUD 1", label="CORRIDOR SUD 1",
+               center=[17.0, 5.5], footprint=[[4, 4], [30, 4], [30, 7], [4, 7]], last_scan="",
+               hazard_level="high", construction_activity="Concrete slab pouring")
+
+
+class FakeBackend(gui.Backend):
+    """Keeps weights in memory and records every call."""
+
+    def __init__(self):
+        self.stored = Weights()
+        self.calls = []
+
+    def now(self):
+        return bim.parse_time("2026-12-01")
+
+    def building(self):
+        return {"name": "fake", "rooms": [dict(ROOM_W), dict(ROOM_S1)], "doors": [], "equipment": [], "changes": []}
+
+    def semantic_map(self):
+        occ = np.zeros((4, 6), np.int8)
+        occ[0, :] = 100
+        occ[3, 0] = -1
+        return GridMap(occ, 0.5, (1.0, 2.0))
+
+    def weights(self):
+        return self.stored
+
+    def set_weights(self, weights):
+        self.calls.append(("set_weights", weights))
+        self.stored = weights
+        return "weights saved"
+
+    def plan(self, start, goal):
+        self.calls.append(("plan", start, goal))
+        if goal == "Narnia":
+            raise gui.RequestError("plan_semantic_path: unknown room 'Narnia'")
+        return {"start": start, "goal": goal, "semantic_path": [], "waypoints": [], "total_weight": 1.0,
+                "warning": False, "hazard_rooms": [], "avoided_hazards": [], "message": "ok"}
+
+    def navigate(self, room, confirm_hazard):
+        self.calls.append(("navigate", room, confirm_hazard))
+        return f"driving to {room}"
+
+    def cancel(self):
+        self.calls.append(("cancel",))
+        return "cancel requested"
+
+    def status(self):
+        return {"pose": {"x": 1.0, "y": 2.0, "yaw": 0.0}, "pose_error": "", "room": "", "route": [],
+                "navigation": {"state": "idle", "seq": 0}, "equipment": [], "changes": [],
+                "stack": {"ok": True, "message": ""}}
+
+
+class DownBackend(gui.Backend):
+    """The stack is not running: every call fails as the ROS backend does without services."""
+
+    def __getattribute__(self, name):
+        if name in ("building", "semantic_map", "weights", "set_weights", "plan", "navigate", "cancel", "status"):
+            def unavailable(*_args):
+                raise gui.BackendUnavailable(f"stack not running: /birs/{name} unavailable")
+            return unavailable
+        return object.__getattribute__(self, name)
+
+
+def start_server(backend, **kwargs):
+    return gui.OperatorGuiServer(backend, "127.0.0.1", 0, log=lambda _text: None, **kwargs).start()
+
+
+@pytest.fixture
+def fake():
+    backend = FakeBackend()
+    server = start_server(backend)
+    yield backend, server
+    server.shutdown()
+
+
+def request(server, method, path, body=None, raw=None):
+    """(status, parsed JSON or raw bytes, content type)."""
+    data = raw if raw is not None else (json.dumps(body).encode() if body is not None else None)
+    req = urllib.request.Request(f"http://127.0.0.1:{server.port}{path}", data=data, method=method,
+                                 headers={"Content-Type": "application/json"} if data is not None else {})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as resp:
+            status, payload, kind = resp.status, resp.read(), resp.headers.get("Content-Type", "")
+    except urllib.error.HTTPError as err:
+        status, payload, kind = err.code, err.read(), err.headers.get("Content-Type", "")
+    return status, (json.loads(payload) if kind.startswith("application/json") else payload), kind
+
+
+def all_weights(**changes):
+    return {**Weights().to_dict(), **changes}
+
+
+# -- weights validation --------------------------------------------------------------------------
+@pytest.mark.parametrize("value, expected", [
+    (-1.0, "door_pull must be a finite number >= 0"),
+    ("abc", "door_pull must be a number, got 'abc'"),
+    (True, "door_pull must be a number"),
+    (None, "door_pull must be a number"),
+])
+def test_bad_weight_value_is_rejected(fake, value, expected):
+    backend, server = fake
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": all_weights(door_pull=value)})
+    assert status == 400
+    assert expected in body["error"]
+    assert backend.calls == [] and backend.stored == Weights()
+
+
+def test_nan_and_infinity_weights_are_rejected(fake):
+    backend, server = fake
+    for token in ("NaN", "Infinity", "-Infinity"):
+        text = json.dumps({"weights": all_weights()}).replace('"hazard_high": 500.0', f'"hazard_high": {token}')
+        status, body, _ = request(server, "POST", "/api/weights", raw=text.encode())
+        assert status == 400, token
+        assert "hazard_high must be a finite number >= 0" in body["error"]
+    assert backend.calls == []
+
+
+def test_missing_unknown_and_misordered_weights_are_rejected(fake):
+    backend, server = fake
+    values = all_weights()
+    del values["scan_old"]
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": values})
+    assert (status, body["error"]) == (400, "missing weight(s): scan_old")
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": all_weights(bogus=1.0)})
+    assert status == 400 and "unknown weight(s): bogus" in body["error"]
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": all_weights(), "extra": 1})
+    assert (status, body["error"]) == (400, "unknown field(s): extra")
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": [1, 2]})
+    assert status == 400 and "weights must be an object" in body["error"]
+    status, body, _ = request(server, "POST", "/api/weights",
+                              {"weights": all_weights(scan_recent_below_days=30.0)})
+    assert status == 400 and "scan_recent_below_days (30.0) must not exceed scan_old_above_days" in body["error"]
+    assert backend.calls == []
+
+
+def test_valid_weights_are_saved_and_read_back(fake):
+    backend, server = fake
+    status, body, _ = request(server, "POST", "/api/weights", {"weights": all_weights(door_pull=7)})
+    assert status == 200 and body["message"] == "weights saved"
+    assert backend.stored.door_pull == 7.0
+    status, body, _ = request(server, "GET", "/api/weights")
+    assert status == 200 and body["weights"]["door_pull"] == 7.0 and body["names"] == Weights.names()
+
+
+# -- other endpoints -------------------------------------------------------------------------------
+def test_bad_bodies_are_rejected_with_specific_messages(fake):
+    backend, server = fake
+    cases = [
+        ("/api/plan", b"{not json", "request body is not valid JSON"),
+        ("/api/plan", b"[1]", "request body must be a JSON object, got list"),
+        ("/api/plan", json.dumps({}).encode(), "missing field(s): goal"),
+        ("/api/plan", json.dumps({"goal": 3}).encode(), "goal must be a string, got 3"),
+        ("/api/plan", json.dumps({"goal": "  "}).encode(), "goal must not be empty"),
+        ("/api/plan", json.dumps({"goal": "E", "via": "N"}).encode(), "unknown field(s): via"),
+        ("/api/navigate", json.dumps({"room": "E", "confirm_hazard": "yes"}).encode(),
+         'confirm_hazard must be true or false, got "yes"'),
+        ("/api/cancel", json.dumps({"now": 1}).encode(), "unknown field(s): now"),
+    ]
+    for path, raw, expected in cases:
+        status, body, _ = request(server, "POST", path, raw=raw)
+        assert status == 400, (path, raw)
+        assert expected in body["error"], (path, raw, body)
+    assert backend.calls == []
+
+
+def test_plan_navigate_cancel_reach_the_backend(fake):
+    backend, server = fake
+    status, body, _ = request(server, "POST", "/api/plan", {"goal": " E "})
+    assert status == 200 and body["total_weight"] == 1.0
+    status, body, _ = request(server, "POST", "/api/plan", {"start": "W", "goal": "Narnia"})
+    assert (status, body["error"]) == (400, "plan_semantic_path: unknown room 'Narnia'")
+    assert request(server, "POST", "/api/navigate", {"room": "S1", "confirm_hazard": True})[0] == 200
+    assert request(server, "POST", "/api/cancel", {})[0] == 200
+    assert backend.calls == [("plan", "", "E"), ("plan", "W", "Narnia"), ("navigate", "S1", True), ("cancel",)]
+
+
+def test_building_gets_scan_ages(fake):
+    _, server = fake
+    status, body, _ = request(server, "GET", "/api/building")
+    assert status == 200 and body["now"].startswith("2026-12-01")
+    ages = {r["name"]: r["scan_age_days"] for r in body["rooms"]}
+    assert ages == {"W": 3.0, "S1": None}
+
+
+def test_map_png_is_a_north_up_picture(fake):
+    _, server = fake
+    status, meta, _ = request(server, "GET", "/api/map")
+    assert status == 200 and (meta["width"], meta["height"], meta["resolution"], meta["origin"]) == (6, 4, 0.5, [1.0, 2.0])
+    status, png, kind = request(server, "GET", meta["image"])
+    assert status == 200 and kind == "image/png" and png.startswith(b"\x89PNG\r\n\x1a\n")
+    w, h = struct.unpack(">II", png[16:24])
+    assert (w, h) == (6, 4)
+    idat = png[png.index(b"IDAT") + 4:png.index(b"IEND") - 8]
+    rows = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(4, 1 + 6 * 3)[:, 1:].reshape(4, 6, 3)
+    assert tuple(rows[3, 0]) == gui.CLASS_RGB["free"]  # grid row 0 (occupied, south) is the bottom row
+    assert tuple(rows[0, 0]) == gui.UNKNOWN_RGB and tuple(rows[1, 1]) == gui.FREE_RGB
+
+
+def test_unknown_paths_and_methods(fake):
+    _, server = fake
+    assert request(server, "GET", "/api/nothing")[0] == 404
+    assert request(server, "GET", "/api/plan")[0] == 405
+    assert request(server, "POST", "/api/status", {})[0] == 405
+    status, body, _ = request(server, "POST", "/api/plan", raw=b"x" * (gui.MAX_BODY_BYTES + 1))
+    assert status == 400 and "too large" in body["error"]
+
+
+def test_backend_bug_is_a_500_without_traceback():
+    class Broken(FakeBackend):
+        def status(self):
+            raise ZeroDivisionError("division by zero")
+    logged = []
+    server = gui.OperatorGuiServer(Broken(), "127.0.0.1", 0, log=logged.append).start()
+    try:
+        status, body, _ = request(server, "GET", "/api/status")
+    finally:
+        server.shutdown()
+    assert (status, body) == (500, {"error": "internal error: division by zero"})
+    assert "Traceback" in logged[0]
+
+
+# -- stack down -------------------------------------------------------------------------------------
+def test_every_endpoint_answers_503_when_the_stack_is_down():
+    server = start_server(DownBackend())
+    try:
+        for method, path, body in [("GET", "/api/building", None), ("GET", "/api/map", None),
+                                   ("GET", "/api/map.png", None), ("GET", "/api/weights", None),
+                                   ("GET", "/api/status", None), ("POST", "/api/plan", {"goal": "E"}),
+                                   ("POST", "/api/weights", {"weights": all_weights()}),
+                                   ("POST", "/api/navigate", {"room": "E"}), ("POST", "/api/cancel", {})]:
+            status, reply, _ = request(server, method, path, body)
+            assert status == 503, path
+            assert reply["error"].startswith("stack not running: /birs/"), path
+    finally:
+        server.shutdown()
+
+
+# -- static files ------------------------------------------------------------------------------------
+def test_page_and_assets_are_served_with_their_types(fake):
+    _, server = fake
+    for path, kind, marker in [("/", "text/html", b'id="destination"'), ("/index.html", "text/html", b"app.js"),
+                               ("/app.js", "text/javascript", b"/api/status"), ("/style.css", "text/css", b".modal")]:
+        status, body, got = request(server, "GET", path)
+        assert status == 200 and got.startswith(kind) and marker in body, path
+    page = (pathlib.Path(gui.DEFAULT_WEB_ROOT) / "index.html").read_text()
+    assert "http://" not in page.replace('xmlns="http://www.w3.org/2000/svg"', "")  # no CDN: every asset is local
+
+
+def test_path_traversal_is_refused(tmp_path):
+    web = tmp_path / "web"
+    web.mkdir()
+    (web / "index.html").write_text("<html></html>")
+    (tmp_path / "secret.txt").write_text("TOP-SECRET-CONTENT")
+    os.symlink(tmp_path / "secret.txt", web / "link.txt")
+    server = start_server(FakeBackend(), web_root=str(web))
+    try:
+        for path in ("/../secret.txt", "/%2e%2e/secret.txt", "/..%2fsecret.txt", "/link.txt", "/%2e%2e%2fsecret.txt",
+                     "//etc/passwd", "/%2fetc%2fpasswd"):
+            # http.client would normalise nothing, so send the path exactly as given
+            with socket.create_connection(("127.0.0.1", server.port), timeout=5) as s:
+                s.sendall(f"GET {path} HTTP/1.0\r\n\r\n".encode())
+                reply = b"".join(iter(lambda: s.recv(4096), b""))
+            assert reply.startswith(b"HTTP/1.0 404"), (path, reply[:40])
+            assert b"TOP-SECRET-CONTENT" not in reply and b"root:" not in reply, path
+        assert request(server, "GET", "/")[0] == 200
+    finally:
+        server.shutdown()
+
+
+# -- parameters -----------------------------------------------------------------------------------------
+def test_gui_params_are_validated():
+    assert gui.GuiParams().port == 8080
+    for kwargs, expected in [({"port": 70000}, "port must be an integer in 0..65535"),
+                             ({"host": " "}, "host must not be empty"),
+                             ({"service_timeout": 0.0}, "service_timeout must be a number > 0"),
+                             ({"service_timeout": math.nan}, "service_timeout must be a number > 0"),
+                             ({"now": "yesterday"}, "now: expected an ISO 8601 date"),
+                             ({"web_root": "/nonexistent"}, "has no index.html")]:
+        with pytest.raises(ValueError, match=expected.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
+            gui.GuiParams(**kwargs)
+
+
+def test_non_finite_numbers_from_the_stack_become_null():
+    class NanPose(FakeBackend):
+        def status(self):
+            s = super().status()
+            s["pose"] = {"x": math.nan, "y": math.inf, "yaw": 0.0}
+            return s
+    server = start_server(NanPose())
+    try:
+        status, body, _ = request(server, "GET", "/api/status")
+    finally:
+        server.shutdown()
+    assert status == 200 and body["pose"] == {"x": None, "y": None, "yaw": 0.0}
+
+
+def test_room_containing():
+    rooms = [ROOM_W, ROOM_S1]
+    assert gui.room_containing(rooms, 2.0, 15.0)["name"] == "W"
+    assert gui.room_containing(rooms, 10.0, 5.0)["name"] == "S1"
+    assert gui.room_containing(rooms, 40.0, 40.0) is None
+
+
+# -- the page in a real browser, stack down --------------------------------------------------------------
+def chromium_driver():
+    missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not os.path.exists(p)]
+    try:
+        from selenium import webdriver
+    except ImportError:
+        missing.append("python3-selenium")
+    if missing:
+        pytest.skip(f"headless browser test needs {', '.join(missing)} (apt-get install chromium chromium-driver "
+                    "python3-selenium; `make setup` does it)")
+    from selenium.webdriver.chrome.service import Service
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1280,900"):
+        options.add_argument(arg)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+
+
+def test_page_says_stack_not_running():
+    driver = chromium_driver()
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as EC
+    from selenium.webdriver.support.ui import WebDriverWait
+    server = start_server(DownBackend())
+    try:
+        driver.get(server.url)
+        wait = WebDriverWait(driver, 15)
+        wait.until(EC.text_to_be_present_in_element((By.ID, "message"), "stack not running"))
+        assert driver.find_element(By.ID, "message").is_displayed()
+        assert "stack not running: /birs/" in driver.find_element(By.ID, "message").text
+        wait.until(EC.text_to_be_present_in_element((By.ID, "stack-state"), "stack not running"))
+        assert driver.find_element(By.ID, "destination").find_elements(By.TAG_NAME, "option") == []
+        OUT.mkdir(parents=True, exist_ok=True)
+        driver.save_screenshot(str(OUT / "stack_not_running.png"))
+    finally:
+        driver.quit()
+        server.shutdown()
+    assert (OUT / "stack_not_running.png").stat().st_size > 0
+
+
+def test_page_draws_equipment_changes_and_pose():
+    class Busy(FakeBackend):
+        def building(self):
+            b = super().building()
+            b["rooms"][0]["equipment_ids"] = ["id34"]
+            b["equipment"] = [{"id": "id34", "name": "drill", "room_id": "w-id", "position": [2.0, 20.0],
+                               "source": "uwb", "n_ranges": 70}]
+            return b
+
+        def status(self):
+            s = super().status()
+            s["pose"] = {"x": 2.0, "y": 10.0, "yaw": math.pi / 2}
+            s["room"] = "CORRIDOR OUEST"
+            s["changes"] = [{"id": "chg1", "kind": "new_obstacle", "center": [10.0, 5.5], "size": [1.0, 1.0],
+                             "room_id": "s1-id", "cells": 400}]
+            return s
+
+    driver = chromium_driver()
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select, WebDriverWait
+    server = start_server(Busy())
+    try:
+        driver.get(server.url)
+        wait = WebDriverWait(driver, 15)
+        wait.until(lambda d: d.find_elements(By.CSS_SELECTOR, "[data-change-id='chg1']"))
+        assert driver.find_elements(By.CSS_SELECTOR, "[data-equipment-id='id34']")
+        assert driver.find_element(By.ID, "pose").text == "x 2.00 m, y 10.00 m, heading 90°"
+        assert driver.find_element(By.ID, "robot-room").text == "CORRIDOR OUEST"
+        marker = driver.find_element(By.ID, "robot-marker").get_attribute("transform")
+        assert marker.startswith("translate(2 ") and "rotate(-90)" in marker  # north is up on the page
+        Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR OUEST (W)")
+        assert driver.find_element(By.ID, "attr-equipment").text == "id34 (drill)"
+        assert driver.find_element(By.ID, "attr-last-scan").text == "2026-11-28 (3 days ago)"
+        Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR SUD 1 (S1)")
+        assert driver.find_element(By.ID, "attr-last-scan").text == "never scanned"
+        assert driver.find_element(By.ID, "attr-hazard").text == "high"
+        assert len(driver.find_elements(By.CSS_SELECTOR, ".hazard-overlay")) == 1
+        OUT.mkdir(parents=True, exist_ok=True)
+        driver.save_screenshot(str(OUT / "fake_equipment_changes.png"))
+    finally:
+        driver.quit()
+        server.shutdown()
+
+
+def test_node_help_needs_no_master():
+    pytest.importorskip("rospy", reason="the node needs rospy (run pytest through tools/with_ros.sh)")
+    from conftest import run_file
+    r = run_file(ROOT / "src/birs_planner/nodes/operator_gui", "--help", timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "operator_gui" in r.stdout and "~port" in r.stdout
