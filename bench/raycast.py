@@ -4,7 +4,8 @@
 On the same random poses in free space (2 000 particles x 60 beams over 360 deg, 30 m max range):
 
 * reference  -- exact Amanatides-Woo traversal, one ray at a time in Python (semantic_amcl.map.ReferenceCaster);
-* fast       -- the same traversal for all rays at once in numpy, row steps + safe jumps (MarchCaster);
+* fast       -- the same traversal in C with safe jumps (NativeCaster, AMCL's default);
+* march      -- the same traversal for all rays at once in pure numpy, row steps + safe jumps (MarchCaster);
 * blind      -- the fast caster on the class-blind map (every occupied cell blocks: ROS amcl's view).
 
 Times are best-of CPU times (time.process_time). Also: the fast caster's table build time and size, its agreement with the reference, how often
@@ -30,7 +31,7 @@ from birs_planner import bim  # noqa: E402
 from birs_planner.grid import rasterize  # noqa: E402
 from birs_planner.gridmap import load_map_yaml  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
-from semantic_amcl.map import MarchCaster, ReferenceCaster, SensorMap  # noqa: E402
+from semantic_amcl.map import MarchCaster, NativeCaster, ReferenceCaster, SensorMap  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402
 from semantic_amcl_helpers import bresenham_ranges, random_free_poses, simulate_scan  # noqa: E402
 
@@ -51,9 +52,10 @@ def bench_map(name, grid, args, rng):
     smap = SensorMap.from_grid(grid, ("glass",))
     blind_map = SensorMap.class_blind(grid)
     t0 = time.process_time()
-    fast = MarchCaster(smap)
+    fast = NativeCaster(smap)
     build = time.process_time() - t0
-    blind = MarchCaster(blind_map)
+    march = MarchCaster(smap)
+    blind = NativeCaster(blind_map)
     ref = ReferenceCaster(smap)
     poses = random_free_poses(grid, args.particles, rng)
     x = np.repeat(poses[:, 0:1], args.beams, axis=1)
@@ -62,18 +64,23 @@ def bench_map(name, grid, args, rng):
     n = x.size
     t_fast, r_fast = best_of(lambda: fast.cast(x, y, a, 30.0), args.repeat)
     t_blind, _ = best_of(lambda: blind.cast(x, y, a, 30.0), args.repeat)
+    t_march, r_march = best_of(lambda: march.cast(x, y, a, 30.0), args.repeat)
     sub = np.linspace(0, n - 1, min(args.ref_rays, n)).astype(np.int64)  # spread over every particle
     m = sub.size
     t_ref, r_ref = best_of(lambda: ref.cast(x.ravel()[sub], y.ravel()[sub], a.ravel()[sub], 30.0), 1)
     d = np.abs(r_ref - r_fast.ravel()[sub])
-    ref_rate, fast_rate, blind_rate = m / t_ref, n / t_fast, n / t_blind
+    d_march = np.abs(r_ref - r_march.ravel()[sub])
+    ref_rate, fast_rate, blind_rate, march_rate = m / t_ref, n / t_fast, n / t_blind, n / t_march
     print(f"{name}: {grid.width} x {grid.height} cells at {grid.resolution:g} m; fast tables {build * 1e3:.0f} ms, "
-          f"{fast.table.nbytes / 1e6:.1f} MB")
+          f"{(fast.table.nbytes + fast.blocking.nbytes + fast.safe.nbytes) / 1e6:.1f} MB")
     print(f"  reference  {ref_rate:10.3g} rays/s  ({m} of the same rays)")
-    print(f"  fast       {fast_rate:10.3g} rays/s  ({n} rays in {t_fast * 1e3:.1f} ms, {fast.last_iterations} passes)"
-          f"  = {fast_rate / ref_rate:.0f}x reference")
+    print(f"  fast       {fast_rate:10.3g} rays/s  ({n} rays in {t_fast * 1e3:.1f} ms, {fast.last_fallbacks} "
+          f"fallbacks)  = {fast_rate / ref_rate:.0f}x reference")
+    print(f"  march      {march_rate:10.3g} rays/s  ({n} rays in {t_march * 1e3:.1f} ms, {march.last_iterations} "
+          f"passes)  = {march_rate / ref_rate:.0f}x reference")
     print(f"  blind      {blind_rate:10.3g} rays/s  = {blind_rate / ref_rate:.0f}x reference, {blind_rate / fast_rate:.2f}x fast")
-    print(f"  fast vs reference: {np.mean(d <= grid.resolution) * 100:.2f} % within one cell, max |diff| {d.max():.1e} m")
+    print(f"  vs reference: fast {np.mean(d <= grid.resolution) * 100:.2f} % within one cell (max |diff| {d.max():.1e} m), "
+          f"march {np.mean(d_march <= grid.resolution) * 100:.2f} % ({d_march.max():.1e} m)")
     return ref_rate, fast_rate
 
 
@@ -89,7 +96,7 @@ def amcl_update_time(grid, args, rng):
     """ms per update of a 2000-particle cloud (KLD off: min = max) spread 1 m around the truth."""
     truth = np.array([20.0, 28.0, 0.1])
     angles = np.linspace(-math.pi, math.pi, 720, endpoint=False)
-    lidar = MarchCaster(SensorMap.from_grid(grid, ("glass",)))
+    lidar = NativeCaster(SensorMap.from_grid(grid, ("glass",)))
     params = AmclParams(min_particles=args.particles, max_particles=args.particles, laser_max_beams=args.beams)
     out = {}
     for label, cov in (("tracking (0.1 m cloud)", np.diag([0.01, 0.01, 0.003])), ("spread (1 m cloud)", np.diag([1.0, 1.0, 0.3]))):

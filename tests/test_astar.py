@@ -150,10 +150,9 @@ def test_edges_match_the_searched_graph_and_concurrent_plans_agree():
 
 def test_missing_kernel_is_reported_clearly(monkeypatch, tmp_path):
     from birs_planner import astar
-    monkeypatch.setattr(astar, "_kernel_lib", None)
     monkeypatch.setattr(astar, "_KERNEL_NAME", "libbirs_astar_missing.so")
     monkeypatch.setenv("BIRS_ASTAR_LIB", str(tmp_path / "nope.so"))
-    with pytest.raises(RuntimeError, match="A\\* kernel libbirs_astar_missing.so not found.*make setup"):
+    with pytest.raises(RuntimeError, match="kernel libbirs_astar_missing.so not found.*nope.so.*make setup"):
         AStar(Costmap(corridor()))
 
 

@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from conftest import shared_path
-from semantic_amcl.map import MarchCaster, ReferenceCaster, SensorMap, cast_ray
+from semantic_amcl.map import MarchCaster, NativeCaster, ReferenceCaster, SensorMap, cast_ray
+
+FAST = [NativeCaster, MarchCaster]  #: the exact fast casters, each checked against the reference
 from semantic_amcl_helpers import bresenham_ranges, random_free_poses, synthetic_building
 
 
@@ -20,21 +22,21 @@ def sample_grid(sample_building):
     return rasterize(sample_building, resolution=0.05)
 
 
-def agreement(grid, n_poses, n_beams, rng, max_range=30.0, transparent=("glass",)):
-    """(fraction of beams within one cell, max |difference| m, n beams) of march vs reference."""
+def agreement(grid, n_poses, n_beams, rng, max_range=30.0, transparent=("glass",), caster=MarchCaster):
+    """(fraction of beams within one cell, max |difference| m, n beams) of ``caster`` vs reference."""
     smap = SensorMap.from_grid(grid, transparent)
     poses = random_free_poses(grid, n_poses, rng)
     x = np.repeat(poses[:, 0], n_beams)
     y = np.repeat(poses[:, 1], n_beams)
     a = (poses[:, 2:3] + np.linspace(-math.pi, math.pi, n_beams, endpoint=False)[None, :]).ravel()
-    fast = MarchCaster(smap).cast(x, y, a, max_range)
+    fast = caster(smap).cast(x, y, a, max_range)
     ref = ReferenceCaster(smap).cast(x, y, a, max_range)
     d = np.abs(fast - ref)
     return float(np.mean(d <= grid.resolution)), float(d.max()), d.size
 
 
 # -- semantics -----------------------------------------------------------------------------------
-@pytest.mark.parametrize("caster", [ReferenceCaster, MarchCaster])
+@pytest.mark.parametrize("caster", [ReferenceCaster] + FAST)
 def test_lidar_sees_through_glass_to_the_wall_behind(synthetic, caster):
     # from the north corridor, straight north: the curtain wall (glass, y 12.9..13) and then the
     # garden wall at y = 15.0; a class-blind caster stops at the glass
@@ -70,7 +72,7 @@ def test_sensor_map_blocking_mask(synthetic):
     assert SensorMap.from_grid(synthetic, ["glass"]).key == SensorMap.from_grid(synthetic.copy(), ["glass"]).key
 
 
-@pytest.mark.parametrize("caster", [ReferenceCaster, MarchCaster])
+@pytest.mark.parametrize("caster", [ReferenceCaster] + FAST)
 def test_edge_cases(synthetic, caster):
     c = caster(SensorMap.from_grid(synthetic))
     # exact entry distance into an axis-aligned wall: east outline face at x = 23.8
@@ -87,7 +89,8 @@ def test_edge_cases(synthetic, caster):
     assert c.cast(np.full((2, 3), 20.0), 5.0, np.zeros((2, 3)), 10.0).shape == (2, 3)
 
 
-def test_exact_traversal_never_slips_through_a_diagonal_one_pixel_wall():
+@pytest.mark.parametrize("caster", FAST)
+def test_exact_traversal_never_slips_through_a_diagonal_one_pixel_wall(caster):
     from birs_planner.gridmap import GridMap
     occ = np.zeros((80, 80), dtype=np.int8)
     idx = np.arange(80)
@@ -99,7 +102,7 @@ def test_exact_traversal_never_slips_through_a_diagonal_one_pixel_wall():
     x, y = rng.uniform(0.2, 3.0, n), rng.uniform(0.2, 3.0, n)  # below the wall x + y < 7.9
     a = rng.uniform(0.1, math.pi / 2 - 0.1, n)  # towards it
     ref = ReferenceCaster(smap).cast(x, y, a, 20.0)
-    fast = MarchCaster(smap).cast(x, y, a, 20.0)
+    fast = caster(smap).cast(x, y, a, 20.0)
     assert np.all(ref < 20.0) and np.all(fast < 20.0)  # every beam stops at the wall
     assert np.allclose(ref, fast, atol=1e-9)
     # ROS amcl's Bresenham steps diagonally through the corners and misses the wall on many beams
@@ -116,25 +119,28 @@ def test_cast_ray_function_matches_caster(synthetic):
 # Measured: 100 % of beams within one cell and max |difference| < 1e-9 m on every map below
 # (the march caster is an exact traversal too; only a beam clipping a cell corner by < 1e-6
 # cell could differ). The bound asserted is the issue's: >= 99 % within one cell.
-def test_fast_matches_reference_on_synthetic_building(synthetic):
+@pytest.mark.parametrize("caster", FAST)
+def test_fast_matches_reference_on_synthetic_building(synthetic, caster):
     rng = np.random.default_rng(1)
-    frac, dmax, n = agreement(synthetic, 60, 60, rng)
+    frac, dmax, n = agreement(synthetic, 60, 60, rng, caster=caster)
     assert n == 3600 and frac >= 0.99 and dmax < 1e-6
-    frac_blind, dmax_blind, _ = agreement(synthetic, 30, 60, rng, transparent=())
+    frac_blind, dmax_blind, _ = agreement(synthetic, 30, 60, rng, transparent=(), caster=caster)
     assert frac_blind >= 0.99 and dmax_blind < 1e-6
 
 
-def test_fast_matches_reference_on_sample_building(sample_grid):
+@pytest.mark.parametrize("caster", FAST)
+def test_fast_matches_reference_on_sample_building(sample_grid, caster):
     assert (sample_grid.classes == sample_grid.class_id("glass")).any()
-    frac, dmax, n = agreement(sample_grid, 40, 60, np.random.default_rng(2))
+    frac, dmax, n = agreement(sample_grid, 40, 60, np.random.default_rng(2), caster=caster)
     assert n == 2400 and frac >= 0.99 and dmax < 1e-6
 
 
+@pytest.mark.parametrize("caster", FAST)
 @pytest.mark.parametrize("name", ["map.yaml", "willow-full.yaml"])
-def test_fast_matches_reference_on_real_maps(name):
+def test_fast_matches_reference_on_real_maps(name, caster):
     from birs_planner.gridmap import load_map_yaml
     grid = load_map_yaml(str(shared_path("data", "maps", name)))
-    frac, dmax, n = agreement(grid, 40, 60, np.random.default_rng(3))
+    frac, dmax, n = agreement(grid, 40, 60, np.random.default_rng(3), caster=caster)
     assert n == 2400 and frac >= 0.99 and dmax < 1e-6
 
 

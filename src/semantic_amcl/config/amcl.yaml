@@ -35,6 +35,6 @@ laser_lambda_short: 0.1
 laser_likelihood_max_dist: 2.0
 laser_beam_combination: cube_sum   # cube_sum (amcl) | product (the paper's equation)
 laser_transparent_classes: [glass]   # new: material classes the lidar sees through
-laser_range_method: march     # new: march (fast, exact) | reference (slow, exact)
+laser_range_method: native    # new: native (C, fast) | march (numpy) | reference (Python, slow); all exact
 estimate_from: best_cluster   # amcl: the heaviest cluster's mean | all
 save_pose_rate: 0.5

@@ -18,11 +18,11 @@ step costs on the fly from the factor grid, so a query touches only the cells it
 import ctypes
 from dataclasses import dataclass
 import math
-import os
-import pathlib
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
+
+from .native import load_library
 
 SQRT2 = math.sqrt(2.0)
 #: (d_row, d_col, length in cells) of the 8 moves
@@ -237,30 +237,16 @@ class AStar:
 _OK, _UNREACHABLE = 0, 1
 _KERNEL_ERRORS = {2: "bad argument", 3: "out of memory", 4: "path buffer too small"}
 _KERNEL_NAME = "libbirs_astar.so"
-_kernel_lib = None
+
+
+def _declare(lib):
+    lib.birs_astar.restype = ctypes.c_int
+    lib.birs_astar.argtypes = [
+        ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_int32, ctypes.c_int32,
+        ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
+        ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int64)]
 
 
 def _kernel():
-    """The C search kernel built by catkin_make (devel/lib or an install's lib/), found on
-    BIRS_ASTAR_LIB, LD_LIBRARY_PATH, the catkin prefixes, or the workspace this source is in."""
-    global _kernel_lib
-    if _kernel_lib is not None:
-        return _kernel_lib
-    here = pathlib.Path(__file__).resolve()
-    dirs = [d for var in ("LD_LIBRARY_PATH",) for d in os.environ.get(var, "").split(os.pathsep) if d]
-    dirs += [os.path.join(p, "lib") for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
-    dirs += [str(here.parents[4] / "devel" / "lib")] if len(here.parents) > 4 else []
-    candidates = ([os.environ["BIRS_ASTAR_LIB"]] if os.environ.get("BIRS_ASTAR_LIB") else []) + [
-        os.path.join(d, _KERNEL_NAME) for d in dirs]
-    for path in candidates:
-        if os.path.isfile(path):
-            lib = ctypes.CDLL(path)  # CDLL releases the GIL during calls
-            lib.birs_astar.restype = ctypes.c_int
-            lib.birs_astar.argtypes = [
-                ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_int32, ctypes.c_int32,
-                ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
-                ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int64)]
-            _kernel_lib = lib
-            return lib
-    raise RuntimeError(f"A* kernel {_KERNEL_NAME} not found (looked in: {', '.join(candidates) or 'nothing'}); "
-                       "build the workspace with 'make setup' (catkin_make) or set BIRS_ASTAR_LIB")
+    """The C search kernel built by catkin_make (see birs_planner.native)."""
+    return load_library(_KERNEL_NAME, "BIRS_ASTAR_LIB", _declare)

@@ -94,7 +94,7 @@ class AmclParams:
     laser_beam_combination: str = "cube_sum"  #: cube_sum (amcl) or product (the paper), see sensors.beam_model
     #: material classes the laser sees through (new); () = class-blind, i.e. ROS amcl
     laser_transparent_classes: Tuple[str, ...] = DEFAULT_TRANSPARENT_CLASSES
-    laser_range_method: str = "march"  #: ray caster: march (fast, exact) or reference (slow, exact)
+    laser_range_method: str = "native"  #: ray caster: native (C), march (numpy) or reference (Python); all exact
 
     def __post_init__(self):
         if not (1 <= self.min_particles <= self.max_particles):
@@ -113,8 +113,8 @@ class AmclParams:
             raise ValueError(f"laser_model_type must be one of {', '.join(LASER_MODELS)}, got {self.laser_model_type!r}")
         if self.estimate_from not in ("best_cluster", "all"):
             raise ValueError(f"estimate_from must be best_cluster or all, got {self.estimate_from!r}")
-        if self.laser_range_method not in ("march", "reference"):
-            raise ValueError(f"laser_range_method must be march or reference, got {self.laser_range_method!r}")
+        if self.laser_range_method not in ("native", "march", "reference"):
+            raise ValueError(f"laser_range_method must be native, march or reference, got {self.laser_range_method!r}")
         object.__setattr__(self, "laser_transparent_classes", tuple(self.laser_transparent_classes))
         # validate the sub-models now, with their own messages
         self.motion, self.beam, self.likelihood_field, self.recovery  # noqa: B018

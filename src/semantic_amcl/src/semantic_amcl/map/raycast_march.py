@@ -151,6 +151,15 @@ def load_or_build(path_key, builder, cache_dir):
     return value
 
 
+def march_tables(smap, cache_dir=None):
+    """The (8, Hp * Wp) tables of a SensorMap (see build_tables), from the disk cache when there."""
+    Hp, Wp = smap.shape[0] + 2, smap.shape[1] + 2
+    tables = load_or_build("march_tables_v3_" + smap.key, lambda: build_tables(smap.blocking), cache_dir)
+    if tables.shape != (8, Hp * Wp) or tables.dtype != np.float64:  # stale or foreign cache file
+        tables = build_tables(smap.blocking)
+    return np.ascontiguousarray(tables)
+
+
 class MarchCaster:
     """Class-aware exact ray casting of many rays at once (pure numpy).
 
@@ -162,10 +171,7 @@ class MarchCaster:
     def __init__(self, smap, cache_dir=None):
         self.smap = smap
         Hp, Wp = smap.shape[0] + 2, smap.shape[1] + 2
-        tables = load_or_build("march_tables_v3_" + smap.key, lambda: build_tables(smap.blocking), cache_dir)
-        if tables.shape != (8, Hp * Wp) or tables.dtype != np.float64:  # stale or foreign cache file
-            tables = build_tables(smap.blocking)
-        self.table = np.ascontiguousarray(tables).ravel()
+        self.table = march_tables(smap, cache_dir).ravel()
         self.padded_shape = (Hp, Wp)
         self.last_iterations = 0  #: numpy passes of the last cast (for benchmarks)
 

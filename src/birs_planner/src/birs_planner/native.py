@@ -1,0 +1,34 @@
+"""Finding the small C kernels catkin_make builds (libbirs_astar.so, libsemantic_amcl_raycast.so).
+
+They land in the devel space's lib/ (or an install's lib/), which devel/setup.bash puts on
+LD_LIBRARY_PATH and CMAKE_PREFIX_PATH; from a source checkout that was built but not sourced
+(pytest on the tree) the workspace's devel/lib is found from this file's location.
+"""
+import ctypes
+import os
+import pathlib
+
+_loaded = {}
+
+
+def load_library(filename, env_var, configure):
+    """ctypes.CDLL of ``filename`` (``env_var`` may name the file explicitly), passed once to
+    ``configure(lib)`` to declare its functions. CDLL releases the GIL during calls.
+    Raises RuntimeError saying where it looked and how to build it."""
+    key = (filename, os.environ.get(env_var, ""))
+    if key in _loaded:
+        return _loaded[key]
+    here = pathlib.Path(__file__).resolve()
+    dirs = [d for d in os.environ.get("LD_LIBRARY_PATH", "").split(os.pathsep) if d]
+    dirs += [os.path.join(p, "lib") for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
+    if len(here.parents) > 4:  # <ws>/src/birs_planner/src/birs_planner/native.py
+        dirs.append(str(here.parents[4] / "devel" / "lib"))
+    candidates = ([os.environ[env_var]] if os.environ.get(env_var) else []) + [os.path.join(d, filename) for d in dirs]
+    for path in candidates:
+        if os.path.isfile(path):
+            lib = ctypes.CDLL(path)
+            configure(lib)
+            _loaded[key] = lib
+            return lib
+    raise RuntimeError(f"C kernel {filename} not found (looked in: {', '.join(candidates) or 'nothing'}); "
+                       f"build the workspace with 'make setup' (catkin_make) or set {env_var}")

@@ -1,0 +1,232 @@
+/* Class-aware exact ray casting in C: the kernel behind semantic_amcl.map.NativeCaster.
+ *
+ * Same answers as the Python reference caster (raycast_reference.py, Amanatides & Woo with
+ * supercover at exact corners): the distance along the ray at which it enters the first
+ * blocking cell; 0 from inside a blocking cell; max_range when it leaves the grid, starts
+ * outside it, or meets nothing within max_range.
+ *
+ * march_one() is raycast_march.py's algorithm one ray at a time, on its tables (see that
+ * module: per padded cell and octant, the run of free cells along the major axis and a safe
+ * jump distance): each step takes the further of "to the next blocking cell of this row or out
+ * of the row" and the safe jump, so a typical beam takes a handful of steps. cast_one() is the
+ * simple exact walk (Amanatides & Woo near walls, isotropic safe jumps elsewhere), used should
+ * march_one ever run out of steps (numerically stuck; never seen).
+ *
+ * Pure C99, no dependencies; ctypes releases the GIL during the call.
+ */
+#include <math.h>
+#include <stdint.h>
+
+#define JUMP_MARGIN 1e-4 /* cells kept short of the safe distance (float32 rounding of it) */
+
+static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, const float *safe,
+                       double gx, double gy, double dx, double dy, double reach)
+{
+    if (!isfinite(gx) || !isfinite(gy) || !isfinite(dx) || !isfinite(dy))
+        return INFINITY;
+    double fc = floor(gx), fr = floor(gy);
+    if (fc < 0 || fc >= w || fr < 0 || fr >= h)
+        return INFINITY;
+    int32_t col = (int32_t)fc, row = (int32_t)fr;
+    if (blocking[(int64_t)row * w + col])
+        return 0.0;
+    int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    double ddx = dx != 0.0 ? 1.0 / fabs(dx) : INFINITY;
+    double ddy = dy != 0.0 ? 1.0 / fabs(dy) : INFINITY;
+    double t = 0.0; /* travelled, in cells */
+    for (;;) {
+        double s = safe[(int64_t)row * w + col];
+        if (s >= 1.0) { /* jump, then locate the landing cell (free by construction) */
+            t += s - JUMP_MARGIN;
+            if (t >= reach)
+                return INFINITY;
+            double px = gx + t * dx, py = gy + t * dy;
+            fc = floor(px);
+            fr = floor(py);
+            if (fc < 0 || fc >= w || fr < 0 || fr >= h)
+                return INFINITY;
+            col = (int32_t)fc;
+            row = (int32_t)fr;
+            continue;
+        }
+        /* walk cell by cell (Amanatides & Woo) from the current point until a blocking cell,
+         * the edge of the grid, max range, or a cell from which a jump pays off again */
+        double px = gx + t * dx, py = gy + t * dy;
+        double tx = dx != 0.0 ? t + ((dx > 0 ? col + 1 - px : px - col) * ddx) : INFINITY;
+        double ty = dy != 0.0 ? t + ((dy > 0 ? row + 1 - py : py - row) * ddy) : INFINITY;
+        for (;;) {
+            if (tx < ty) {
+                t = tx;
+                col += sx;
+                tx += ddx;
+            } else if (ty < tx) {
+                t = ty;
+                row += sy;
+                ty += ddy;
+            } else { /* exactly through a corner: the two cells beside it count too */
+                t = tx;
+                if (t >= reach)
+                    return INFINITY;
+                int32_t c1 = col + sx, r2 = row + sy;
+                if (c1 >= 0 && c1 < w && blocking[(int64_t)row * w + c1])
+                    return t;
+                if (r2 >= 0 && r2 < h && blocking[(int64_t)r2 * w + col])
+                    return t;
+                col += sx;
+                row += sy;
+                tx += ddx;
+                ty += ddy;
+            }
+            if (t >= reach)
+                return INFINITY;
+            if (col < 0 || col >= w || row < 0 || row >= h)
+                return INFINITY;
+            int64_t cell = (int64_t)row * w + col;
+            if (blocking[cell])
+                return t;
+            if (safe[cell] >= 1.0)
+                break;
+        }
+    }
+}
+
+/* the constants of raycast_march.py's table entries */
+#define BLOCK 65535.0
+#define OUTSIDE 65534.0
+#define SAFE_SCALE 32.0
+#define RUN_UNIT 65536.0
+#define EPS 1e-6
+
+#if defined(__GNUC__)
+#define PREFETCH(p) __builtin_prefetch(p) /* read by this ray's next step, after the other lanes' */
+#else
+#define PREFETCH(p) ((void)0)
+#endif
+
+/* floor() without a libm call (no SSE4.1 assumed): exact for |x| < 2^62 */
+static inline double fast_floor(double x)
+{
+    double r = (double)(int64_t)x;
+    return r > x ? r - 1.0 : r;
+}
+
+/* One ray's state on the march tables (padded grid, units of cells). */
+typedef struct {
+    const double *oct; /* the table block of this ray's octant */
+    int64_t stride, steps_left;
+    double a0, b0, ua, ub, ia, ib, ba, bb, ca, cb, t;
+} March;
+
+/* Set up a ray from (gx, gy) (padded units). Returns a final range in cells (0, INFINITY) when
+ * the start cell decides it, else -1 with *m ready to step. */
+static double march_start(March *m, int32_t hp, int32_t wp, const double *table, double gx, double gy,
+                          double ux, double uy, double reach)
+{
+    if (!isfinite(gx) || !isfinite(gy) || !isfinite(ux) || !isfinite(uy))
+        return INFINITY;
+    double cx = floor(gx), cy = floor(gy);
+    if (!(cx >= 1 && cx < wp - 1 && cy >= 1 && cy < hp - 1))
+        return INFINITY;
+    double w0 = table[(int64_t)cy * wp + (int64_t)cx];
+    double code0 = w0 - floor(w0 / RUN_UNIT) * RUN_UNIT;
+    if (code0 == BLOCK)
+        return 0.0;
+    if (code0 >= OUTSIDE)
+        return INFINITY;
+    int xmaj = fabs(ux) >= fabs(uy);
+    m->a0 = xmaj ? gx : gy;
+    m->b0 = xmaj ? gy : gx;
+    m->ua = xmaj ? ux : uy;
+    m->ub = xmaj ? uy : ux;
+    m->ia = 1.0 / m->ua;
+    m->ib = m->ub != 0.0 ? 1.0 / m->ub : 1e30;
+    int fwd = m->ua > 0;
+    m->ba = (fwd ? 1.0 + EPS : -EPS) - m->a0;
+    m->bb = (m->ub > 0 ? 1.0 + EPS : (m->ub < 0 ? -EPS : 1.0)) - m->b0;
+    int64_t block = (int64_t)hp * wp;
+    m->stride = xmaj ? wp : hp;
+    m->oct = table + (xmaj ? 0 : 4 * block) + (fwd ? 0 : 2 * block) + (m->ub < 0 ? block : 0);
+    m->ca = floor(m->a0);
+    m->cb = floor(m->b0);
+    m->t = 0.0;
+    PREFETCH(m->oct + (int64_t)m->cb * m->stride + (int64_t)m->ca);
+    m->steps_left = 2 * (int64_t)reach + 16; /* at worst one cell per step */
+    return -1.0;
+}
+
+/* One step: returns the range in cells (INFINITY for none), NAN when out of steps, or -1 to go on. */
+static double march_step(March *m, double reach)
+{
+    double e = m->oct[(int64_t)m->cb * m->stride + (int64_t)m->ca];
+    double run = fast_floor(e * (1.0 / RUN_UNIT));
+    double v = e - run * RUN_UNIT;
+    if (m->t >= reach)
+        return INFINITY;
+    if (v >= OUTSIDE) {
+        if (v != BLOCK)
+            return INFINITY;
+        /* exact entry into the hit cell: the later of its two slab entries */
+        double ea = (m->ca + (m->ua < 0) - m->a0) * m->ia;
+        double eb = m->ub != 0.0 ? (m->cb + (m->ub < 0) - m->b0) * m->ib : -INFINITY;
+        double hit = fmax(fmax(ea, eb), 0.0);
+        return hit < reach ? hit : INFINITY;
+    }
+    if (m->steps_left-- <= 0)
+        return NAN;
+    double to_block = (m->ca + run + m->ba) * m->ia;
+    double out_of_row = (m->cb + m->bb) * m->ib;
+    double step = to_block < out_of_row ? to_block : out_of_row;
+    double jump = m->t + v * (1.0 / SAFE_SCALE);
+    m->t = jump > step ? jump : step;
+    m->ca = fast_floor(m->a0 + m->t * m->ua);
+    m->cb = fast_floor(m->b0 + m->t * m->ub);
+    PREFETCH(m->oct + (int64_t)m->cb * m->stride + (int64_t)m->ca);
+    return -1.0;
+}
+
+/* Ranges (m) of n rays from world points (x[i], y[i]) along the unit directions (ux[i], uy[i])
+ * (cos and sin of the beam angle: numpy computes them several times faster than libm) into out[i].
+ * table: raycast_march.py's (8, hp * wp) tables of the padded grid (hp = h + 2, wp = w + 2);
+ * blocking / safe: the unpadded h x w grids for the fallback. Origin (ox, oy) m, res m per
+ * cell. Returns the number of rays that needed the fallback. */
+int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocking, const float *safe,
+                double ox, double oy, double res, int64_t n, const double *x, const double *y,
+                const double *ux, const double *uy, double max_range, double *out)
+{
+    /* Rays advance in lock step, LANES at a time: each step's table read depends on the last
+     * one, so one ray alone waits on every cache miss; independent rays overlap them. */
+    enum { LANES = 32 };
+    March lane[LANES];
+    int64_t ray[LANES];
+    int active = 0;
+    int64_t next = 0, fallbacks = 0;
+    double reach = max_range / res;
+    for (;;) {
+        while (active < LANES && next < n) { /* refill the lanes */
+            int64_t i = next++;
+            double r = march_start(&lane[active], h + 2, w + 2, table, (x[i] - ox) / res + 1.0,
+                                   (y[i] - oy) / res + 1.0, ux[i], uy[i], reach);
+            if (r >= 0.0)
+                out[i] = isfinite(r) ? fmin(r * res, max_range) : max_range;
+            else
+                ray[active++] = i;
+        }
+        if (active == 0)
+            return fallbacks;
+        for (int j = 0; j < active;) {
+            double r = march_step(&lane[j], reach);
+            if (r == -1.0) {
+                j++;
+                continue;
+            }
+            int64_t i = ray[j];
+            if (isnan(r)) { /* numerically stuck (never seen): the simple exact walk */
+                r = cast_one(h, w, blocking, safe, (x[i] - ox) / res, (y[i] - oy) / res, ux[i], uy[i], reach);
+                fallbacks++;
+            }
+            out[i] = isfinite(r) ? fmin(r * res, max_range) : max_range;
+            lane[j] = lane[--active]; /* retire: the last lane takes its place */
+            ray[j] = ray[active];
+        }
+    }
+}
