@@ -168,7 +168,8 @@ static double march_step(March *m, double reach)
         /* exact entry into the hit cell: the later of its two slab entries */
         double ea = (m->ca + (m->ua < 0) - m->a0) * m->ia;
         double eb = m->ub != 0.0 ? (m->cb + (m->ub < 0) - m->b0) * m->ib : -INFINITY;
-        double hit = fmax(fmax(ea, eb), 0.0);
+        double hit = ea > eb ? ea : eb;
+        hit = hit > 0.0 ? hit : 0.0;
         return hit < reach ? hit : INFINITY;
     }
     if (m->steps_left-- <= 0)
@@ -182,6 +183,13 @@ static double march_step(March *m, double reach)
     m->cb = fast_floor(m->b0 + m->t * m->ub);
     PREFETCH(m->oct + (int64_t)m->cb * m->stride + (int64_t)m->ca);
     return -1.0;
+}
+
+/* a range in cells (INFINITY: none) as metres, never beyond max_range */
+static inline double to_metres(double r, double res, double reach, double max_range)
+{
+    double m = r * res;
+    return r < reach && m < max_range ? m : max_range;
 }
 
 /* Ranges (m) of n rays from world points (x[i], y[i]) along the unit directions (ux[i], uy[i])
@@ -207,7 +215,7 @@ int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocki
             double r = march_start(&lane[active], h + 2, w + 2, table, (x[i] - ox) / res + 1.0,
                                    (y[i] - oy) / res + 1.0, ux[i], uy[i], reach);
             if (r >= 0.0)
-                out[i] = isfinite(r) ? fmin(r * res, max_range) : max_range;
+                out[i] = to_metres(r, res, reach, max_range);
             else
                 ray[active++] = i;
         }
@@ -224,7 +232,7 @@ int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocki
                 r = cast_one(h, w, blocking, safe, (x[i] - ox) / res, (y[i] - oy) / res, ux[i], uy[i], reach);
                 fallbacks++;
             }
-            out[i] = isfinite(r) ? fmin(r * res, max_range) : max_range;
+            out[i] = to_metres(r, res, reach, max_range);
             lane[j] = lane[--active]; /* retire: the last lane takes its place */
             ray[j] = ray[active];
         }
