@@ -51,7 +51,10 @@
     <arg name="initial_pose_a" value="$(arg yaw)"/>
   </include>
 
-  <include file="$(find bim_map_merge)/launch/merger.launch"/>
+  <arg name="merger_params" default="" doc="extra merger parameters (YAML), loaded after bim_map_merge/config/merger.yaml"/>
+  <include file="$(find bim_map_merge)/launch/merger.launch">
+    <arg name="params" value="$(arg merger_params)"/>
+  </include>
 
   <include file="$(find uwb_equipment)/launch/locator.launch">
     <arg name="anchors" value="$(arg anchors)"/>

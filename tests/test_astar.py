@@ -202,3 +202,11 @@ def test_progress_watch_detects_stuck():
     assert not w.update(9.0, 1.0)
     assert not w.update(8.98, 2.5)
     assert w.update(8.97, 3.5)
+
+
+def test_backup_is_clear_only_when_the_way_behind_is_free():
+    from birs_planner.follower import backup_is_clear
+    cm = Costmap(corridor())  # 6 m x 2 m, walls at y = 0 and y = 2
+    assert backup_is_clear(cm, (3.0, 1.0, 0.0), 0.3, 0.215)  # facing east mid-corridor
+    assert not backup_is_clear(cm, (3.0, 1.0, math.pi / 2), 0.8, 0.215)  # backing south into the wall
+    assert not backup_is_clear(cm, (0.2, 1.0, 0.0), 0.3, 0.215)  # would leave the map

@@ -93,6 +93,27 @@ def test_repeated_misses_make_an_occupied_cell_free_and_clamp_exactly():
     assert m.hits[1, 30] == 29  # the beam end, 3 m out
 
 
+def test_hit_margin_keeps_a_thin_wall_behind_which_a_beam_ends():
+    """A 0.1 m wall at x 2.0..2.1; the pose estimate is 0.08 m short, so every beam ends at 2.13 m,
+    just behind the wall. Without a margin the wall's cell is cleared (a "missing" wall); with a
+    0.15 m margin the last 0.15 m before a return are left alone, and far cells are still cleared."""
+    wall = (1, 20)
+    plain = MergedMap(corridor(occupied_col=20, cls=2))
+    shoot(plain, 2.08, times=10)
+    assert plain.occupancy()[wall] == 0 and plain.misses[wall] == 10
+    careful = MergedMap(corridor(occupied_col=20, cls=2), sensor_params=ism.SensorModelParams(hit_margin=0.15))
+    shoot(careful, 2.08, times=10)
+    assert careful.occupancy()[wall] == 100 and careful.misses[wall] == 0
+    assert careful.misses[1, 5] == 10 and careful.hits[1, 21] == 10  # cleared before it, hit behind it
+    # with a margin the vectorised update still equals the per-beam reference
+    h1, m1 = careful.scan_cells((0.05, 0.15, 0.0), [0.0, 0.3, -0.2], [2.08, 1.0, 0.1], 10.0, method="fast")
+    h2, m2 = careful.scan_cells((0.05, 0.15, 0.0), [0.0, 0.3, -0.2], [2.08, 1.0, 0.1], 10.0, method="loop")
+    np.testing.assert_array_equal(np.sort(h1), h2)
+    np.testing.assert_array_equal(np.sort(m1), m2)
+    with pytest.raises(ValueError, match="hit_margin"):
+        ism.SensorModelParams(hit_margin=-0.1)
+
+
 def test_glass_is_never_cleared_and_beams_pass_it():
     m = MergedMap(corridor(occupied_col=20, cls=GLASS))
     glass = (1, 20)

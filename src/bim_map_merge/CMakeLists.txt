@@ -6,4 +6,4 @@ find_package(catkin REQUIRED COMPONENTS birs_msgs)
 catkin_python_setup()
 catkin_package(CATKIN_DEPENDS birs_msgs)
 
-install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -45,6 +45,8 @@ class PaperScenario(unittest.TestCase):
         self.assertLess(stats["mean_error_m"], 0.15, f"AMCL mean error {stats}")
 
         changes = stack.changes(commit=True)
+        rospy.loginfo("e2e: %d map changes: %s", len(changes), ", ".join(
+            f"{c.kind} ({c.center.x:.2f}, {c.center.y:.2f}) {c.size.x:.2f}x{c.size.y:.2f}" for c in changes))
         pallet = obstacles[0]
         near = [c for c in changes if c.kind == c.NEW_OBSTACLE
                 and math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 0.3]

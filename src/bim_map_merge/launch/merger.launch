@@ -3,7 +3,8 @@
      By default the prior comes from /semantic_map (birs_planner's map server) and changes are
      committed through the planner server (/birs/set_map_changes); with database:=FILE the node
      writes them to that BIRS database itself. rasterize_building:=true builds the prior from
-     building:= (no map server needed). Any other parameter: params:=file.yaml. -->
+     building:= (no map server needed). Defaults for AMCL-localized robots: config/merger.yaml;
+     any other parameter: params:=file.yaml (loaded after it). -->
 <launch>
   <arg name="database" default=""/>
   <arg name="building" default=""/>
@@ -16,6 +17,7 @@
   <arg name="params" default=""/>
 
   <node pkg="bim_map_merge" type="merger" name="merger" output="screen">
+    <rosparam command="load" file="$(find bim_map_merge)/config/merger.yaml"/>
     <rosparam if="$(eval params != '')" command="load" file="$(arg params)"/>
     <param name="database" value="$(arg database)"/>
     <param name="building" value="$(arg building)"/>

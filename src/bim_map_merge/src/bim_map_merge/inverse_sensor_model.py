@@ -56,10 +56,16 @@ class SensorModelParams:
     nan_is_no_return: bool = True
     #: Class names the laser sees through (never updated by any beam); see the module docstring.
     transparent_classes: Tuple[str, ...] = field(default=("glass",))
+    #: A return clears only up to this many metres short of its end (the hit cell is still hit):
+    #: where the surface is, is uncertain by the pose error, and a beam that ends a little
+    #: *behind* a thin wall (the estimate a few cm off) must not clear the wall's cells.
+    hit_margin: float = 0.0
 
     def __post_init__(self):
         if not (self.range_min >= 0 and math.isfinite(self.range_min)):
             raise ValueError(f"SensorModelParams.range_min must be a finite value >= 0, got {self.range_min}")
+        if not (self.hit_margin >= 0 and math.isfinite(self.hit_margin)):
+            raise ValueError(f"SensorModelParams.hit_margin must be a finite value >= 0, got {self.hit_margin}")
         for name in ("max_range", "max_clear_range"):
             v = getattr(self, name)
             if v is not None and not (v > 0 and math.isfinite(v)):
@@ -117,7 +123,10 @@ def _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max, par
     sy = (y - grid_origin[1]) / resolution
     a = yaw + angles[use]
     reach = length[use] / resolution
-    return sx, sy, sx + reach * np.cos(a), sy + reach * np.sin(a), kind[use] == RETURN
+    is_return = kind[use] == RETURN
+    clear = np.maximum(reach - np.where(is_return, params.hit_margin / resolution, 0.0), 0.0)
+    ca, sa = np.cos(a), np.sin(a)
+    return sx, sy, sx + reach * ca, sy + reach * sa, sx + clear * ca, sy + clear * sa, is_return
 
 
 def _unique(flat, scratch):
@@ -149,15 +158,16 @@ def scan_cells(shape, grid_origin, resolution, pose, angles, ranges, range_max,
     :class:`Scratch` of the grid's size, reused between calls.
     """
     H, W = shape
-    sx, sy, ex, ey, is_return = _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max, params)
+    sx, sy, ex, ey, mx, my, is_return = _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max,
+                                                       params)
     empty = np.zeros(0, dtype=np.int64)
     if ex.size == 0:
         return empty, empty
     work = (scratch.array if scratch is not None else np.empty(H * W, dtype=np.int32))
-    col, row = raycasting.traverse(sx, sy, ex, ey, with_beam=False)
+    col, row = raycasting.traverse(sx, sy, mx, my, with_beam=False)
     # every cell of a segment lies in the box spanned by its two ends: skip the test when inside
-    lo_c, hi_c = math.floor(min(sx, ex.min())), math.floor(max(sx, ex.max()))
-    lo_r, hi_r = math.floor(min(sy, ey.min())), math.floor(max(sy, ey.max()))
+    lo_c, hi_c = math.floor(min(sx, mx.min())), math.floor(max(sx, mx.max()))
+    lo_r, hi_r = math.floor(min(sy, my.min())), math.floor(max(sy, my.max()))
     if lo_c >= 0 and lo_r >= 0 and hi_c < W and hi_r < H:
         flat = row * W + col
     else:
@@ -181,15 +191,15 @@ def scan_cells_loop(shape, grid_origin, resolution, pose, angles, ranges, range_
                     params=SensorModelParams(), updatable=None):
     """The same as :func:`scan_cells`, one beam at a time in plain Python (the reference)."""
     H, W = shape
-    sx, sy, ex, ey, is_return = _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max, params)
+    sx, sy, ex, ey, mx, my, is_return = _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max,
+                                                       params)
     hits, crossed = set(), set()
     for b in range(ex.size):
-        cells = raycasting.traverse_loop(sx, sy, ex[b], ey[b])
         if is_return[b]:
-            c, r = cells[-1]
+            c, r = raycasting.traverse_loop(sx, sy, ex[b], ey[b])[-1]
             if 0 <= c < W and 0 <= r < H:
                 hits.add(r * W + c)
-        for c, r in cells:
+        for c, r in raycasting.traverse_loop(sx, sy, mx[b], my[b]):
             if 0 <= c < W and 0 <= r < H:
                 crossed.add(r * W + c)
     misses = crossed - hits

@@ -31,6 +31,11 @@ class FollowerParams:
     goal_slowdown_distance: float = 1.0  #: m; speed ramps down to 0.2 m/s within this of the goal
     stuck_timeout: float = 6.0  #: s without 0.1 m of progress means blocked
     max_replans: int = 6  #: consecutive failed attempts before aborting
+    #: m; a robot that made no progress first backs up this far (when the way behind is clear) before
+    #: re-planning: off a door jamb it touched because the pose estimate was off, and the motion
+    #: gives the localizer a fresh update (move_base's recovery behaviours do the like)
+    recovery_backup_distance: float = 0.3
+    recovery_backup_speed: float = 0.2  #: m/s
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
@@ -136,3 +141,16 @@ class ProgressWatch:
             self.since = now
             return False
         return (now - self.since) > self.timeout
+
+
+def backup_is_clear(costmap, pose, distance, half_width):
+    """Can the robot at ``pose`` (x, y, yaw) back up ``distance`` metres in a straight line without
+    its centre line coming within ``half_width`` of an obstacle of ``costmap``?"""
+    x, y, yaw = pose
+    s = np.arange(0.05, distance + 1e-9, 0.05)  # the pose itself may already be too close
+    px, py = x - s * math.cos(yaw), y - s * math.sin(yaw)
+    col, row = costmap.grid.world_to_cell(px, py)
+    inside = costmap.grid.inside(col, row)
+    if not inside.all():
+        return False
+    return bool(np.all(costmap.d_obstacle[row, col] >= half_width))
