@@ -394,8 +394,11 @@ def test_page_draws_equipment_changes_and_pose():
     try:
         driver.get(server.url)
         wait = WebDriverWait(driver, 15)
-        wait.until(lambda d: d.find_elements(By.CSS_SELECTOR, "[data-change-id='chg1']"))
-        assert driver.find_elements(By.CSS_SELECTOR, "[data-equipment-id='id34']")
+        # the map (with equipment), the status (pose, changes) and the robot marker arrive in
+        # separate requests: wait for all of them
+        wait.until(lambda d: d.find_elements(By.CSS_SELECTOR, "[data-change-id='chg1']")
+                   and d.find_elements(By.CSS_SELECTOR, "[data-equipment-id='id34']")
+                   and d.find_elements(By.ID, "robot-marker"))
         assert driver.find_element(By.ID, "pose").text == "x 2.00 m, y 10.00 m, heading 90°"
         assert driver.find_element(By.ID, "robot-room").text == "CORRIDOR OUEST"
         marker = driver.find_element(By.ID, "robot-marker").get_attribute("transform")
