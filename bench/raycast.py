@@ -72,7 +72,7 @@ def bench_map(name, grid, args, rng):
     d_march = np.abs(r_ref - r_march.ravel()[sub])
     ref_rate, fast_rate, blind_rate, march_rate = m / t_ref, n / t_fast, n / t_blind, n / t_march
     print(f"{name}: {grid.width} x {grid.height} cells at {grid.resolution:g} m; fast tables {build * 1e3:.0f} ms, "
-          f"{(fast.table.nbytes + fast.blocking.nbytes + fast.safe.nbytes) / 1e6:.1f} MB")
+          f"{(fast.table.nbytes + fast.blocking.nbytes) / 1e6:.1f} MB")
     print(f"  reference  {ref_rate:10.3g} rays/s  ({m} of the same rays)")
     print(f"  fast       {fast_rate:10.3g} rays/s  ({n} rays in {t_fast * 1e3:.1f} ms, {fast.last_fallbacks} "
           f"fallbacks)  = {fast_rate / ref_rate:.0f}x reference")

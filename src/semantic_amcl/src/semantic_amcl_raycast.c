@@ -9,18 +9,17 @@
  * module: per padded cell and octant, the run of free cells along the major axis and a safe
  * jump distance): each step takes the further of "to the next blocking cell of this row or out
  * of the row" and the safe jump, so a typical beam takes a handful of steps. cast_one() is the
- * simple exact walk (Amanatides & Woo near walls, isotropic safe jumps elsewhere), used should
- * march_one ever run out of steps (numerically stuck; never seen).
+ * plain exact walk, used should march_one ever run out of steps (numerically stuck; never seen).
  *
  * Pure C99, no dependencies; ctypes releases the GIL during the call.
  */
 #include <math.h>
 #include <stdint.h>
 
-#define JUMP_MARGIN 1e-4 /* cells kept short of the safe distance (float32 rounding of it) */
-
-static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, const float *safe,
-                       double gx, double gy, double dx, double dy, double reach)
+/* The exact walk, cell by cell from the start (Amanatides & Woo, supercover at exact corners):
+ * raycast_reference.py in C. Only for rays march_one() could not finish. */
+static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, double gx, double gy, double dx, double dy,
+                       double reach)
 {
     if (!isfinite(gx) || !isfinite(gy) || !isfinite(dx) || !isfinite(dy))
         return INFINITY;
@@ -33,60 +32,36 @@ static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, const floa
     int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
     double ddx = dx != 0.0 ? 1.0 / fabs(dx) : INFINITY;
     double ddy = dy != 0.0 ? 1.0 / fabs(dy) : INFINITY;
-    double t = 0.0; /* travelled, in cells */
+    double tx = dx != 0.0 ? (dx > 0 ? col + 1 - gx : gx - col) * ddx : INFINITY;
+    double ty = dy != 0.0 ? (dy > 0 ? row + 1 - gy : gy - row) * ddy : INFINITY;
     for (;;) {
-        double s = safe[(int64_t)row * w + col];
-        if (s >= 1.0) { /* jump, then locate the landing cell (free by construction) */
-            t += s - JUMP_MARGIN;
+        double t;
+        if (tx < ty) {
+            t = tx;
+            col += sx;
+            tx += ddx;
+        } else if (ty < tx) {
+            t = ty;
+            row += sy;
+            ty += ddy;
+        } else { /* exactly through a corner: the two cells beside it count too */
+            t = tx;
             if (t >= reach)
                 return INFINITY;
-            double px = gx + t * dx, py = gy + t * dy;
-            fc = floor(px);
-            fr = floor(py);
-            if (fc < 0 || fc >= w || fr < 0 || fr >= h)
-                return INFINITY;
-            col = (int32_t)fc;
-            row = (int32_t)fr;
-            continue;
-        }
-        /* walk cell by cell (Amanatides & Woo) from the current point until a blocking cell,
-         * the edge of the grid, max range, or a cell from which a jump pays off again */
-        double px = gx + t * dx, py = gy + t * dy;
-        double tx = dx != 0.0 ? t + ((dx > 0 ? col + 1 - px : px - col) * ddx) : INFINITY;
-        double ty = dy != 0.0 ? t + ((dy > 0 ? row + 1 - py : py - row) * ddy) : INFINITY;
-        for (;;) {
-            if (tx < ty) {
-                t = tx;
-                col += sx;
-                tx += ddx;
-            } else if (ty < tx) {
-                t = ty;
-                row += sy;
-                ty += ddy;
-            } else { /* exactly through a corner: the two cells beside it count too */
-                t = tx;
-                if (t >= reach)
-                    return INFINITY;
-                int32_t c1 = col + sx, r2 = row + sy;
-                if (c1 >= 0 && c1 < w && blocking[(int64_t)row * w + c1])
-                    return t;
-                if (r2 >= 0 && r2 < h && blocking[(int64_t)r2 * w + col])
-                    return t;
-                col += sx;
-                row += sy;
-                tx += ddx;
-                ty += ddy;
-            }
-            if (t >= reach)
-                return INFINITY;
-            if (col < 0 || col >= w || row < 0 || row >= h)
-                return INFINITY;
-            int64_t cell = (int64_t)row * w + col;
-            if (blocking[cell])
+            int32_t c1 = col + sx, r2 = row + sy;
+            if (c1 >= 0 && c1 < w && blocking[(int64_t)row * w + c1])
                 return t;
-            if (safe[cell] >= 1.0)
-                break;
+            if (r2 >= 0 && r2 < h && blocking[(int64_t)r2 * w + col])
+                return t;
+            col += sx;
+            row += sy;
+            tx += ddx;
+            ty += ddy;
         }
+        if (t >= reach || col < 0 || col >= w || row < 0 || row >= h)
+            return INFINITY;
+        if (blocking[(int64_t)row * w + col])
+            return t;
     }
 }
 
@@ -195,10 +170,9 @@ static inline double to_metres(double r, double res, double reach, double max_ra
 /* Ranges (m) of n rays from world points (x[i], y[i]) along the unit directions (ux[i], uy[i])
  * (cos and sin of the beam angle: numpy computes them several times faster than libm) into out[i].
  * table: raycast_march.py's (8, hp * wp) tables of the padded grid (hp = h + 2, wp = w + 2);
- * blocking / safe: the unpadded h x w grids for the fallback. Origin (ox, oy) m, res m per
+ * blocking: the unpadded h x w mask (1 = blocking) for the fallback. Origin (ox, oy) m, res m per
  * cell. Returns the number of rays that needed the fallback. */
-int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocking, const float *safe,
-                double ox, double oy, double res, int64_t n, const double *x, const double *y,
+int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocking, double ox, double oy, double res, int64_t n, const double *x, const double *y,
                 const double *ux, const double *uy, double max_range, double *out)
 {
     /* Rays advance in lock step, LANES at a time: each step's table read depends on the last
@@ -229,7 +203,7 @@ int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocki
             }
             int64_t i = ray[j];
             if (isnan(r)) { /* numerically stuck (never seen): the simple exact walk */
-                r = cast_one(h, w, blocking, safe, (x[i] - ox) / res, (y[i] - oy) / res, ux[i], uy[i], reach);
+                r = cast_one(h, w, blocking, (x[i] - ox) / res, (y[i] - oy) / res, ux[i], uy[i], reach);
                 fallbacks++;
             }
             out[i] = to_metres(r, res, reach, max_range);

@@ -11,14 +11,14 @@ import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import _safe_distance, march_tables
+from .raycast_march import march_tables
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
 
 def _declare(lib):
     lib.sa_cast.restype = ctypes.c_int64
-    lib.sa_cast.argtypes = [ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+    lib.sa_cast.argtypes = [ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
                             ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64, ctypes.c_void_p,
                             ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
 
@@ -32,10 +32,9 @@ class NativeCaster:
         self.smap = smap
         self._lib = load_library(_KERNEL_NAME, "SEMANTIC_AMCL_RAYCAST_LIB", _declare)
         self.table = march_tables(smap, cache_dir)
-        # for the kernel's simple exact walk, should a ray ever run out of march steps
+        # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)
-        self.safe = np.ascontiguousarray(_safe_distance(smap.blocking), dtype=np.float32)
-        self.last_fallbacks = 0  #: rays of the last cast that needed the simple walk
+        self.last_fallbacks = 0  #: rays of the last cast that needed the plain walk
 
     def cast(self, x, y, angle, max_range):
         """Ranges (m) of rays from world points (x, y) along ``angle``; arrays broadcast together."""
@@ -46,7 +45,7 @@ class NativeCaster:
         h, w = self.blocking.shape
         ox, oy = self.smap.origin
         self.last_fallbacks = self._lib.sa_cast(
-            h, w, self.table.ctypes.data, self.blocking.ctypes.data, self.safe.ctypes.data, float(ox), float(oy),
+            h, w, self.table.ctypes.data, self.blocking.ctypes.data, float(ox), float(oy),
             float(self.smap.resolution), x.size, x.ctypes.data, y.ctypes.data, ux.ctypes.data, uy.ctypes.data,
             float(max_range), out.ctypes.data)
         return out
