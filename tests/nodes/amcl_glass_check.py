@@ -10,8 +10,8 @@ import tf2_ros
 from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, Twist
 from std_srvs.srv import Empty
 
-from birs_planner.ros_convert import pose_to_xyyaw, pose_xyyaw, quaternion_to_yaw
-from truth_driving import drive_through, wrap
+from birs_planner.ros_convert import pose_to_xyyaw, pose_xyyaw
+from truth_driving import drive_through, estimate, pose_errors, wait_for
 
 #: from the spawn (2, 28) in corridor W: through door D04 (x = 4, y = 28), east along N (y 26..30)
 WAYPOINTS = [(5.0, 28.0), (9.0, 28.3), (14.0, 28.6), (18.0, 28.0)]
@@ -33,25 +33,13 @@ class AmclAlongTheGlass(unittest.TestCase):
         rospy.Subscriber("/particlecloud", PoseArray, lambda m: setattr(cls, "cloud", m))
         rospy.wait_for_service("/global_localization", timeout=120)
 
-    def estimate(self):
-        t = self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(5.0)).transform
-        return t.translation.x, t.translation.y, quaternion_to_yaw(t.rotation)
-
     def errors_now(self):
-        x, y, a = self.estimate()
-        tx, ty, ta = self.truth
-        return math.hypot(x - tx, y - ty), abs(wrap(a - ta))
-
-    def wait_for(self, cond, seconds):
-        deadline = rospy.Time.now() + rospy.Duration(seconds)
-        while not cond() and rospy.Time.now() < deadline and not rospy.is_shutdown():
-            rospy.sleep(0.1)
-        return cond()
+        return pose_errors(estimate(self.tf), self.truth)
 
     def test_1_localized_at_start(self):
-        self.assertTrue(self.wait_for(lambda: self.truth is not None and self.amcl_pose is not None, 60))
+        self.assertTrue(wait_for(lambda: self.truth is not None and self.amcl_pose is not None, 60))
         self.assertEqual(self.amcl_pose.header.frame_id, "map")
-        self.assertTrue(self.wait_for(lambda: self.cloud is not None, 30))
+        self.assertTrue(wait_for(lambda: self.cloud is not None, 30))
         self.assertGreaterEqual(len(self.cloud.poses), 100)
         d, a = self.errors_now()
         self.assertLess(d, 0.3)
@@ -74,7 +62,7 @@ class AmclAlongTheGlass(unittest.TestCase):
         self.assertLess(d, 0.25)
 
     def test_3_bad_initial_pose_is_refused(self):
-        before = self.estimate()
+        before = estimate(self.tf)
         bad = PoseWithCovarianceStamped()
         bad.header.frame_id = "map"
         bad.pose.pose = pose_xyyaw(float("nan"), 3.0, 0.0)
@@ -85,7 +73,7 @@ class AmclAlongTheGlass(unittest.TestCase):
         wrong_frame.pose.pose = pose_xyyaw(40.0, 10.0, 0.0)
         self.initial.publish(wrong_frame)
         rospy.sleep(1.0)
-        after = self.estimate()
+        after = estimate(self.tf)
         self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.3)  # still where it was
 
     def test_4_initial_pose_and_services(self):
@@ -101,25 +89,25 @@ class AmclAlongTheGlass(unittest.TestCase):
         good.pose.covariance = cov
         type(self).amcl_pose = None
         self.initial.publish(good)
-        self.assertTrue(self.wait_for(lambda: self.amcl_pose is not None, 10))
+        self.assertTrue(wait_for(lambda: self.amcl_pose is not None, 10))
         p = pose_to_xyyaw(self.amcl_pose.pose.pose)
         self.assertLess(math.hypot(p[0] - tx, p[1] - ty + 0.35), 0.25)
         rospy.sleep(0.3)
-        est = self.estimate()  # tf follows the new pose at once
+        est = estimate(self.tf)  # tf follows the new pose at once
         self.assertLess(math.hypot(est[0] - p[0], est[1] - p[1]), 0.1)
         # no-motion updates pull it back onto the truth without moving the robot
         nomotion = rospy.ServiceProxy("/request_nomotion_update", Empty)
         for _ in range(12):
             nomotion()
             rospy.sleep(0.5)
-        after = self.estimate()
+        after = estimate(self.tf)
         self.assertLess(abs(after[1] - ty), 0.15)  # from 0.35
         self.assertLess(math.hypot(after[0] - tx, after[1] - ty), 0.3)
         # global localization spreads the particles over the building
         rospy.ServiceProxy("/global_localization", Empty)()
         type(self).cloud = None
         nomotion()
-        self.assertTrue(self.wait_for(lambda: self.cloud is not None and len(self.cloud.poses) > 1000, 20))
+        self.assertTrue(wait_for(lambda: self.cloud is not None and len(self.cloud.poses) > 1000, 20))
         xs = [p.position.x for p in self.cloud.poses]
         self.assertGreater(max(xs) - min(xs), 30.0)
 

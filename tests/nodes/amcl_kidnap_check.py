@@ -8,10 +8,10 @@ import rospy
 import rostest
 import tf2_ros
 from geometry_msgs.msg import Pose2D, PoseStamped, Twist, Vector3
-from truth_driving import drive_through, wrap
+from truth_driving import drive_through, estimate, pose_errors, wait_for
 
 from birs_msgs.srv import Teleport
-from birs_planner.ros_convert import pose_to_xyyaw, quaternion_to_yaw
+from birs_planner.ros_convert import pose_to_xyyaw
 
 #: into the open space M103 (x 14..34, y 7..26), facing north; then out through its north door
 #: D12 (24, 26) and east along corridor N. M103 is 180-degree symmetric (doors D11 south and D12
@@ -39,16 +39,7 @@ class KidnappedRobot(unittest.TestCase):
         cls.teleport = rospy.ServiceProxy("/simulator/teleport", Teleport)
 
     def errors_now(self):
-        t = self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(5.0)).transform
-        tx, ty, ta = self.truth
-        return (math.hypot(t.translation.x - tx, t.translation.y - ty),
-                abs(wrap(quaternion_to_yaw(t.rotation) - ta)))
-
-    def wait_for(self, cond, seconds):
-        deadline = rospy.Time.now() + rospy.Duration(seconds)
-        while not cond() and rospy.Time.now() < deadline and not rospy.is_shutdown():
-            rospy.sleep(0.1)
-        return cond()
+        return pose_errors(estimate(self.tf), self.truth)
 
     def circle(self, seconds, log, start=None):
         """Drive a 0.5 m-radius circle until ``seconds`` of sim time after ``start``, logging (t, errors)."""
@@ -61,8 +52,8 @@ class KidnappedRobot(unittest.TestCase):
         self.cmd.publish(Twist())
 
     def test_kidnapped_robot_is_found_within_30_s(self):
-        self.assertTrue(self.wait_for(lambda: self.truth is not None, 60))
-        self.assertTrue(self.wait_for(lambda: self.tf.can_transform("map", "base_link", rospy.Time(0)), 60))
+        self.assertTrue(wait_for(lambda: self.truth is not None, 60))
+        self.assertTrue(wait_for(lambda: self.tf.can_transform("map", "base_link", rospy.Time(0)), 60))
         before = []
         self.circle(4.0, before)
         self.assertLess(before[-1][1], 0.3, "not localized before the kidnapping")
@@ -72,7 +63,7 @@ class KidnappedRobot(unittest.TestCase):
         self.assertIn("touching", bad.message)
         reply = self.teleport(Pose2D(x=KIDNAP_TO[0], y=KIDNAP_TO[1], theta=KIDNAP_TO[2]))
         self.assertTrue(reply.success, reply.message)
-        self.assertTrue(self.wait_for(lambda: math.hypot(self.truth[0] - KIDNAP_TO[0],
+        self.assertTrue(wait_for(lambda: math.hypot(self.truth[0] - KIDNAP_TO[0],
                                                          self.truth[1] - KIDNAP_TO[1]) < 0.5, 5))
         log = []
         start = rospy.Time.now()

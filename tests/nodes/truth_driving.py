@@ -1,13 +1,35 @@
-"""Test helper: steer the simulated Jackal through waypoints on its ground-truth pose (so the
-drive does not depend on the localizer under test), calling ``each_tick`` every 0.1 s."""
+"""Test helpers for localization rostests against jackal_sim2d: steer the simulated Jackal through
+waypoints on its ground-truth pose (so the drive does not depend on the localizer under test),
+read the localizer's estimate from tf and compare it with the truth."""
 import math
 
 import rospy
 from geometry_msgs.msg import Twist, Vector3
 
+from birs_planner.ros_convert import quaternion_to_yaw
+
 
 def wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def estimate(tf_buffer, frame="map", base="base_link"):
+    """The localizer's (x, y, yaw) of the robot: tf frame -> base now."""
+    t = tf_buffer.lookup_transform(frame, base, rospy.Time(0), rospy.Duration(5.0)).transform
+    return t.translation.x, t.translation.y, quaternion_to_yaw(t.rotation)
+
+
+def pose_errors(estimated, truth):
+    """(position error m, absolute heading error rad) between two (x, y, yaw)."""
+    return math.hypot(estimated[0] - truth[0], estimated[1] - truth[1]), abs(wrap(estimated[2] - truth[2]))
+
+
+def wait_for(cond, seconds):
+    """Poll ``cond()`` every 0.1 s (ROS time) for up to ``seconds``; returns its last value."""
+    deadline = rospy.Time.now() + rospy.Duration(seconds)
+    while not cond() and rospy.Time.now() < deadline and not rospy.is_shutdown():
+        rospy.sleep(0.1)
+    return cond()
 
 
 def drive_through(cmd_pub, truth, waypoints, each_tick=None, speed=0.8, timeout_per_waypoint=40.0,
