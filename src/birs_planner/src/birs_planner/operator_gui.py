@@ -33,7 +33,7 @@ import zlib
 
 import numpy as np
 
-from . import bim
+from . import bim, hypergraph
 from .weights import Weights
 
 DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
@@ -129,10 +129,11 @@ class Backend:
 
 # -- pure helpers ---------------------------------------------------------------------------------
 def scan_age_days(last_scan, now):
-    """Days between ``last_scan`` (ISO text, "" = never) and ``now``; None when never scanned."""
+    """The planner's scan age (hypergraph.scan_age_days) of ``last_scan`` (ISO text, "" = never),
+    in days to 0.01; None when never scanned."""
     if not last_scan:
         return None
-    return round((now - bim.parse_time(last_scan, "last_scan")).total_seconds() / 86400.0, 2)
+    return round(hypergraph.scan_age_days(bim.parse_time(last_scan, "last_scan"), now), 2)
 
 
 def room_containing(rooms, x, y):
