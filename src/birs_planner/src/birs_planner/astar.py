@@ -113,8 +113,9 @@ class AStar:
         self._kernel = _kernel()
         # the kernel reads factors directly: finite = traversable, inf = lethal
         self._factor = np.ascontiguousarray(np.where(costmap.lethal, np.inf, costmap.factor), dtype=np.float64)
-        self.landmark_dist = None
-        self.landmark_dist = self._landmark_distances(landmarks) if landmarks > 0 else None
+        self.landmark_dist = None  # _run reads it: the landmarks' own Dijkstras run without them
+        if landmarks > 0:
+            self.landmark_dist = self._landmark_distances(landmarks)
 
     def edges(self):
         """The search graph as arrays (source cell, target cell, cost in cells x factor), cell =
