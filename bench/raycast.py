@@ -12,7 +12,7 @@ Times are best-of CPU times (time.process_time). Also: the fast caster's table b
 ROS amcl's Bresenham slips through the Willow map's one-pixel walls, and the time of a whole
 AMCL update (motion + beam model + resampling) with 2 000 particles x 60 beams.
 
-    python3 bench/raycast.py [--particles 2000] [--beams 60] [--ref-rays 3000] [--repeat 5]
+    python3 bench/raycast.py [--particles 2000] [--beams 60] [--ref-rays 3000] [--repeat 5] [--ref-repeat 3]
 
 For scale (brief): a naive Python per-ray loop ~1.1e5 rays/s; C++ range_libc single thread:
 Bresenham 4.2e6, ray marching 6.5e6, CDDT 1.1e7, giant lookup table 1.2e8 rays/s.
@@ -67,7 +67,7 @@ def bench_map(name, grid, args, rng):
     t_march, r_march = best_of(lambda: march.cast(x, y, a, 30.0), args.repeat)
     sub = np.linspace(0, n - 1, min(args.ref_rays, n)).astype(np.int64)  # spread over every particle
     m = sub.size
-    t_ref, r_ref = best_of(lambda: ref.cast(x.ravel()[sub], y.ravel()[sub], a.ravel()[sub], 30.0), 1)
+    t_ref, r_ref = best_of(lambda: ref.cast(x.ravel()[sub], y.ravel()[sub], a.ravel()[sub], 30.0), args.ref_repeat)
     d = np.abs(r_ref - r_fast.ravel()[sub])
     d_march = np.abs(r_ref - r_march.ravel()[sub])
     ref_rate, fast_rate, blind_rate, march_rate = m / t_ref, n / t_fast, n / t_blind, n / t_march
@@ -119,6 +119,7 @@ def main():
     ap.add_argument("--beams", type=int, default=60)
     ap.add_argument("--ref-rays", type=int, default=3000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--ref-repeat", type=int, default=3, help="best-of count for the (slow) reference")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     sample = rasterize(bim.read(os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")), resolution=0.05)

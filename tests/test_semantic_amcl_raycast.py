@@ -29,7 +29,10 @@ def agreement(grid, n_poses, n_beams, rng, max_range=30.0, transparent=("glass",
     x = np.repeat(poses[:, 0], n_beams)
     y = np.repeat(poses[:, 1], n_beams)
     a = (poses[:, 2:3] + np.linspace(-math.pi, math.pi, n_beams, endpoint=False)[None, :]).ravel()
-    fast = caster(smap).cast(x, y, a, max_range)
+    fast_caster = caster(smap)
+    fast = fast_caster.cast(x, y, a, max_range)
+    # the native kernel's plain-walk fallback would also give the right answer: it must not be needed
+    assert getattr(fast_caster, "last_fallbacks", 0) == 0
     ref = ReferenceCaster(smap).cast(x, y, a, max_range)
     d = np.abs(fast - ref)
     return float(np.mean(d <= grid.resolution)), float(d.max()), d.size
@@ -154,6 +157,22 @@ def test_table_cache_on_disk(synthetic, tmp_path):
     files[0].write_bytes(b"garbage")  # a corrupt cache file is rebuilt, not fatal
     c = MarchCaster(smap, cache_dir=str(tmp_path))
     assert np.array_equal(a.table, c.table)
+
+
+def test_native_tables_pack_signed_runs_and_codes(synthetic):
+    """The kernel's uint32 entries hold |run| and the code of the float64 march tables (the
+    octant gives the run's sign, which is negative for rays towards -a)."""
+    from semantic_amcl.map.raycast_march import RUN_UNIT
+    from semantic_amcl.map.raycast_native import pack_tables
+    smap = SensorMap.from_grid(synthetic)
+    tables = MarchCaster(smap).table.reshape(8, -1)
+    packed = NativeCaster(smap).table
+    assert packed.dtype == np.uint32 and packed.shape == tables.shape
+    run = np.floor(tables / RUN_UNIT)
+    assert (run[2:4] < 0).any() and (run[0:2] > 0).any()  # both signs occur
+    assert np.array_equal(packed >> 16, np.abs(run).astype(np.uint32))
+    assert np.array_equal(packed & 0xFFFF, (tables - run * RUN_UNIT).astype(np.uint32))
+    assert np.array_equal(pack_tables(tables), packed)
 
 
 @pytest.mark.parametrize("name", ["synthetic", "willow-full.yaml"])

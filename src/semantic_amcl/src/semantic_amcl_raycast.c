@@ -65,11 +65,13 @@ static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, double gx,
     }
 }
 
-/* the constants of raycast_march.py's table entries */
-#define BLOCK 65535.0
-#define OUTSIDE 65534.0
+/* The kernel's table entries: raycast_march.py's float64 entries (run * 65536 + code) packed by
+ * raycast_native.pack_tables into one uint32, |run| << 16 | code (the run's sign is the octant's
+ * direction along a). Half the memory, and
+ * decoding is a shift and a mask instead of float divisions. */
+#define BLOCK 65535u
+#define OUTSIDE 65534u
 #define SAFE_SCALE 32.0
-#define RUN_UNIT 65536.0
 #define EPS 1e-6
 
 #if defined(__GNUC__)
@@ -78,23 +80,23 @@ static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, double gx,
 #define PREFETCH(p) ((void)0)
 #endif
 
-/* floor() without a libm call (no SSE4.1 assumed): exact for |x| < 2^62 */
-static inline double fast_floor(double x)
+/* floor() as an integer without a libm call (no SSE4.1 assumed) */
+static inline int64_t floor_i64(double x)
 {
-    double r = (double)(int64_t)x;
-    return r > x ? r - 1.0 : r;
+    int64_t r = (int64_t)x;
+    return r - ((double)r > x);
 }
 
 /* One ray's state on the march tables (padded grid, units of cells). */
 typedef struct {
-    const double *oct; /* the table block of this ray's octant */
-    int64_t stride, steps_left;
-    double a0, b0, ua, ub, ia, ib, ba, bb, ca, cb, t;
+    const uint32_t *oct; /* the table block of this ray's octant */
+    int64_t stride, steps_left, ca, cb, dir; /* dir: +1 / -1 along a */
+    double a0, b0, ua, ub, ia, ib, ba, bb, t;
 } March;
 
 /* Set up a ray from (gx, gy) (padded units). Returns a final range in cells (0, INFINITY) when
  * the start cell decides it, else -1 with *m ready to step. */
-static double march_start(March *m, int32_t hp, int32_t wp, const double *table, double gx, double gy,
+static double march_start(March *m, int32_t hp, int32_t wp, const uint32_t *table, double gx, double gy,
                           double ux, double uy, double reach)
 {
     if (!isfinite(gx) || !isfinite(gy) || !isfinite(ux) || !isfinite(uy))
@@ -102,8 +104,7 @@ static double march_start(March *m, int32_t hp, int32_t wp, const double *table,
     double cx = floor(gx), cy = floor(gy);
     if (!(cx >= 1 && cx < wp - 1 && cy >= 1 && cy < hp - 1))
         return INFINITY;
-    double w0 = table[(int64_t)cy * wp + (int64_t)cx];
-    double code0 = w0 - floor(w0 / RUN_UNIT) * RUN_UNIT;
+    uint32_t code0 = table[(int64_t)cy * wp + (int64_t)cx] & 0xffffu;
     if (code0 == BLOCK)
         return 0.0;
     if (code0 >= OUTSIDE)
@@ -116,15 +117,16 @@ static double march_start(March *m, int32_t hp, int32_t wp, const double *table,
     m->ia = 1.0 / m->ua;
     m->ib = m->ub != 0.0 ? 1.0 / m->ub : 1e30;
     int fwd = m->ua > 0;
+    m->dir = fwd ? 1 : -1;
     m->ba = (fwd ? 1.0 + EPS : -EPS) - m->a0;
     m->bb = (m->ub > 0 ? 1.0 + EPS : (m->ub < 0 ? -EPS : 1.0)) - m->b0;
     int64_t block = (int64_t)hp * wp;
     m->stride = xmaj ? wp : hp;
     m->oct = table + (xmaj ? 0 : 4 * block) + (fwd ? 0 : 2 * block) + (m->ub < 0 ? block : 0);
-    m->ca = floor(m->a0);
-    m->cb = floor(m->b0);
+    m->ca = (int64_t)(xmaj ? cx : cy);
+    m->cb = (int64_t)(xmaj ? cy : cx);
     m->t = 0.0;
-    PREFETCH(m->oct + (int64_t)m->cb * m->stride + (int64_t)m->ca);
+    PREFETCH(m->oct + m->cb * m->stride + m->ca);
     m->steps_left = 2 * (int64_t)reach + 16; /* at worst one cell per step */
     return -1.0;
 }
@@ -132,31 +134,30 @@ static double march_start(March *m, int32_t hp, int32_t wp, const double *table,
 /* One step: returns the range in cells (INFINITY for none), NAN when out of steps, or -1 to go on. */
 static double march_step(March *m, double reach)
 {
-    double e = m->oct[(int64_t)m->cb * m->stride + (int64_t)m->ca];
-    double run = fast_floor(e * (1.0 / RUN_UNIT));
-    double v = e - run * RUN_UNIT;
+    uint32_t e = m->oct[m->cb * m->stride + m->ca];
+    uint32_t v = e & 0xffffu;
     if (m->t >= reach)
         return INFINITY;
     if (v >= OUTSIDE) {
         if (v != BLOCK)
             return INFINITY;
         /* exact entry into the hit cell: the later of its two slab entries */
-        double ea = (m->ca + (m->ua < 0) - m->a0) * m->ia;
-        double eb = m->ub != 0.0 ? (m->cb + (m->ub < 0) - m->b0) * m->ib : -INFINITY;
+        double ea = ((double)(m->ca + (m->ua < 0)) - m->a0) * m->ia;
+        double eb = m->ub != 0.0 ? ((double)(m->cb + (m->ub < 0)) - m->b0) * m->ib : -INFINITY;
         double hit = ea > eb ? ea : eb;
         hit = hit > 0.0 ? hit : 0.0;
         return hit < reach ? hit : INFINITY;
     }
     if (m->steps_left-- <= 0)
         return NAN;
-    double to_block = (m->ca + run + m->ba) * m->ia;
-    double out_of_row = (m->cb + m->bb) * m->ib;
+    double to_block = ((double)(m->ca + m->dir * (int64_t)(e >> 16)) + m->ba) * m->ia;
+    double out_of_row = ((double)m->cb + m->bb) * m->ib;
     double step = to_block < out_of_row ? to_block : out_of_row;
-    double jump = m->t + v * (1.0 / SAFE_SCALE);
+    double jump = m->t + (double)v * (1.0 / SAFE_SCALE);
     m->t = jump > step ? jump : step;
-    m->ca = fast_floor(m->a0 + m->t * m->ua);
-    m->cb = fast_floor(m->b0 + m->t * m->ub);
-    PREFETCH(m->oct + (int64_t)m->cb * m->stride + (int64_t)m->ca);
+    m->ca = floor_i64(m->a0 + m->t * m->ua);
+    m->cb = floor_i64(m->b0 + m->t * m->ub);
+    PREFETCH(m->oct + m->cb * m->stride + m->ca);
     return -1.0;
 }
 
@@ -169,10 +170,10 @@ static inline double to_metres(double r, double res, double reach, double max_ra
 
 /* Ranges (m) of n rays from world points (x[i], y[i]) along the unit directions (ux[i], uy[i])
  * (cos and sin of the beam angle: numpy computes them several times faster than libm) into out[i].
- * table: raycast_march.py's (8, hp * wp) tables of the padded grid (hp = h + 2, wp = w + 2);
+ * table: raycast_march.py's (8, hp * wp) tables of the padded grid (hp = h + 2, wp = w + 2), packed;
  * blocking: the unpadded h x w mask (1 = blocking) for the fallback. Origin (ox, oy) m, res m per
  * cell. Returns the number of rays that needed the fallback. */
-int64_t sa_cast(int32_t h, int32_t w, const double *table, const uint8_t *blocking, double ox, double oy, double res, int64_t n, const double *x, const double *y,
+int64_t sa_cast(int32_t h, int32_t w, const uint32_t *table, const uint8_t *blocking, double ox, double oy, double res, int64_t n, const double *x, const double *y,
                 const double *ux, const double *uy, double max_range, double *out)
 {
     /* Rays advance in lock step, LANES at a time: each step's table read depends on the last
