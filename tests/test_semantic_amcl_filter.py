@@ -74,6 +74,30 @@ def test_kidnapped_robot_is_recovered(building, truth_caster):
     assert after[-10:].max() < 0.15
 
 
+def test_injected_particles_are_picked_by_the_scan(building, truth_caster):
+    """recovery_candidates: augmented MCL's new particles are picked among many uniform poses in
+    proportion to their likelihood for the last scan. With the product beam model (sharp) they all
+    land on the kidnapped robot; uniform ones (amcl, candidates 1) land there ~1 % of the time;
+    under cube_sum (flat: a half-matching pose weighs half) the pick barely helps."""
+    truth = (20.0, 4.0, 0.0)  # room 3; the filter believes the robot is in room 1
+    scan = scans_along(truth_caster, [truth], np.random.default_rng(14))[0]
+    near = {}
+    for combination in ("product", "cube_sum"):
+        for candidates in (1, 20):
+            params = AmclParams(max_particles=3000, laser_max_beams=40, recovery_candidates=candidates,
+                                laser_beam_combination=combination)
+            amcl = Amcl(params, building, seed=5)
+            amcl.initialize((3.0, 3.0, 0.0), np.diag([0.05, 0.05, 0.02]))
+            amcl.update((0.0, 0.0, 0.0), scan)  # the first scan: scored, remembered
+            q = amcl._injected_poses(500)
+            d = np.hypot(q[:, 0] - truth[0], q[:, 1] - truth[1])
+            yaw = np.abs((q[:, 2] - truth[2] + math.pi) % (2 * math.pi) - math.pi)
+            near[combination, candidates] = np.mean((d < 1.0) & (yaw < 0.5))
+    assert near["product", 1] < 0.02 and near["cube_sum", 1] < 0.02, near
+    assert near["product", 20] > 0.9, near  # measured: 1.0
+    assert near["cube_sum", 20] < 0.2, near  # measured: 0.004
+
+
 def test_kld_particle_count_shrinks_once_converged(building, truth_caster):
     rng = np.random.default_rng(12)
     truth = polyline_poses([(3, 11.5), (14, 11.5), (11.5, 11.5), (11.5, 6)], step=0.1)[::2]
@@ -156,6 +180,10 @@ def test_bad_input_is_rejected_with_a_reason(building):
         AmclParams(laser_model_type="sonar")
     with pytest.raises(ValueError, match="min_particles"):
         AmclParams(min_particles=10, max_particles=5)
+    with pytest.raises(ValueError, match="recovery_candidates"):
+        AmclParams(recovery_candidates=0)
+    with pytest.raises(ValueError, match="recovery_max_candidates"):
+        AmclParams(recovery_max_candidates=0)
     p = AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 1, "max_particles": 2000.0,
                               "use_map_topic": True})
     assert p.laser_transparent_classes == ("glass", "door") and p.max_particles == 2000 and p.odom_alpha1 == 1.0

@@ -28,7 +28,8 @@ class AmclAlongTheGlass(unittest.TestCase):
         cls.truth = None
         rospy.Subscriber("/ground_truth/pose", PoseStamped, lambda m: setattr(cls, "truth", pose_to_xyyaw(m.pose)))
         cls.amcl_pose = None
-        rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped, lambda m: setattr(cls, "amcl_pose", m))
+        cls.amcl_poses = []  # every message, in order (amcl_pose is the latest)
+        rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped, cls.on_amcl_pose)
         cls.cloud = None
         rospy.Subscriber("/particlecloud", PoseArray, lambda m: setattr(cls, "cloud", m))
         rospy.wait_for_service("/global_localization", timeout=120)
@@ -76,6 +77,11 @@ class AmclAlongTheGlass(unittest.TestCase):
         after = estimate(self.tf)
         self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.3)  # still where it was
 
+    @classmethod
+    def on_amcl_pose(cls, msg):
+        cls.amcl_poses.append(msg)
+        cls.amcl_pose = msg
+
     def test_4_initial_pose_and_services(self):
         # a good initial pose moves the estimate there (the robot really is at the truth)
         tx, ty, ta = self.truth
@@ -87,14 +93,17 @@ class AmclAlongTheGlass(unittest.TestCase):
         cov[0] = cov[7] = 0.1
         cov[35] = 0.02
         good.pose.covariance = cov
-        type(self).amcl_pose = None
+        seen = len(self.amcl_poses)
         self.initial.publish(good)
-        self.assertTrue(wait_for(lambda: self.amcl_pose is not None, 10))
-        p = pose_to_xyyaw(self.amcl_pose.pose.pose)
+        self.assertTrue(wait_for(lambda: len(self.amcl_poses) > seen, 10))
+        # the first estimate after it (the node publishes one at once; the next scan's update may
+        # already have pulled the estimate back towards the truth)
+        p = pose_to_xyyaw(self.amcl_poses[seen].pose.pose)
         self.assertLess(math.hypot(p[0] - tx, p[1] - ty + 0.35), 0.25)
         rospy.sleep(0.3)
-        est = estimate(self.tf)  # tf follows the new pose at once
-        self.assertLess(math.hypot(est[0] - p[0], est[1] - p[1]), 0.1)
+        est = estimate(self.tf)  # tf follows the estimate at once
+        latest = pose_to_xyyaw(self.amcl_pose.pose.pose)
+        self.assertLess(math.hypot(est[0] - latest[0], est[1] - latest[1]), 0.1)
         # no-motion updates pull it back onto the truth without moving the robot
         nomotion = rospy.ServiceProxy("/request_nomotion_update", Empty)
         for _ in range(12):
@@ -103,10 +112,9 @@ class AmclAlongTheGlass(unittest.TestCase):
         after = estimate(self.tf)
         self.assertLess(abs(after[1] - ty), 0.15)  # from 0.35
         self.assertLess(math.hypot(after[0] - tx, after[1] - ty), 0.3)
-        # global localization spreads the particles over the building
-        rospy.ServiceProxy("/global_localization", Empty)()
+        # global localization spreads the particles over the building, and the node shows it at once
         type(self).cloud = None
-        nomotion()
+        rospy.ServiceProxy("/global_localization", Empty)()
         self.assertTrue(wait_for(lambda: self.cloud is not None and len(self.cloud.poses) > 1000, 20))
         xs = [p.position.x for p in self.cloud.poses]
         self.assertGreater(max(xs) - min(xs), 30.0)

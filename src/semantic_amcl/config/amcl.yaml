@@ -10,6 +10,8 @@ resample_interval: 1
 recovery_alpha_slow: 0.001    # amcl default 0 (off)
 recovery_alpha_fast: 0.1      # amcl default 0 (off)
 recovery_fit: best            # new: best particle (default) or mean (amcl), see semantic_amcl.pf.recovery
+recovery_candidates: 10       # new: an injected particle is the likelihood-weighted pick of 10 uniform poses (amcl: 1)
+recovery_max_candidates: 10000  # new: at most this many candidates per resampling (~75 ms of ray casting)
 transform_tolerance: 0.1
 odom_frame_id: odom
 base_frame_id: base_link
@@ -33,7 +35,12 @@ laser_z_rand: 0.05
 laser_sigma_hit: 0.2
 laser_lambda_short: 0.1
 laser_likelihood_max_dist: 2.0
-laser_beam_combination: cube_sum   # cube_sum (amcl) | product (the paper's equation)
+# product (the paper's equation) instead of amcl's cube_sum: sharper, so KLD keeps fewer particles
+# and a kidnapped robot is found far more often (bench/amcl_kidnap.py, with recovery_candidates:
+# 50 of 50 trials vs 36 of 40 with cube_sum in M103); equally good on the real Intel log
+# (bench/amcl_real.py: mean error 0.066 m either way) and better along the glass corridor
+# (bench/amcl_glass.py: 0.04 m vs 0.11 m).
+laser_beam_combination: product   # cube_sum (amcl) | product
 laser_transparent_classes: [glass]   # new: material classes the lidar sees through
 laser_range_method: native    # new: native (C, fast) | march (numpy) | reference (Python, slow); all exact
 estimate_from: best_cluster   # amcl: the heaviest cluster's mean | all

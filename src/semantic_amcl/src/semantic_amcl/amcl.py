@@ -11,13 +11,14 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
    poses outside free space get likelihood 0; feed the fit to augmented MCL (:mod:`.pf.recovery`);
 3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
    each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
-   free-space pose, the set cut to the KLD-sampling size (:mod:`.pf.kld`);
+   free-space pose (or one picked by the scan among several, ``recovery_candidates``), the set cut to the KLD-sampling size (:mod:`.pf.kld`);
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
 (0.001 / 0.1), averages the likelihood of the *best* particle of the belief (``recovery_fit``;
-amcl: the mean), and is not reset after each injection (see pf.recovery);
+amcl: the mean), and is not reset after each injection (see pf.recovery); it can inject
+likelihood-picked poses instead of uniform ones (``recovery_candidates``, :meth:`Amcl._injected_poses`);
 unknown cells do not stop beams (but a particle must be in a free cell, as amcl's ray casting
 implies); NaN / too-close readings are dropped, not turned into max readings;
 ``laser_max_beams`` defaults to 60 (amcl: 30).
@@ -74,6 +75,12 @@ class AmclParams:
     #: what augmented MCL averages: the likelihood of the best particle of the belief (best) or
     #: the prior-weighted mean likelihood (mean, Probabilistic Robotics / amcl), see pf.recovery
     recovery_fit: str = "best"
+    #: new: each particle augmented MCL injects is picked, in proportion to its likelihood for the
+    #: last scan, among this many uniform free-space poses; 1 = the uniform pose itself (amcl).
+    #: Pays off with the sharp product beam model (config/amcl.yaml: 10), see Amcl._injected_poses
+    recovery_candidates: int = 1
+    #: new: at most this many candidates per resampling (bounds the cost: 10 000 x 60 beams ~ 75 ms)
+    recovery_max_candidates: int = 10000
     # -- odometry (Probabilistic Robotics table 5.6) ---------------------------------------------
     odom_alpha1: float = 0.2  #: rotation noise from rotation
     odom_alpha2: float = 0.2  #: rotation noise from translation
@@ -107,6 +114,10 @@ class AmclParams:
             raise ValueError("kld bins must be > 0")
         if not (self.update_min_d >= 0 and self.update_min_a >= 0):
             raise ValueError("update_min_d and update_min_a must be >= 0")
+        if self.recovery_candidates < 1:
+            raise ValueError(f"recovery_candidates must be >= 1, got {self.recovery_candidates}")
+        if self.recovery_max_candidates < 1:
+            raise ValueError(f"recovery_max_candidates must be >= 1, got {self.recovery_max_candidates}")
         if self.resample_interval < 1:
             raise ValueError(f"resample_interval must be >= 1, got {self.resample_interval}")
         if self.laser_model_type not in LASER_MODELS:
@@ -210,6 +221,7 @@ class Amcl:
         self._odom_ref = None  # odometry pose at the last filter update
         self._force_update = False
         self._injected = None  # which particles the last resampling drew at random
+        self._last_scan = None  # the scan of the last measurement update (scores injection candidates)
         self._updates = 0
         if grid is not None:
             self.set_map(grid)
@@ -307,6 +319,7 @@ class Amcl:
         self._odom_ref = odom
         # 2. measurement
         log_l = self.log_likelihood(self.particles, scan)
+        self._last_scan = scan
         belief = ~self._injected  # the fit of the belief, not of last resampling's random guesses
         if not belief.any():
             belief[:] = True
@@ -344,6 +357,26 @@ class Amcl:
         log_l[~self.free_space.contains(p[:, 0], p[:, 1])] = -np.inf
         return log_l
 
+    def _injected_poses(self, k):
+        """``k`` poses for augmented MCL: uniform over free space, or, with ``recovery_candidates``
+        c > 1, drawn from k c (at most ``recovery_max_candidates``) uniform poses in proportion to
+        their likelihood for the last scan
+        (sampling-importance-resampling of the sensor's own distribution, as in Mixture MCL's dual
+        samples and sensor resetting localization). A uniform pose lands close enough to a
+        kidnapped robot (~0.3 m, ~10 deg) about once in 1e5 draws in the sample building: scoring
+        c times more candidates than are injected finds it c times sooner, and what is injected
+        is plausible instead of mostly junk. The pick is only as sharp as the beam model: with
+        ``product`` nearly every injected particle is on the best candidates; with ``cube_sum``,
+        where a pose matching half the beams weighs half as much, it barely beats uniform."""
+        n = min(k * self.params.recovery_candidates, self.params.recovery_max_candidates)
+        if n <= k or self._last_scan is None:
+            return self.free_space.sample(k, self.rng)
+        candidates = self.free_space.sample(n, self.rng)
+        log_l = self.log_likelihood(candidates, self._last_scan)
+        if not np.isfinite(log_l).any():
+            return candidates[:k]
+        return candidates[low_variance_resample(normalize_log_weights(log_l), k, self.rng)]
+
     def _resample(self):
         p = self.params
         m = p.max_particles
@@ -355,7 +388,7 @@ class Amcl:
             swap = self.rng.random(m) < p_inject
             k = int(swap.sum())
             if k:
-                new[swap] = self.free_space.sample(k, self.rng)
+                new[swap] = self._injected_poses(k)
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
                               p.min_particles, p.max_particles)
         self.particles = new[:n].copy()
