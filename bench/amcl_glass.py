@@ -8,16 +8,21 @@ distance, 2 % of the rotation). The same scans and odometry feed two filters tha
 in the map their beam model casts in: the semantic one knows the lidar sees through glass, the
 class-blind one (ROS amcl's view) expects returns from the glass.
 
-    python3 bench/amcl_glass.py [--building sample|synthetic] [--particles 2000] [--beams 60] [--laps 1]
+    python3 bench/amcl_glass.py [--building sample|synthetic] [--particles 2000] [--min-particles 500] [--beams 60] [--laps 1]
                                 [--seed 0] [--combination both|cube_sum|product] [--plot out.png]
 
 Prints both filters' position / heading error statistics, their ratio, and the time per update,
 for each beam combination (cube_sum: ROS amcl; product: the paper). Beyond this curtain wall there
-is nothing to hit, so the class-blind model expects a return at the glass where the lidar reports
-none: with cube_sum those beams add nothing to a good particle's weight and the filter, left with
-the rest, drifts away; with product they cost every particle the same and are merely wasted.
-With ``--building synthetic`` there is a wall 2 m beyond the glass that the lidar does see: the
-class-blind model then expects the glass where the lidar measures that wall.
+is nothing to hit, so where the semantic model expects no return the class-blind one expects the
+glass: the lidar's max readings then fit no particle of the class-blind filter, which simply
+loses those beams. With ``--building synthetic`` there is a wall 2 m beyond the glass that the
+lidar does see: the class-blind model then expects the glass where the lidar measures that wall.
+
+Read the ratio with the particle count in mind: KLD sizes the cloud by how spread it is, and
+the sharper semantic likelihood lets it shrink further (to --min-particles), so with few
+particles the semantic filter can come out *less* accurate than the more uncertain class-blind
+one (measured, product, synthetic building: 0.032 vs 0.017 m at min 100; with a fixed 2 000
+particles, --min-particles 2000, semantic 0.013 vs class-blind 0.015 m).
 """
 import argparse
 import math
@@ -69,7 +74,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles", type=int, default=2000)
     ap.add_argument("--beams", type=int, default=60)
-    ap.add_argument("--min-particles", type=int, default=0, help="KLD lower bound (default 100; = --particles: fixed count)")
+    ap.add_argument("--min-particles", type=int, default=500,
+                    help="KLD lower bound (launch config: 500; = --particles: a fixed count)")
     ap.add_argument("--laps", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--alpha", type=float, default=0.02, help="odom_alpha1..4 of both filters (launch config: 0.02)")
@@ -100,7 +106,7 @@ def main():
     combinations = ("cube_sum", "product") if args.combination == "both" else (args.combination,)
     results = {}
     for combination in combinations:
-        params = AmclParams(min_particles=args.min_particles or 100, max_particles=args.particles, laser_max_beams=args.beams, laser_beam_combination=combination,
+        params = AmclParams(min_particles=args.min_particles, max_particles=args.particles, laser_max_beams=args.beams, laser_beam_combination=combination,
                             odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
         print(f"AMCL, {args.particles} particles max, {args.beams} beams, {combination}, odom alphas {a}:")
         for name, class_aware in (("semantic", True), ("class-blind", False)):

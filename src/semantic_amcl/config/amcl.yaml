@@ -1,6 +1,9 @@
 # semantic_amcl parameters: ROS amcl's names, amcl's defaults unless noted.
 # Loaded by launch/amcl.launch into the node's private namespace.
-min_particles: 100
+# amcl: 100. The sharp product beam model (below) lets KLD shrink a tracking cloud to the minimum;
+# 100 particles then cost accuracy (bench/amcl_glass.py, semantic: mean error 0.043 m at 100,
+# 0.021 m at 500), and 500 x 60 beams is ~4 ms of ray casting.
+min_particles: 500
 max_particles: 5000
 kld_err: 0.01
 kld_z: 0.99
