@@ -157,6 +157,16 @@ def test_table_cache_on_disk(synthetic, tmp_path):
     files[0].write_bytes(b"garbage")  # a corrupt cache file is rebuilt, not fatal
     c = MarchCaster(smap, cache_dir=str(tmp_path))
     assert np.array_equal(a.table, c.table)
+    # the native caster caches its packed tables beside them, under its own name
+    native_dir = tmp_path / "native"
+    n1 = NativeCaster(smap, cache_dir=str(native_dir))
+    cached = list(native_dir.iterdir())
+    assert len(cached) == 1 and cached[0].name.startswith("native_tables") and smap.key in cached[0].name
+    assert np.array_equal(NativeCaster(smap, cache_dir=str(native_dir)).table, n1.table)
+    np.save(cached[0], a.table.reshape(8, -1))  # a foreign file (float64 march tables): rebuilt
+    n3 = NativeCaster(smap, cache_dir=str(native_dir))
+    assert n3.table.dtype == np.uint32 and np.array_equal(n3.table, n1.table)
+    assert np.load(cached[0]).dtype == np.uint32  # and replaced
 
 
 def test_native_tables_pack_signed_runs_and_codes(synthetic):

@@ -130,13 +130,16 @@ def build_tables(blocking):
     return np.stack(blocks)
 
 
-def load_or_build(path_key, builder, cache_dir):
-    """``builder()`` cached as ``cache_dir/path_key.npy`` (written atomically; unreadable = rebuilt)."""
+def load_or_build(path_key, builder, cache_dir, shape, dtype):
+    """``builder()``, an array of ``shape`` and ``dtype``, cached as ``cache_dir/path_key.npy``
+    (written atomically; an unreadable, stale or foreign file is rebuilt and replaced)."""
     if not cache_dir:
         return builder()
     path = os.path.join(cache_dir, path_key + ".npy")
     try:
-        return np.load(path, allow_pickle=False)
+        value = np.load(path, allow_pickle=False)
+        if value.shape == shape and value.dtype == dtype:
+            return value
     except (OSError, ValueError):
         pass
     value = builder()
@@ -151,12 +154,15 @@ def load_or_build(path_key, builder, cache_dir):
     return value
 
 
+def table_shape(smap):
+    """(8, Hp * Wp): one block per octant over the padded grid (Hp, Wp = H + 2, W + 2)."""
+    return 8, (smap.shape[0] + 2) * (smap.shape[1] + 2)
+
+
 def march_tables(smap, cache_dir=None):
     """The (8, Hp * Wp) tables of a SensorMap (see build_tables), from the disk cache when there."""
-    Hp, Wp = smap.shape[0] + 2, smap.shape[1] + 2
-    tables = load_or_build("march_tables_v3_" + smap.key, lambda: build_tables(smap.blocking), cache_dir)
-    if tables.shape != (8, Hp * Wp) or tables.dtype != np.float64:  # stale or foreign cache file
-        tables = build_tables(smap.blocking)
+    tables = load_or_build("march_tables_v3_" + smap.key, lambda: build_tables(smap.blocking), cache_dir,
+                           table_shape(smap), np.float64)
     return np.ascontiguousarray(tables)
 
 

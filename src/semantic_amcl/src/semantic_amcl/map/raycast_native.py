@@ -13,7 +13,7 @@ import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import RUN_UNIT, march_tables
+from .raycast_march import RUN_UNIT, load_or_build, march_tables, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -42,7 +42,11 @@ class NativeCaster:
     def __init__(self, smap, cache_dir=None):
         self.smap = smap
         self._lib = load_library(_KERNEL_NAME, "SEMANTIC_AMCL_RAYCAST_LIB", _declare)
-        self.table = pack_tables(march_tables(smap, cache_dir))
+        # cached packed: packing the float64 tables takes longer than loading them (0.13 s for
+        # the sample building), and the kernel never needs the float64 ones
+        self.table = np.ascontiguousarray(load_or_build(
+            "native_tables_v1_" + smap.key, lambda: pack_tables(march_tables(smap)), cache_dir,
+            table_shape(smap), np.uint32))
         # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)
         self.last_fallbacks = 0  #: rays of the last cast that needed the plain walk
