@@ -64,7 +64,7 @@ class KidnappedRobot(unittest.TestCase):
         reply = self.teleport(Pose2D(x=KIDNAP_TO[0], y=KIDNAP_TO[1], theta=KIDNAP_TO[2]))
         self.assertTrue(reply.success, reply.message)
         self.assertTrue(wait_for(lambda: math.hypot(self.truth[0] - KIDNAP_TO[0],
-                                                         self.truth[1] - KIDNAP_TO[1]) < 0.5, 5))
+                                                    self.truth[1] - KIDNAP_TO[1]) < 0.5, 5))
         log = []
         start = rospy.Time.now()
         self.assertTrue(drive_through(self.cmd, lambda: self.truth, ROUTE_AFTER, lambda: log.append(

@@ -67,8 +67,8 @@ static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, double gx,
 
 /* The kernel's table entries: raycast_march.py's float64 entries (run * 65536 + code) packed by
  * raycast_native.pack_tables into one uint32, |run| << 16 | code (the run's sign is the octant's
- * direction along a). Half the memory, and
- * decoding is a shift and a mask instead of float divisions. */
+ * direction along a). Half the memory, and decoding is a shift and a mask instead of float
+ * divisions. */
 #define BLOCK 65535u
 #define OUTSIDE 65534u
 #define SAFE_SCALE 32.0
@@ -173,8 +173,9 @@ static inline double to_metres(double r, double res, double reach, double max_ra
  * table: raycast_march.py's (8, hp * wp) tables of the padded grid (hp = h + 2, wp = w + 2), packed;
  * blocking: the unpadded h x w mask (1 = blocking) for the fallback. Origin (ox, oy) m, res m per
  * cell. Returns the number of rays that needed the fallback. */
-int64_t sa_cast(int32_t h, int32_t w, const uint32_t *table, const uint8_t *blocking, double ox, double oy, double res, int64_t n, const double *x, const double *y,
-                const double *ux, const double *uy, double max_range, double *out)
+int64_t sa_cast(int32_t h, int32_t w, const uint32_t *table, const uint8_t *blocking, double ox, double oy,
+                double res, int64_t n, const double *x, const double *y, const double *ux, const double *uy,
+                double max_range, double *out)
 {
     /* Rays advance in lock step, LANES at a time: each step's table read depends on the last
      * one, so one ray alone waits on every cache miss; independent rays overlap them. */

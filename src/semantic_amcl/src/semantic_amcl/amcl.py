@@ -11,14 +11,16 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
    poses outside free space get likelihood 0; feed the fit to augmented MCL (:mod:`.pf.recovery`);
 3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
    each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
-   free-space pose (or one picked by the scan among several, ``recovery_candidates``), the set cut to the KLD-sampling size (:mod:`.pf.kld`);
+   free-space pose (or one picked by the scan among several, ``recovery_candidates``), the set
+   cut to the KLD-sampling size (:mod:`.pf.kld`);
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
 (0.001 / 0.1), averages the likelihood of the *best* particle of the belief (``recovery_fit``;
 amcl: the mean), and is not reset after each injection (see pf.recovery); it can inject
-likelihood-picked poses instead of uniform ones (``recovery_candidates``, :meth:`Amcl._injected_poses`);
+likelihood-picked poses instead of uniform ones (``recovery_candidates``,
+:meth:`Amcl._injected_poses`);
 unknown cells do not stop beams (but a particle must be in a free cell, as amcl's ray casting
 implies); NaN / too-close readings are dropped, not turned into max readings;
 ``laser_max_beams`` defaults to 60 (amcl: 30).
@@ -360,12 +362,11 @@ class Amcl:
     def _injected_poses(self, k):
         """``k`` poses for augmented MCL: uniform over free space, or, with ``recovery_candidates``
         c > 1, drawn from k c (at most ``recovery_max_candidates``) uniform poses in proportion to
-        their likelihood for the last scan
-        (sampling-importance-resampling of the sensor's own distribution, as in Mixture MCL's dual
-        samples and sensor resetting localization). A uniform pose lands close enough to a
-        kidnapped robot (~0.3 m, ~10 deg) about once in 1e5 draws in the sample building: scoring
-        c times more candidates than are injected finds it c times sooner, and what is injected
-        is plausible instead of mostly junk. The pick is only as sharp as the beam model: with
+        their likelihood for the last scan (sampling-importance-resampling of the sensor's own
+        distribution, as in Mixture MCL's dual samples and sensor resetting localization). A
+        uniform pose lands close enough to a kidnapped robot (~0.3 m, ~10 deg) about once in 1e5
+        draws in the sample building: scoring c times more candidates than are injected finds it
+        c times sooner, and what is injected is plausible instead of mostly junk. The pick is only as sharp as the beam model: with
         ``product`` nearly every injected particle is on the best candidates; with ``cube_sum``,
         where a pose matching half the beams weighs half as much, it barely beats uniform."""
         n = min(k * self.params.recovery_candidates, self.params.recovery_max_candidates)
