@@ -1,9 +1,11 @@
-# One step of a semantic route: a room, or a door crossed between two rooms.
+# One step of a semantic route: a room, or a door or door-less passage crossed between two rooms.
 uint8 ROOM=0
 uint8 DOOR=1
+uint8 PASSAGE=2              # a door-less passage (birs_msgs/Passage)
 uint8 kind
-string id                    # GlobalId of the room or door
+string id                    # GlobalId of the room or door, id of the passage
 string name                  # display name (LongName when present)
-geometry_msgs/Point position # room centre or door centre, map frame
-float64 weight               # W_V of the room, or W_E of the door in this direction of travel
+geometry_msgs/Point position # room, door or passage centre, map frame
+float64 weight               # W_V of the room, or W_E of the door/passage in this direction of travel
 bool pushed                  # doors only: true when the door is pushed in this direction
+string passage_kind          # passages only: opening, virtual or open_boundary

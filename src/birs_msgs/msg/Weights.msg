@@ -1,5 +1,5 @@
 # Weights and thresholds of the semantic planner (paper defaults in brackets).
-# Room weight W_V = w_m + w_a + w_s + w_h; door weight W_E = push or pull.
+# Room weight W_V = w_m + w_a + w_s + w_h; door weight W_E = push or pull; door-less passage w_opening.
 float64 material_curtain_wall   # w_m, room bounded by a curtain wall [12]
 float64 material_other          # w_m, otherwise [4]
 float64 area_small              # w_a, area < area_small_below_m2 [2]
@@ -16,3 +16,4 @@ float64 hazard_high             # w_h, hazard "high" [500]
 float64 hazard_low              # w_h, hazard "low" [0]
 float64 door_push               # W_E, door pushed (swings into the room entered) or no swing [2]
 float64 door_pull               # W_E, door pulled [6]
+float64 w_opening               # W_E, door-less passage: unfilled opening, virtual or open boundary [2]

@@ -88,9 +88,14 @@ class ChangeTracker:
         used = [int(m.group(1)) for m in (pattern.match(i) for i in list(self._changes) + list(self.cleared_ids)) if m]
         return f"{self.params.id_prefix}{max(used, default=0) + 1}"
 
-    def update(self, merged, regions, building=None, now=None):
-        """Match ``regions`` (from change_detection.detect on ``merged``) with the known changes."""
+    def update(self, merged, regions, building=None, now=None, storey=None):
+        """Match ``regions`` (from change_detection.detect on ``merged``) with the known changes.
+
+        A change's room is the room of ``storey`` (the map's storey; default: the building's active
+        storey) containing its centre."""
         now = now or bim.now_utc()
+        if building is not None and storey is None:
+            storey = building.storey_name()
         result = UpdateResult()
         matched = set()
         margin = self.params.match_distance
@@ -102,7 +107,7 @@ class ChangeTracker:
                 d = math.hypot(c.center[0] - region.center[0], c.center[1] - region.center[1])
                 if (d <= margin or _boxes_touch(c.center, c.size, region.center, region.size, margin)) and d < best_d:
                     best, best_d = c, d
-            room = building.room_at(*region.center) if building is not None else None
+            room = building.room_at(*region.center, storey) if building is not None else None
             room_id = room.id if room is not None else ""
             geometry = dict(center=(float(region.center[0]), float(region.center[1])),
                             size=(float(region.size[0]), float(region.size[1])), cells=int(region.cells),

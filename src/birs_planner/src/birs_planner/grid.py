@@ -7,7 +7,7 @@ wall thinner than a cell still shows), with the element's material class. So, at
 
 * door openings are free (the wall is cut there; door leaves are open unless listed in
   ``closed_doors``), and the cells of the opening are marked free even where no IfcSpace
-  covers them;
+  covers them; so are the strips of the door-less passages (:mod:`birs_planner.passages`);
 * a window's sill is wall, its glass (above the sill) is not in the slice;
 * a curtain wall is class "glass".
 
@@ -45,23 +45,6 @@ class RasterOptions:
             raise ValueError(f"resolution {self.resolution} m is finer than 5 mm: the grid would be huge")
         if not math.isfinite(self.lidar_height) or self.lidar_height <= 0:
             raise ValueError(f"lidar_height must be > 0 m, got {self.lidar_height}")
-
-
-def choose_storey(building, name=""):
-    """The storey to rasterise: by name, else the one holding the most rooms."""
-    if name:
-        for s in building.storeys:
-            if s.name == name or s.id == name:
-                return s
-        known = ", ".join(s.name for s in building.storeys) or "none"
-        raise ValueError(f"unknown storey {name!r} (known: {known})")
-    if not building.storeys:
-        return None
-    counts = {s.name: 0 for s in building.storeys}
-    for r in building.rooms:
-        if r.storey in counts:
-            counts[r.storey] += 1
-    return max(building.storeys, key=lambda s: (counts[s.name], -s.elevation))
 
 
 def slice_mesh(mesh, z):
@@ -141,22 +124,31 @@ def _polygon_mask(polygon, grid):
     return mask
 
 
-def _door_strip(door, grid):
-    """Cells of the opening of a door: a rectangle width x 2*DOOR_STRIP_HALF_DEPTH, across the wall."""
-    sx, sy = door.swing_direction
+def _strip(center, across, width, depth, grid):
+    """Cells of a width x depth rectangle centred on ``center``, ``across`` (unit) along its depth."""
+    sx, sy = across
     ax, ay = -sy, sx  # along the wall
-    half_w = 0.5 * (door.width if door.width > 0 else 0.9)
-    cx, cy = door.center[0], door.center[1]
-    d = DOOR_STRIP_HALF_DEPTH
-    corners = [(cx + ax * u + sx * v, cy + ay * u + sy * v)
-               for u, v in ((-half_w, -d), (half_w, -d), (half_w, d), (-half_w, d))]
+    cx, cy = center[0], center[1]
+    w, d = 0.5 * width, 0.5 * depth
+    corners = [(cx + ax * u + sx * v, cy + ay * u + sy * v) for u, v in ((-w, -d), (w, -d), (w, d), (-w, d))]
     return _polygon_mask(corners, grid)
+
+
+def _door_strip(door, grid):
+    """Cells of the opening of a door: width x 2*DOOR_STRIP_HALF_DEPTH, across the wall."""
+    return _strip(door.center, door.swing_direction, door.width if door.width > 0 else 0.9,
+                  2 * DOOR_STRIP_HALF_DEPTH, grid)
+
+
+def _passage_strip(passage, grid):
+    """Cells of a door-less passage: its free width, across the boundary (at least a door's depth)."""
+    return _strip(passage.center, passage.normal, passage.width, max(passage.depth, 2 * DOOR_STRIP_HALF_DEPTH), grid)
 
 
 def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=()):
     """Building -> GridMap (occupancy + material classes) sliced at ``lidar_height``."""
     opts = RasterOptions(resolution, lidar_height, storey, margin, tuple(closed_doors))
-    level = choose_storey(building, opts.storey)
+    level = building.storey(opts.storey)
     level_name = level.name if level is not None else ""
     z = (level.elevation if level is not None else 0.0) + opts.lidar_height + 1e-7
 
@@ -205,6 +197,9 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     for d in building.doors:
         if on_level(d.storey) and d.id not in closed_door_ids and d.joins():
             room_area |= _door_strip(d, grid)
+    for p in building.passages:
+        if on_level(p.storey) and p.joins():
+            room_area |= _passage_strip(p, grid)
     grid.occupancy[room_area] = FREE
 
     occupied = np.zeros(grid.occupancy.shape, dtype=bool)
@@ -241,8 +236,10 @@ def class_image(grid):
     return img[::-1]
 
 
-def save_preview(grid, building, path, title=""):
-    """A coloured PNG with room labels (matplotlib, headless)."""
+def save_preview(grid, building, path, title="", storey=None):
+    """A coloured PNG with the labels of the rooms of ``storey`` (default: the building's active
+    storey, the one the grid was rasterised for by default) (matplotlib, headless)."""
+    storey = building.storey_name() if storey is None else storey
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -252,7 +249,7 @@ def save_preview(grid, building, path, title=""):
     aspect = grid.height / max(grid.width, 1)
     fig, ax = plt.subplots(figsize=(14, max(4.0, 14 * aspect + 1.2)), dpi=110)
     ax.imshow(class_image(grid), extent=extent, interpolation="nearest")
-    for r in building.rooms:
+    for r in building.rooms_on(storey):
         if extent[0] <= r.center[0] <= extent[1] and extent[2] <= r.center[1] <= extent[3]:
             hazard = {"high": " ⚠ high hazard", "low": " (low hazard)"}.get(r.hazard_level, "")
             ax.text(r.center[0], r.center[1], f"{r.name}\n{r.long_name}{hazard}", ha="center", va="center",
@@ -263,7 +260,7 @@ def save_preview(grid, building, path, title=""):
               loc="upper right", fontsize=8, framealpha=0.9)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or f"{building.name}: BIM grid at {grid.resolution} m")
+    ax.set_title(title or f"{building.name}, {storey or 'no storey'}: BIM grid at {grid.resolution} m")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

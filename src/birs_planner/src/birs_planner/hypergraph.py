@@ -1,4 +1,7 @@
-"""The building as a directed hypergraph: rooms are nodes, each door a hyperedge each way.
+"""The building as a directed hypergraph: rooms are nodes, each passage a hyperedge each way.
+
+Passages are the doors and the door-less passages (:mod:`birs_planner.passages`: unfilled
+openings, virtual boundaries, open boundaries); every one joins two rooms of one storey.
 
 Weights follow the paper (section 3), with every value a :class:`~birs_planner.weights.Weights`
 parameter:
@@ -6,7 +9,8 @@ parameter:
 * node ``W_V = w_m + w_a + w_s + w_h`` — wall material (curtain wall or not), room area
   class, scan age class, hazard level;
 * hyperedge ``W_E`` — ``door_push`` when the door is pushed in that direction of travel (it
-  swings into the room being entered) or has no swing, ``door_pull`` otherwise.
+  swings into the room being entered) or has no swing, ``door_pull`` otherwise; ``w_opening``
+  for a door-less passage, either way.
 
 Weights are computed for all rooms at once from arrays (:func:`node_weights`), so a
 100 000-room building is re-weighted in milliseconds; :meth:`Hypergraph.to_networkx` gives the
@@ -86,40 +90,60 @@ def door_weight(door, entering_room_id, weights):
     return weights.door_push if door.is_pushed_entering(entering_room_id) else weights.door_pull
 
 
+#: Edge classes: how a hyperedge is weighed.
+PULLED, PUSHED, OPENING = 0, 1, 2
+
+
 class Hypergraph:
-    """Rooms and directed door hyperedges of one building, with array views for fast search.
+    """Rooms and directed passage hyperedges of one building, with array views for fast search.
 
     Node ``i`` is ``building.rooms[i]``; the last node is :data:`OUTSIDE` (weight 0). Edge ``k``
-    goes ``tail[k] -> head[k]`` through ``building.doors[door_index[k]]``; ``pushed[k]`` tells
-    whether that door is pushed in that direction.
+    goes ``tail[k] -> head[k]`` through ``links[link_index[k]]`` (``building.links()``: the
+    doors, then the door-less passages); ``edge_class[k]`` is PUSHED or PULLED for a door in that
+    direction, OPENING for a door-less passage. ``storey[k]`` is the storey code
+    (``storeys.index``) of the edge's room(s): a route only takes edges of one storey.
     """
 
     def __init__(self, building):
         self.building = building
         self.rooms = list(building.rooms)
+        self.links = building.links()
         self.index = {r.id: i for i, r in enumerate(self.rooms)}
         self.outside = len(self.rooms)
         self.index[OUTSIDE] = self.outside
         self.n = len(self.rooms) + 1
-        tails, heads, doors, pushed = [], [], [], []
-        for k, door in enumerate(building.doors):
-            if not door.joins():
+        self.storeys = sorted({r.storey for r in self.rooms})
+        code = {name: i for i, name in enumerate(self.storeys)}
+        self.room_storey = np.array([code[r.storey] for r in self.rooms] + [-1], dtype=np.int64)
+        tails, heads, links, classes, storeys = [], [], [], [], []
+        for k, link in enumerate(self.links):
+            if not link.joins():
                 continue
-            a, b = door.rooms
+            a, b = link.rooms
             if a not in self.index or b not in self.index:
                 continue
+            levels = {int(self.room_storey[self.index[r]]) for r in (a, b) if r != OUTSIDE}
+            if len(levels) != 1:
+                continue  # a link between two storeys is no way for a ground robot
+            level = levels.pop()
             for u, v in ((a, b), (b, a)):
                 tails.append(self.index[u])
                 heads.append(self.index[v])
-                doors.append(k)
-                pushed.append(door.is_pushed_entering(v))
+                links.append(k)
+                storeys.append(level)
+                if link.kind == "door":
+                    classes.append(PUSHED if link.is_pushed_entering(v) else PULLED)
+                else:
+                    classes.append(OPENING)
         self.tail = np.asarray(tails, dtype=np.int64)
         self.head = np.asarray(heads, dtype=np.int64)
-        self.door_index = np.asarray(doors, dtype=np.int64)
-        self.pushed = np.asarray(pushed, dtype=bool)
-        # parallel doors (two doors between the same rooms) need a cheapest-of step per search
+        self.link_index = np.asarray(links, dtype=np.int64)
+        self.edge_class = np.asarray(classes, dtype=np.int64)
+        self.storey = np.asarray(storeys, dtype=np.int64)
+        self.pushed = self.edge_class == PUSHED
+        # parallel links (two passages between the same rooms) need a cheapest-of step per search
         pairs = self.tail * max(1, len(self.rooms) + 1) + self.head
-        self.has_parallel_doors = len(np.unique(pairs)) < len(pairs)
+        self.has_parallel_links = len(np.unique(pairs)) < len(pairs)
         self.area = np.array([r.area_m2 for r in self.rooms] + [0.0])
         curtain_ids = building.curtain_wall_ids()
         self.curtain = np.array([building.has_curtain_wall(r, curtain_ids) for r in self.rooms] + [False])
@@ -167,10 +191,12 @@ class Hypergraph:
         return full, blind
 
     def edge_weights(self, weights):
-        return np.where(self.pushed, weights.door_push, weights.door_pull)
+        per_class = np.array([weights.door_pull, weights.door_push, weights.w_opening])
+        return per_class[self.edge_class]
 
     def to_networkx(self, weights, now):
-        """The hypergraph as a networkx.MultiDiGraph (node attr ``weight``, edge attrs ``door``, ``weight``)."""
+        """The hypergraph as a networkx.MultiDiGraph (node attr ``weight``; edge attrs ``link`` (the
+        door or passage id), ``kind``, ``weight``, ``pushed``)."""
         import networkx as nx
         g = nx.MultiDiGraph()
         wv = self.node_weights(weights, now)
@@ -178,7 +204,7 @@ class Hypergraph:
             g.add_node(self.node_id(i), weight=float(wv[i]))
         we = self.edge_weights(weights)
         for k in range(len(self.tail)):
-            door = self.building.doors[self.door_index[k]]
-            g.add_edge(self.node_id(self.tail[k]), self.node_id(self.head[k]), key=door.id, door=door.id,
-                       weight=float(we[k]), pushed=bool(self.pushed[k]))
+            link = self.links[self.link_index[k]]
+            g.add_edge(self.node_id(self.tail[k]), self.node_id(self.head[k]), key=link.id, link=link.id,
+                       kind=link.kind, weight=float(we[k]), pushed=bool(self.pushed[k]))
         return g

@@ -29,10 +29,13 @@ def scan_age_colour(age_days, weights):
     return (0.9, 0.75, 0.1, 1.0)
 
 
-def building_markers(building, frame_id="map", stamp=None, now=None):
+def building_markers(building, frame_id="map", stamp=None, now=None, storey=None):
+    """Rooms (outline coloured by scan age, label), doors (swing arrow) and door-less passages
+    (a line across their free width) of ``storey`` (default: the building's active storey)."""
     now = now or bim.now_utc()
+    storey = building.storey_name() if storey is None else storey
     out = MarkerArray()
-    for i, room in enumerate(building.rooms):
+    for i, room in enumerate(building.rooms_on(storey)):
         outline = _marker("rooms", i, Marker.LINE_STRIP, frame_id, stamp,
                           scan_age_colour(scan_age_days(room.last_scan, now), building.weights), (0.08, 0, 0))
         outline.points = [Point(x, y, 0.02) for x, y in room.footprint + room.footprint[:1]]
@@ -43,11 +46,16 @@ def building_markers(building, frame_id="map", stamp=None, now=None):
         hazard = f"\n[{room.hazard_level} hazard]" if room.hazard_level != "none" else ""
         label.text = f"{room.label}{hazard}"
         out.markers.append(label)
-    for i, door in enumerate(building.doors):
+    for i, door in enumerate(d for d in building.doors if d.storey == storey):
         arrow = _marker("doors", i, Marker.ARROW, frame_id, stamp, (0.55, 0.3, 0.1, 1.0), (0.06, 0.15, 0.15))
         x, y = door.center[0], door.center[1]
         arrow.points = [Point(x, y, 0.1), Point(x + 0.6 * door.swing_direction[0], y + 0.6 * door.swing_direction[1], 0.1)]
         out.markers.append(arrow)
+    for i, p in enumerate(p for p in building.passages if p.storey == storey):
+        line = _marker("passages", i, Marker.LINE_LIST, frame_id, stamp, (0.1, 0.75, 0.3, 1.0), (0.1, 0, 0))
+        ax, ay = -p.normal[1] * p.width / 2, p.normal[0] * p.width / 2
+        line.points = [Point(p.center[0] - ax, p.center[1] - ay, 0.1), Point(p.center[0] + ax, p.center[1] + ay, 0.1)]
+        out.markers.append(line)
     return out
 
 

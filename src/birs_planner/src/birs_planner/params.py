@@ -24,3 +24,10 @@ def dataclass_from_params(cls, get, none_if_zero=()):
             value = type(default)(value)
         values[f.name] = value
     return cls(**values)
+
+
+def active_storey_param(get_param):
+    """The storey a node works on as configured: its private ``~storey``, else the shared
+    ``storey`` parameter every BIRS launch file sets, else "" (the building's default: the
+    storey with the most rooms, see ``Building.storey``). ``get_param`` is ``rospy.get_param``."""
+    return str(get_param("~storey", get_param("storey", "")) or "").strip()

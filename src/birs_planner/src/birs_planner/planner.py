@@ -1,7 +1,7 @@
 """Lowest-weight room/door route on the building hypergraph.
 
 Route weight ``W = sum(W_V of every room on the route, start and goal included)
-+ sum(W_E of every door crossed)``. The lowest W wins; ties go to fewer doors, then to the
++ sum(W_E of every door or door-less passage crossed)``. The lowest W wins; ties go to fewer doors, then to the
 lexicographically smaller sequence of room GlobalIds, so a route never depends on dict order.
 
 Search: crossing door ``d`` from room ``u`` into ``v`` costs ``W_E(d, u->v) + W_V(v)``, and the
@@ -10,6 +10,10 @@ W. Ties are then resolved exactly on the shortest-path DAG: fewest doors by a br
 over the tight edges, smallest id sequence by a greedy walk over the edges that stay optimal.
 
 "outside" (the far side of exterior doors) is only used when no indoor route exists.
+
+One storey at a time: a route only takes passages of the start room's storey (so it never
+leaves it, not even through "outside"), and start and goal on different storeys is a
+PlanningError naming both storeys.
 
 Hazards: a route crossing a high-hazard room comes back with ``warning`` (the supervisor must
 confirm). When the same search with ``w_h = 0`` would cross high-hazard rooms that the chosen
@@ -32,12 +36,13 @@ class PlanningError(Exception):
 
 @dataclass
 class Step:
-    kind: str  #: "room" or "door"
+    kind: str  #: "room", "door" or "passage" (a door-less one)
     id: str
     name: str
     position: Tuple[float, float]
     weight: float
     pushed: Optional[bool] = None  #: doors only
+    passage_kind: str = ""  #: passages only: "opening", "virtual" or "open_boundary"
 
 
 @dataclass
@@ -52,6 +57,7 @@ class Route:
     via_outside: bool = False
     message: str = ""
     now: str = ""
+    storey: str = ""  #: the storey the route stays on
 
     @property
     def room_ids(self):
@@ -62,13 +68,20 @@ class Route:
         return [s.id for s in self.steps if s.kind == "door"]
 
     @property
+    def passage_ids(self):
+        """Door-less passages crossed."""
+        return [s.id for s in self.steps if s.kind == "passage"]
+
+    @property
     def waypoints(self):
         return [s.position for s in self.steps if s.id != OUTSIDE]
 
     def to_json(self):
         return {
-            "semantic_path": [{"kind": s.kind, "id": s.id, "name": s.name, "weight": s.weight}
+            "semantic_path": [dict({"kind": s.kind, "id": s.id, "name": s.name, "weight": s.weight},
+                                   **({"passage_kind": s.passage_kind} if s.kind == "passage" else {}))
                               for s in self.steps],
+            "storey": self.storey,
             "waypoints": [[float(x), float(y)] for x, y in self.waypoints],
             "total_weight": self.total_weight,
             "warning": self.warning,
@@ -100,16 +113,22 @@ class Planner:
             s_room, g_room = g.find_room(start), g.find_room(goal)
         except KeyError as exc:
             raise PlanningError(exc.args[0]) from None
+        if s_room.storey != g_room.storey:
+            raise PlanningError(
+                f"{s_room.label} is on storey {s_room.storey or '(none)'} and {g_room.label} on storey "
+                f"{g_room.storey or '(none)'}: BIRS plans on one storey at a time (a ground robot does not "
+                "take stairs)")
         s, t = g.index[s_room.id], g.index[g_room.id]
         g.refresh_site_knowledge()
         wv, wv_blind = g.node_weights_with_and_without_hazards(weights, now)
         we = g.edge_weights(weights)
         edges, via_outside = self._search(s, t, wv, we)
         if edges is None:
-            raise PlanningError(f"no route from {s_room.label} to {g_room.label}: "
-                                "no chain of doors joins them")
+            raise PlanningError(f"no route from {s_room.label} to {g_room.label} on storey "
+                                f"{s_room.storey or '(none)'}: no chain of doors or passages joins them")
         route = self._route(s_room, g_room, s, edges, wv, we, via_outside)
         route.now = format_time(now)
+        route.storey = s_room.storey
 
         crossed = [g.rooms[g.index[rid]] for rid in route.room_ids]
         high = [r for r in crossed if r.hazard_level == "high"]
@@ -123,8 +142,9 @@ class Planner:
             avoided = [g.rooms[i] for i in blind_nodes if i != g.outside and g.rooms[i].hazard_level == "high"
                        and g.rooms[i].id not in route_rooms]
         route.avoided_hazards = [r.label for r in avoided]
+        passages = f", {len(route.passage_ids)} door-less passages" if route.passage_ids else ""
         summary = (f"{s_room.label} -> {g_room.label}: {len(route.room_ids)} rooms, "
-                   f"{len(route.door_ids)} doors, weight {route.total_weight:g}")
+                   f"{len(route.door_ids)} doors{passages}, weight {route.total_weight:g}")
         if route.warning:
             route.message = (f"WARNING: no safe route; the best route crosses high-hazard room(s) "
                              f"{_describe(high)}: the supervisor must confirm before the robot moves. "
@@ -139,15 +159,17 @@ class Planner:
 
     # -- search ------------------------------------------------------------------------------
     def _search(self, s, t, wv, we):
-        """Edge indices of the best route s -> t, trying indoor-only first; (None, False) if none."""
+        """Edge indices of the best route s -> t on s's storey, trying indoor-only first;
+        (None, False) if none."""
         g = self.graph
         if s == t:
             return [], False
-        indoor = (g.tail != g.outside) & (g.head != g.outside)
+        level = g.storey == g.room_storey[s]
+        indoor = level & (g.tail != g.outside) & (g.head != g.outside)
         edges = self._best_edges(s, t, wv, we, indoor)
         if edges is not None:
             return edges, False
-        edges = self._best_edges(s, t, wv, we, np.ones_like(indoor))
+        edges = self._best_edges(s, t, wv, we, level)
         return edges, edges is not None
 
     def _best_edges(self, s, t, wv, we, allowed):
@@ -158,9 +180,9 @@ class Planner:
             return None
         cost = we[idx] + wv[g.head[idx]]
         tail, head = g.tail[idx], g.head[idx]
-        if g.has_parallel_doors:
-            # parallel doors between the same rooms: keep the cheapest (then smallest door index)
-            order = np.lexsort((g.door_index[idx], cost, head, tail))
+        if g.has_parallel_links:
+            # parallel links between the same rooms: keep the cheapest (then smallest link index)
+            order = np.lexsort((g.link_index[idx], cost, head, tail))
             keep = np.ones(order.size, dtype=bool)
             keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
             sel = order[keep]
@@ -186,7 +208,7 @@ class Planner:
         # greedy walk: the smallest next room id keeps the id sequence lexicographically smallest
         keep = can_reach[th]
         ti, th, tidx = ti[keep], th[keep], tidx[keep]
-        order = np.lexsort((g.door_index[tidx], g.id_rank[th], ti))
+        order = np.lexsort((g.link_index[tidx], g.id_rank[th], ti))
         ti, th, tidx = ti[order], th[order], tidx[order]
         path, u = [], s
         while u != t:
@@ -196,16 +218,19 @@ class Planner:
         return path
 
     def _route(self, s_room, g_room, s, edges, wv, we, via_outside):
-        g, b = self.graph, self.building
+        g = self.graph
         steps = [Step("room", s_room.id, s_room.label, tuple(s_room.center), float(wv[s]))]
         total = float(wv[s])
         for k in edges:
-            door = b.doors[g.door_index[k]]
+            link = g.links[g.link_index[k]]
             v = g.head[k]
-            steps.append(Step("door", door.id, door.name, (door.center[0], door.center[1]), float(we[k]),
-                              pushed=bool(g.pushed[k])))
+            position = (link.center[0], link.center[1])
+            if link.kind == "door":
+                steps.append(Step("door", link.id, link.name, position, float(we[k]), pushed=bool(g.pushed[k])))
+            else:
+                steps.append(Step("passage", link.id, link.name, position, float(we[k]), passage_kind=link.kind))
             if v == g.outside:
-                steps.append(Step("room", OUTSIDE, OUTSIDE, (door.center[0], door.center[1]), 0.0))
+                steps.append(Step("room", OUTSIDE, OUTSIDE, position, 0.0))
             else:
                 room = g.rooms[v]
                 steps.append(Step("room", room.id, room.label, tuple(room.center), float(wv[v])))

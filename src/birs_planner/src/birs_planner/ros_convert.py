@@ -12,6 +12,7 @@ from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 from birs_msgs.msg import Door as DoorMsg
 from birs_msgs.msg import Equipment as EquipmentMsg
 from birs_msgs.msg import MapChange as MapChangeMsg
+from birs_msgs.msg import Passage as PassageMsg
 from birs_msgs.msg import Room as RoomMsg
 from birs_msgs.msg import SemanticMap, SemanticStep
 from birs_msgs.msg import Weights as WeightsMsg
@@ -130,6 +131,44 @@ def door_to_msg(door):
         back_room_id=door.back_room, swing_room_id=door.swing_room)
 
 
+def passage_to_msg(passage):
+    return PassageMsg(
+        id=passage.id, name=passage.name, kind=passage.kind, storey=passage.storey,
+        center=Point(passage.center[0], passage.center[1], 0.0),
+        normal=Vector3(passage.normal[0], passage.normal[1], 0.0), width=passage.width,
+        room_a_id=passage.room_a, room_b_id=passage.room_b)
+
+
+def building_from_get_building(response):
+    """(Building, active storey name) from a birs_msgs/GetBuilding response.
+
+    What a node that does not read the building file itself (follower, GUI, locator, merger)
+    needs of it: rooms with their storeys and site knowledge, doors, passages, storeys, changes.
+    Room lookups then go through the model (``Building.room_at``) like everywhere else.
+    """
+    b = bim.Building(name=response.name, source=response.source,
+                     storeys=[bim.Storey(id=name, name=name) for name in response.storeys])
+    for m in response.rooms:
+        b.rooms.append(bim.Room(
+            id=m.id, name=m.name, long_name=m.long_name, storey=m.storey,
+            footprint=[(p.x, p.y) for p in m.footprint.points], center=(m.center.x, m.center.y),
+            area_m2=m.area_m2, wall_ids=list(m.wall_ids),
+            last_scan=bim.parse_time(m.last_scan, "last_scan") if m.last_scan else None,
+            hazard_level=m.hazard_level or "none", construction_activity=m.construction_activity,
+            equipment_ids=list(m.equipment_ids)))
+    for m in response.doors:
+        b.doors.append(bim.Door(
+            id=m.id, name=m.name, storey=m.storey, center=(m.center.x, m.center.y, m.center.z),
+            swing_direction=(m.swing_direction.x, m.swing_direction.y), operation_type=m.operation_type,
+            width=m.width, back_room=m.back_room_id, swing_room=m.swing_room_id))
+    for m in response.passages:
+        b.passages.append(bim.Passage(
+            id=m.id, name=m.name, kind=m.kind, storey=m.storey, center=(m.center.x, m.center.y),
+            normal=(m.normal.x, m.normal.y), width=m.width, room_a=m.room_a_id, room_b=m.room_b_id))
+    b.changes = [change_from_msg(c) for c in response.changes]
+    return b, response.active_storey
+
+
 def equipment_to_msg(item):
     msg = EquipmentMsg(id=item.id, name=item.name, room_id=item.room_id, position=Point(*item.position),
                        covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source)
@@ -197,11 +236,12 @@ def weights_from_msg(msg):
 
 def route_to_msgs(route, frame_id="map", stamp=None):
     """(SemanticStep list, nav_msgs/Path of waypoints) of a planner Route."""
+    kinds = {"room": SemanticStep.ROOM, "door": SemanticStep.DOOR, "passage": SemanticStep.PASSAGE}
     steps = []
     for s in route.steps:
-        steps.append(SemanticStep(kind=SemanticStep.ROOM if s.kind == "room" else SemanticStep.DOOR, id=s.id,
-                                  name=s.name, position=Point(s.position[0], s.position[1], 0.0),
-                                  weight=s.weight, pushed=bool(s.pushed)))
+        steps.append(SemanticStep(kind=kinds[s.kind], id=s.id, name=s.name,
+                                  position=Point(s.position[0], s.position[1], 0.0), weight=s.weight,
+                                  pushed=bool(s.pushed), passage_kind=s.passage_kind))
     path = Path()
     path.header.frame_id = frame_id
     if stamp is not None:

@@ -24,25 +24,53 @@ def default_database_path(building_path):
     return os.path.join(ros_home, "birs", stem + ".birs.xml")
 
 
+def _add_passages(building, imported, database_path):
+    """Give an old database the passages of a fresh import of its IFC; returns a note."""
+    room_ids = {r.id for r in building.rooms}
+    if not all(p.room_a in room_ids and p.room_b in room_ids for p in imported.passages):
+        return (f"{database_path}: written before BIRS stored passages, and its rooms differ from the IFC's: "
+                "only doors join rooms (reset_database:=true re-imports, discarding what the robot learned)")
+    building.passages, building.passage_params = list(imported.passages), imported.passage_params
+    building.warnings = [w for w in building.warnings if "before BIRS stored passages" not in w]
+    bim.save(building, database_path)
+    return f"{database_path}: added {len(imported.passages)} door-less passage(s) from the IFC (older database)"
+
+
 class BuildingStore:
-    def __init__(self, building, database_path, now=None):
+    """``storey`` is the active storey (a name or GlobalId; "" = the one with the most rooms):
+    the room of registered equipment is looked up on it."""
+
+    def __init__(self, building, database_path, now=None, storey=""):
         self.building = building
         self.database_path = os.path.abspath(database_path)
         self.default_now = now or None
+        self.storey = building.storey_name(storey)  # ValueError naming the known storeys
         self.planner = Planner(building)
         self.lock = threading.RLock()
+        self.notes = list(building.warnings)  #: for the log: how the database was opened
 
     @classmethod
-    def open(cls, building_path, database_path=None, reset=False, now=None, progress=None):
+    def open(cls, building_path, database_path=None, reset=False, now=None, progress=None, storey="",
+             cache_dir=None):
         """Load the database when it exists (it holds what the robot learned), else import the
-        building and create the database. ``reset`` re-imports and overwrites it."""
+        building and create the database. ``reset`` re-imports and overwrites it. ``cache_dir``:
+        the model cache for an IFC (see ``bim.read``).
+
+        A database written before BIRS stored door-less passages gets them from the IFC it was
+        imported from (when ``building_path`` is that IFC), keeping what the robot learned."""
         database_path = database_path or default_database_path(building_path)
+        notes = []
         if os.path.exists(database_path) and not reset:
             building = bim.read(database_path)
+            if building.passage_params is None and not bim.is_database(building_path):
+                notes.append(_add_passages(building, bim.read(building_path, progress=progress, cache_dir=cache_dir),
+                                           database_path))
         else:
-            building = bim.read(building_path, progress=progress)
+            building = bim.read(building_path, progress=progress, cache_dir=cache_dir)
             bim.save(building, database_path)
-        return cls(building, database_path, now=now)
+        store = cls(building, database_path, now=now, storey=storey)
+        store.notes += [n for n in notes if n]
+        return store
 
     def now(self, when=None):
         return resolve_now(when or self.default_now)
@@ -65,7 +93,8 @@ class BuildingStore:
         with self.lock:
             b = self.building
             return bim.Building(name=b.name, source=b.source, schema=b.schema, storeys=list(b.storeys),
-                                rooms=copy.deepcopy(b.rooms), doors=list(b.doors), elements=b.elements,
+                                rooms=copy.deepcopy(b.rooms), doors=list(b.doors), passages=list(b.passages),
+                                passage_params=b.passage_params, elements=b.elements,
                                 equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),
                                 weights=b.weights)
 
@@ -118,10 +147,11 @@ class BuildingStore:
             return found
 
     def register_equipment(self, item):
-        """Add or update (same id) an equipment item; its room is the one containing it."""
+        """Add or update (same id) an equipment item; its room is the one of the active storey
+        containing it."""
         with self.lock:
             b = self.building
-            room = b.room_at(item.position[0], item.position[1])
+            room = b.room_at(item.position[0], item.position[1], self.storey)
             item.room_id = room.id if room is not None else ""
             old_equipment = list(b.equipment)
             old_rooms = [(r, list(r.equipment_ids)) for r in b.rooms if item.id in r.equipment_ids]

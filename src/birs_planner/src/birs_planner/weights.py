@@ -1,7 +1,8 @@
 """Weights and thresholds of the semantic planner (the paper's section 4 defaults).
 
 Room weight  W_V = w_m + w_a + w_s + w_h
-Door weight  W_E = door_push | door_pull, by direction of travel.
+Door weight  W_E = door_push | door_pull, by direction of travel; a door-less passage
+(unfilled opening, virtual boundary, open boundary) weighs w_opening either way.
 
 Field names match ``birs_msgs/Weights`` one to one, so conversion is by name.
 """
@@ -29,6 +30,7 @@ class Weights:
     hazard_low: float = 0.0  #: w_h, hazard level "low" ("none" is always 0)
     door_push: float = 2.0  #: W_E, pushed door (swings into the room entered) or no swing
     door_pull: float = 6.0  #: W_E, pulled door
+    w_opening: float = 2.0  #: W_E, door-less passage (opening, virtual or open boundary), like a pushed door
 
     def __post_init__(self):
         for f in fields(self):

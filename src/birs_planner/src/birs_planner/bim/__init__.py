@@ -4,19 +4,22 @@
     building = bim.read("sample_floor.ifc")        # or a .birs.xml database
     bim.xml.write(building, "sample_floor.birs.xml")
 
-``read`` picks the reader from the file's first bytes, not its name.
+``read`` picks the reader from the file's first bytes, not its name. With ``cache_dir``
+(nodes pass :func:`default_cache_dir`), an IFC is imported once per content and then loaded
+from the model cache (:mod:`birs_planner.bim.cache`).
 """
 import os
 
 from . import xml
-from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, Building,
-                    BuildingError, Door, Element, Equipment, MapChange, Mesh, Room, Storey, format_time,
+from .cache import default_cache_dir
+from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, PASSAGE_KINDS, Building,
+                    BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey, format_time,
                     now_utc, parse_time, point_in_polygon, polygon_area)
 
 __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element", "Equipment", "MapChange",
-           "Mesh", "Room", "Storey", "OUTSIDE", "HAZARD_LEVELS", "MATERIAL_CLASSES", "CATEGORIES",
+           "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES", "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
-           "is_database"]
+           "is_database", "default_cache_dir"]
 
 
 def _sniff(path):
@@ -38,14 +41,25 @@ def is_database(path):
     return _sniff(path) == "xml"
 
 
-def read(path, progress=None):
-    """Read a building from an IFC file or a BIRS XML database."""
+def read(path, progress=None, passage_params=None, cache_dir=None):
+    """Read a building from an IFC file or a BIRS XML database.
+
+    ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how an IFC's door-less
+    passages are found; ``cache_dir`` enables the model cache for IFC input.
+    """
     path = str(path)
     if _sniff(path) == "xml":
         return xml.read(path)
+    if cache_dir:
+        from . import cache
+        return cache.read_ifc(path, cache_dir, passage_params, progress, import_ifc=_import_ifc)
+    return _import_ifc(path, progress, passage_params)
+
+
+def _import_ifc(path, progress, passage_params):
     from . import ifc  # ifcopenshell is only needed for IFC input
     try:
-        return ifc.read(path, progress=progress)
+        return ifc.read(path, progress=progress, passage_params=passage_params)
     except ImportError as exc:
         raise BuildingError(f"{path}: reading IFC needs ifcopenshell ({exc}); run 'make setup' and use "
                             "the project venv (.venv/bin on PATH)") from None

@@ -334,8 +334,11 @@ def _space_area(space, area_scale):
 
 
 # -- the reader ----------------------------------------------------------------------------------
-def read(path, threads=None, progress=None):
-    """IFC file -> :class:`Building`. Raises BuildingError with a one-line message."""
+def read(path, threads=None, progress=None, passage_params=None):
+    """IFC file -> :class:`Building`. Raises BuildingError with a one-line message.
+
+    ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how door-less
+    passages are found; default: a Jackal's width plus clearance, the lidar at 0.3 m."""
     import ifcopenshell.util.unit as uu
     path = str(path)
     model, warnings = open_ifc(path)
@@ -422,7 +425,16 @@ def read(path, threads=None, progress=None):
 
     boundaries = _space_boundaries(model, set(room_shapes))
     _assign_walls(building, boundaries, room_shapes)
-    _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_of)
+    finder = _RoomFinder(building, room_shapes)
+    _read_doors(building, model, scale, meshes, boundaries, finder, storey_of)
+
+    # Door-less passages -----------------------------------------------------------------------
+    from ..passages import PassageParams, find_passages
+    params = passage_params or PassageParams()
+    stretches = (_opening_stretches(model, building, finder, storey_of, params.resolution)
+                 + _virtual_stretches(model, building, finder, params, scale))
+    building.passages, _ = find_passages(building, stretches, params, progress)
+    building.passage_params = params.to_dict()
     return building
 
 
@@ -468,24 +480,36 @@ def _assign_walls(building, boundaries, room_shapes):
         room.wall_ids = sorted(set(found), key=[w.id for w in walls].index)
 
 
-def _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_of):
-    from shapely.geometry import Point
-    by_element, _ = boundaries
-    rooms = {r.id: r for r in building.rooms}
+class _RoomFinder:
+    """Which room of a storey lies at a point, or a short step either side of one."""
 
-    def room_at(x, y, storey):
+    def __init__(self, building, room_shapes):
+        from shapely.strtree import STRtree
+        self.rooms = {r.id: r for r in building.rooms}
+        self.ids = list(room_shapes)
+        self.shapes = [room_shapes[i] for i in self.ids]
+        self.tree = STRtree(self.shapes)
+
+    def at(self, x, y, storey):
+        """Smallest room covering (x, y) on ``storey`` (rooms or storey unknown match), or ""."""
+        from shapely.geometry import Point
         pt = Point(x, y)
-        hits = [rid for rid, shape in room_shapes.items()
-                if (not storey or not rooms[rid].storey or rooms[rid].storey == storey) and shape.covers(pt)]
-        return min(hits, key=lambda rid: rooms[rid].area_m2) if hits else ""
+        hits = [self.ids[int(i)] for i in self.tree.query(pt) if self.shapes[int(i)].covers(pt)]
+        hits = [rid for rid in hits if not storey or not self.rooms[rid].storey or self.rooms[rid].storey == storey]
+        return min(hits, key=lambda rid: self.rooms[rid].area_m2) if hits else ""
 
-    def probe(cx, cy, dx, dy, storey):
+    def probe(self, cx, cy, dx, dy, storey, offset=0.0):
+        """The first room found stepping DOOR_PROBE_STEPS beyond ``offset`` along (dx, dy)."""
         for step in DOOR_PROBE_STEPS:
-            rid = room_at(cx + step * dx, cy + step * dy, storey)
+            rid = self.at(cx + (offset + step) * dx, cy + (offset + step) * dy, storey)
             if rid:
                 return rid
         return ""
 
+
+def _read_doors(building, model, scale, meshes, boundaries, finder, storey_of):
+    by_element, _ = boundaries
+    rooms = finder.rooms
     for door in model.by_type("IfcDoor"):
         mesh = meshes.get(door.GlobalId)
         placement = _placement_matrix(door, scale)
@@ -505,10 +529,13 @@ def _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_
                 building.warnings.append(f"door #{door.id()} {door.Name or ''}: vertical Y axis, swing unknown")
         storey = storey_of(door)
         cx, cy = center[0], center[1]
-        plus = probe(cx, cy, swing[0], swing[1], storey)
-        minus = probe(cx, cy, -swing[0], -swing[1], storey)
+        plus = finder.probe(cx, cy, swing[0], swing[1], storey)
+        minus = finder.probe(cx, cy, -swing[0], -swing[1], storey)
         listed = sorted(by_element.get(door.GlobalId, ()))
-        if len(listed) >= 2:
+        if len(listed) > 2 and plus in listed and minus in listed and plus != minus:
+            # a door listed by more than two spaces (a leaf in a corner): probing says which two
+            swing_room, back_room = plus, minus
+        elif len(listed) >= 2:
             # Boundaries are authoritative for *which* rooms; geometry decides the side.
             pair = listed[:2]
             if plus in pair:
@@ -538,3 +565,157 @@ def _read_doors(building, model, scale, meshes, boundaries, room_shapes, storey_
             operation_type=str(_door_operation(door)), width=float(width) * scale if width else 0.0,
             back_room=back_room, swing_room=swing_room))
 
+
+# -- door-less passages: unfilled openings and virtual boundaries --------------------------------------
+def _axes(xy):
+    """(centre, unit long axis, long extent, short extent) of the minimum rotated rectangle of points."""
+    from shapely.geometry import MultiPoint
+    rect = MultiPoint([tuple(v) for v in xy]).minimum_rotated_rectangle
+    if rect.geom_type != "Polygon":
+        return None
+    corners = np.asarray(rect.exterior.coords)[:4]
+    e1, e2 = corners[1] - corners[0], corners[2] - corners[1]
+    along, across = (e1, e2) if np.hypot(*e1) >= np.hypot(*e2) else (e2, e1)
+    length, thickness = float(np.hypot(*along)), float(np.hypot(*across))
+    if length < 1e-6:
+        return None
+    return corners.mean(axis=0), along / length, length, thickness
+
+
+def _opening_stretches(model, building, finder, storey_of, step):
+    """A stretch for every IfcOpeningElement that voids a wall and is filled by nothing, with a
+    room either side of the wall there. Whether the robot fits through is decided on the grid.
+
+    The wall gives the directions: exporters extrude an opening's body well beyond the wall, so
+    its own box says nothing about which way is across."""
+    import ifcopenshell.geom
+    from ..passages import PROBE_DEPTH, segment_stretch
+    settings = ifcopenshell.geom.settings()
+    settings.set("use-world-coords", True)
+    walls = {e.id: e for e in building.elements if e.category in ("wall", "curtain_wall") and e.mesh is not None}
+    stretches = []
+    for opening in model.by_type("IfcOpeningElement"):
+        voids = opening.VoidsElements
+        if opening.HasFillings or not voids or not voids[0].RelatingBuildingElement.is_a("IfcWall"):
+            continue
+        wall = walls.get(voids[0].RelatingBuildingElement.GlobalId)
+        try:
+            # keep the shape alive while reading: its geometry does not own the vertex buffer
+            shape = ifcopenshell.geom.create_shape(settings, opening)
+            verts = np.array(shape.geometry.verts, dtype=float).reshape(-1, 3)
+        except Exception:  # ifcopenshell raises its own types for geometry it cannot build
+            verts = np.zeros((0, 3))
+        wall_axes = _axes(wall.mesh.vertices[:, :2]) if wall is not None and len(wall.mesh.vertices) else None
+        if not len(verts) or wall_axes is None:
+            building.warnings.append(f"opening #{opening.id()}: no usable geometry (or its wall has none), skipped")
+            continue
+        wall_center, u, _, thickness = wall_axes
+        n = np.array([-u[1], u[0]])
+        t = verts[:, :2] @ u
+        c = 0.5 * (t.min() + t.max()) * u + float(wall_center @ n) * n
+        width = float(t.max() - t.min())
+        storey = storey_of(opening)
+        plus = finder.probe(c[0], c[1], n[0], n[1], storey, offset=0.5 * thickness)
+        minus = finder.probe(c[0], c[1], -n[0], -n[1], storey, offset=0.5 * thickness)
+        if not plus or not minus or plus == minus:
+            continue
+        reach = 0.5 * thickness + PROBE_DEPTH
+        stretches.append(segment_stretch("opening", storey, minus, plus, c - 0.5 * width * u, c + 0.5 * width * u,
+                                         n, reach, reach, step, opening.GlobalId))
+    return stretches
+
+
+def _boundary_points(rel, scale):
+    """World (K, 3) points of a space boundary's connection surface, or None if unreadable.
+
+    The surface is given in the object coordinates of the relating space. Extruded curves
+    (what Revit writes) are rebuilt from the curve; other surfaces are triangulated.
+    """
+    import ifcopenshell.geom
+    import ifcopenshell.util.placement as up
+    geom = rel.ConnectionGeometry
+    surface = getattr(geom, "SurfaceOnRelatingElement", None) if geom is not None else None
+    space = rel.RelatingSpace
+    if surface is None or space.ObjectPlacement is None:
+        return None
+    settings = ifcopenshell.geom.settings()
+    to_world = _placement_matrix(space, scale)
+    try:
+        if surface.is_a("IfcSurfaceOfLinearExtrusion"):
+            profile = surface.SweptCurve
+            curve = getattr(profile, "Curve", None) or getattr(profile, "OuterCurve", None)
+            shape = ifcopenshell.geom.create_shape(settings, curve)
+            pts = np.array(shape.verts, dtype=float).reshape(-1, 3)
+            d = np.asarray(surface.ExtrudedDirection.DirectionRatios, dtype=float)
+            d = d / max(np.linalg.norm(d), 1e-12) * float(surface.Depth) * scale
+            pts = np.vstack([pts, pts + d])
+            position = np.array(up.get_axis2placement(surface.Position), dtype=float)
+            position[:3, 3] *= scale
+            to_world = to_world @ position
+        else:
+            shape = ifcopenshell.geom.create_shape(settings, surface)
+            pts = np.array(shape.verts, dtype=float).reshape(-1, 3)
+    except Exception:  # geometry ifcopenshell cannot build
+        return None
+    if not len(pts):
+        return None
+    return (to_world[:3, :3] @ pts.T).T + to_world[:3, 3]
+
+
+def _virtual_stretches(model, building, finder, params, scale):
+    """A stretch for every virtual space boundary (VIRTUAL, or an IfcVirtualElement) that stands
+    across the lidar plane: between the two spaces an IfcVirtualElement bounds, else between the
+    relating space and the room found on the other side."""
+    from ..passages import PROBE_DEPTH, segment_stretch
+    elevation = {s.name: s.elevation for s in building.storeys}
+    rooms = finder.rooms
+    found, unreadable = [], 0
+    spaces_of = {}
+    for rel in model.by_type("IfcRelSpaceBoundary"):
+        element = rel.RelatedBuildingElement
+        if rel.PhysicalOrVirtualBoundary != "VIRTUAL" and not (element is not None
+                                                                and element.is_a("IfcVirtualElement")):
+            continue
+        space = rel.RelatingSpace
+        if space is None or space.GlobalId not in rooms:
+            continue
+        if element is not None:
+            spaces_of.setdefault(element.GlobalId, [])
+            if space.GlobalId not in spaces_of[element.GlobalId]:
+                spaces_of[element.GlobalId].append(space.GlobalId)
+        pts = _boundary_points(rel, scale)
+        if pts is None:
+            unreadable += 1
+            continue
+        room = rooms[space.GlobalId]
+        lidar_z = elevation.get(room.storey, 0.0) + params.lidar_height
+        if not (pts[:, 2].min() - 0.05 <= lidar_z <= pts[:, 2].max()):
+            continue  # floor, ceiling, or a boundary that does not reach the lidar plane
+        xy = pts[:, :2]
+        c = xy.mean(axis=0)
+        _, _, vt = np.linalg.svd(xy - c, full_matrices=False)
+        u = vt[0]
+        t = (xy - c) @ u
+        if t.max() - t.min() < params.min_width:
+            continue
+        found.append((rel, element, room, c + t.min() * u, c + t.max() * u, np.array([-u[1], u[0]])))
+    if unreadable:
+        building.warnings.append(f"{unreadable} virtual space boundaries with geometry BIRS cannot read, skipped")
+    stretches = []
+    for rel, element, room, p0, p1, n in found:
+        mid = 0.5 * (p0 + p1)
+        plus = finder.probe(mid[0], mid[1], n[0], n[1], room.storey)
+        minus = finder.probe(mid[0], mid[1], -n[0], -n[1], room.storey)
+        if element is not None and len(spaces_of.get(element.GlobalId, ())) >= 2:
+            pair = spaces_of[element.GlobalId][:2]
+            other = pair[1] if pair[0] == room.id else pair[0]
+        else:
+            other = next((r for r in (plus, minus) if r and r != room.id), "")
+        if not other or rooms[other].storey != room.storey:
+            continue
+        # orient from the -n side to the +n side
+        a, b = (room.id, other) if (plus == other or minus == room.id) else (other, room.id)
+        source = element.GlobalId if element is not None else rel.GlobalId
+        stretches.append(segment_stretch("virtual", room.storey, a, b, p0, p1, n, PROBE_DEPTH, PROBE_DEPTH,
+                                         params.resolution, source))
+    return stretches

@@ -160,6 +160,8 @@ class Door:
         op = (self.operation_type or "NOTDEFINED").upper()
         return not any(marker in op for marker in _NO_SWING_MARKERS)
 
+    kind = "door"
+
     @property
     def rooms(self):
         return self.back_room, self.swing_room
@@ -180,6 +182,44 @@ class Door:
         if room_id == b:
             return a
         raise ValueError(f"door {self.name} ({self.id}) does not join room {room_id}")
+
+
+#: Kinds of passage between two rooms. Doors are :class:`Door` (they have a swing); the
+#: others are :class:`Passage`: an unfilled opening in a wall, a virtual space boundary
+#: (IfcVirtualElement or a VIRTUAL IfcRelSpaceBoundary), or an open boundary found from the
+#: geometry (two footprints sharing a free stretch at lidar height).
+PASSAGE_KINDS = ("door", "opening", "virtual", "open_boundary")
+
+
+@dataclass
+class Passage:
+    """A door-less place where the robot can pass between two rooms of one storey."""
+
+    id: str  #: the IFC GlobalId it comes from, or a derived id for open boundaries
+    name: str
+    kind: str  #: one of PASSAGE_KINDS except "door"
+    storey: str = ""
+    center: Tuple[float, float] = (0.0, 0.0)  #: the waypoint, between the two rooms
+    normal: Tuple[float, float] = (1.0, 0.0)  #: unit vector across the passage, from room_a to room_b
+    width: float = 0.0  #: free width along the boundary, metres
+    depth: float = 0.0  #: extent across the boundary (wall thickness plus a probe either side), metres
+    room_a: str = ""
+    room_b: str = ""
+    source_id: str = ""  #: IfcOpeningElement / IfcVirtualElement / IfcRelSpaceBoundary GlobalId, "" if geometric
+
+    @property
+    def rooms(self):
+        return self.room_a, self.room_b
+
+    def joins(self):
+        return bool(self.room_a) and bool(self.room_b) and self.room_a != self.room_b
+
+    def other_side(self, room_id):
+        if room_id == self.room_a:
+            return self.room_b
+        if room_id == self.room_b:
+            return self.room_a
+        raise ValueError(f"passage {self.name} ({self.id}) does not join room {room_id}")
 
 
 @dataclass
@@ -217,6 +257,10 @@ class Building:
     storeys: List[Storey] = field(default_factory=list)
     rooms: List[Room] = field(default_factory=list)
     doors: List[Door] = field(default_factory=list)
+    passages: List[Passage] = field(default_factory=list)  #: door-less passages (openings, ...)
+    #: How the passages were found (e.g. {"min_width": 0.7, ...}); None when they never were
+    #: (a database written before BIRS stored passages: only its doors join rooms).
+    passage_params: Optional[dict] = None
     elements: List[Element] = field(default_factory=list)
     equipment: List[Equipment] = field(default_factory=list)
     changes: List[MapChange] = field(default_factory=list)
@@ -227,7 +271,8 @@ class Building:
     def __eq__(self, other):
         if not isinstance(other, Building):
             return NotImplemented
-        keys = ("name", "schema", "storeys", "rooms", "doors", "elements", "equipment", "changes", "weights")
+        keys = ("name", "schema", "storeys", "rooms", "doors", "passages", "passage_params", "elements",
+                "equipment", "changes", "weights")
         return all(getattr(self, k) == getattr(other, k) for k in keys)
 
     # -- lookups -------------------------------------------------------------
@@ -262,10 +307,67 @@ class Building:
                 return e
         raise KeyError(f"unknown element id {element_id!r}")
 
-    def room_at(self, x, y, storey=None):
-        """The room whose footprint contains (x, y), or None. Smallest room wins when nested."""
-        hits = [r for r in self.rooms if (storey is None or r.storey == storey) and r.contains(x, y)]
+    # -- storeys -------------------------------------------------------------------------------
+    def storey(self, name=""):
+        """The active storey: the one named (Name or GlobalId), else the one holding the most rooms
+        (the lower one on a tie). None for a building without storeys. Every node resolves its
+        ``storey`` parameter through this, so they all agree."""
+        name = str(name or "").strip()
+        if name:
+            for s in self.storeys:
+                if name in (s.name, s.id):
+                    return s
+            known = ", ".join(s.name for s in self.storeys) or "none"
+            raise ValueError(f"unknown storey {name!r} (known: {known})")
+        if not self.storeys:
+            return None
+        counts = {s.name: 0 for s in self.storeys}
+        for r in self.rooms:
+            if r.storey in counts:
+                counts[r.storey] += 1
+        return max(self.storeys, key=lambda s: (counts[s.name], -s.elevation))
+
+    def storey_name(self, name=""):
+        """Name of :meth:`storey` ("" for a building without storeys)."""
+        level = self.storey(name)
+        return level.name if level is not None else ""
+
+    def rooms_on(self, storey):
+        """Rooms of storey ``storey`` (a name; "" = rooms with no storey)."""
+        return [r for r in self.rooms if r.storey == storey]
+
+    def room_at(self, x, y, storey):
+        """The room of storey ``storey`` whose footprint contains (x, y), or None; the smallest
+        wins when rooms nest. Rooms of other storeys never match: a point in the plan lies in
+        one room per storey, so the storey is always needed. This is the one room lookup every
+        node uses (the robot's room, rooms crossed, the room of a map change or of equipment)."""
+        hits = [r for r in self.rooms if r.storey == storey and r.contains(x, y)]
         return min(hits, key=lambda r: r.area_m2) if hits else None
+
+    def links(self):
+        """Every way between two rooms: the doors, then the door-less passages."""
+        return list(self.doors) + list(self.passages)
+
+    def islands(self, storey):
+        """Connected components of the rooms of ``storey`` joined by doors and passages, indoors
+        (not through "outside"): lists of rooms, largest first, then by first room name."""
+        rooms = self.rooms_on(storey)
+        parent = {r.id: r.id for r in rooms}
+
+        def find(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+        for link in self.links():
+            a, b = link.rooms
+            if a in parent and b in parent and a != b:
+                parent[find(a)] = find(b)
+        groups = {}
+        for r in rooms:
+            groups.setdefault(find(r.id), []).append(r)
+        islands = [sorted(g, key=lambda r: r.name) for g in groups.values()]
+        return sorted(islands, key=lambda g: (-len(g), g[0].name))
 
     def walls_of(self, room):
         index = {e.id: e for e in self.elements}
@@ -290,6 +392,14 @@ class Building:
     def doors_of(self, room_id):
         return [d for d in self.doors if room_id in d.rooms]
 
+    def passages_by_kind(self, storey=None):
+        """{kind: count} of the links (doors and passages) joining two rooms, optionally of one storey."""
+        counts = {k: 0 for k in PASSAGE_KINDS}
+        for link in self.links():
+            if link.joins() and (storey is None or link.storey == storey):
+                counts[link.kind] += 1
+        return counts
+
     def summary(self):
         """Counts for people: rooms, doors, walls by material, curtain walls, storeys."""
         walls = [e for e in self.elements if e.category in ("wall", "curtain_wall")]
@@ -304,6 +414,7 @@ class Building:
             "rooms": len(self.rooms),
             "doors": len(self.doors),
             "doors_joining_rooms": sum(1 for d in self.doors if d.joins()),
+            "passages": self.passages_by_kind(),
             "walls": len(walls),
             "walls_by_material": dict(sorted(by_material.items())),
             "curtain_walls": sum(1 for w in walls if w.is_curtain_wall),

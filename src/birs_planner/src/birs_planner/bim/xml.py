@@ -12,11 +12,13 @@ from lxml import etree
 import numpy as np
 
 from ..weights import Weights
-from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Room, Storey,
+from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey,
                     format_time, parse_time)
 
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
 FORMAT_VERSION = "1"
+#: Attributes of <passages>: the parameters the passages were found with.
+PASSAGE_PARAM_KEYS = ("min_width", "lidar_height", "resolution", "max_gap")
 _schema = None
 
 
@@ -66,6 +68,15 @@ def to_element_tree(building):
                          swing_x=repr(float(d.swing_direction[0])), swing_y=repr(float(d.swing_direction[1])),
                          operation_type=d.operation_type, width=repr(float(d.width)),
                          back_room=d.back_room, swing_room=d.swing_room)
+    if building.passage_params is not None:
+        passages = etree.SubElement(root, "passages", {k: repr(float(building.passage_params[k]))
+                                                       for k in PASSAGE_PARAM_KEYS})
+        for p in building.passages:
+            etree.SubElement(passages, "passage", id=p.id, name=p.name, kind=p.kind, storey=p.storey,
+                             x=repr(float(p.center[0])), y=repr(float(p.center[1])),
+                             normal_x=repr(float(p.normal[0])), normal_y=repr(float(p.normal[1])),
+                             width=repr(float(p.width)), depth=repr(float(p.depth)), room_a=p.room_a,
+                             room_b=p.room_b, source_id=p.source_id)
     elements = etree.SubElement(root, "elements")
     for el in building.elements:
         e = etree.SubElement(elements, "element", id=el.id, name=el.name, ifc_class=el.ifc_class,
@@ -186,6 +197,19 @@ def from_element_tree(tree):
             swing_direction=(float(e.get("swing_x")), float(e.get("swing_y"))),
             operation_type=e.get("operation_type"), width=float(e.get("width")),
             back_room=e.get("back_room"), swing_room=e.get("swing_room")))
+    passages = root.find("passages")
+    if passages is not None:
+        b.passage_params = {k: float(passages.get(k)) for k in PASSAGE_PARAM_KEYS}
+        for e in passages:
+            b.passages.append(Passage(
+                id=e.get("id"), name=e.get("name"), kind=e.get("kind"), storey=e.get("storey", ""),
+                center=(float(e.get("x")), float(e.get("y"))),
+                normal=(float(e.get("normal_x")), float(e.get("normal_y"))), width=float(e.get("width")),
+                depth=float(e.get("depth")), room_a=e.get("room_a"), room_b=e.get("room_b"),
+                source_id=e.get("source_id", "")))
+    else:
+        b.warnings.append("written before BIRS stored passages: only its doors join rooms; re-import the "
+                          "IFC (birs_import -o, or reset_database:=true) to find openings and open boundaries")
     for e in root.find("elements"):
         mesh = None
         m = e.find("mesh")
@@ -226,6 +250,10 @@ def _check_references(building, path):
         for side in d.rooms:
             if side and side != OUTSIDE and side not in room_ids:
                 raise BuildingError(f"{path}: door {d.name} ({d.id}) joins unknown room {side!r}")
+    for p in building.passages:
+        for side in p.rooms:
+            if side not in room_ids:
+                raise BuildingError(f"{path}: passage {p.name} ({p.id}) joins unknown room {side!r}")
     for r in building.rooms:
         missing = [w for w in r.wall_ids if w not in element_ids]
         if missing:
