@@ -1,10 +1,12 @@
 <launch>
   <!-- BIRS full stack on a building:
          roslaunch launch/birs.launch [building:=FILE] [x:= y:= yaw:=] [anchors:=YAML] [obstacles:=YAML]
-                                      [sim:=true] [rviz:=false] [localization:=amcl|truth] [now:=YYYY-MM-DD]
+                                      [storey:=NAME] [sim:=true] [rviz:=false] [localization:=amcl|truth]
+                                      [now:=YYYY-MM-DD]
        map server, planner server, waypoint follower, semantic AMCL, map merger, UWB locator and,
        with sim:=true (default), the jackal_sim2d digital twin on sim time. -->
   <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc" doc="IFC file or .birs.xml database"/>
+  <arg name="storey" default="" doc="the storey the robot is on (name or GlobalId); '' = the one with the most rooms"/>
   <arg name="database" default="" doc="BIRS database (default $ROS_HOME/birs/NAME.birs.xml)"/>
   <arg name="reset_database" default="false"/>
   <arg name="now" default="" doc="fixed ISO date for scan ages (default: wall clock)"/>
@@ -32,6 +34,7 @@
     <arg name="reset_database" value="$(arg reset_database)"/>
     <arg name="now" value="$(arg now)"/>
     <arg name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
+    <arg name="storey" value="$(arg storey)"/>
   </include>
 
   <include if="$(arg sim)" file="$(find jackal_sim2d)/launch/sim.launch">

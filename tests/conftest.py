@@ -27,6 +27,22 @@ def shared_path(*parts):
 
 
 @pytest.fixture(scope="session")
+def model_cache(tmp_path_factory):
+    """A model cache directory shared by this test session (each real IFC is imported once)."""
+    return str(tmp_path_factory.mktemp("model_cache"))
+
+
+@pytest.fixture(scope="session")
+def shared_ifc(model_cache):
+    """``shared_ifc("duplex.ifc")`` -> a fresh Building of that public model (skips without ../shared)."""
+    from birs_planner import bim
+
+    def load(name):
+        return bim.read(str(shared_path("data", "ifc", name)), cache_dir=model_cache)
+    return load
+
+
+@pytest.fixture(scope="session")
 def sample_building():
     from birs_planner import bim
     return bim.read(str(SAMPLE_IFC))

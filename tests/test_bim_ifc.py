@@ -95,9 +95,8 @@ SHARED_EXPECTED = {
 
 
 @pytest.fixture(scope="module", params=sorted(SHARED_EXPECTED))
-def shared_model(request):
-    path = shared_path("data", "ifc", request.param)
-    return request.param, bim.read(str(path))
+def shared_model(request, shared_ifc):
+    return request.param, shared_ifc(request.param)
 
 
 def test_shared_models_import_with_sensible_counts(shared_model):

@@ -191,3 +191,16 @@ def test_change_markers():
     assert cubes[0].color.r > cubes[0].color.b and cubes[1].color.b > cubes[1].color.r
     assert texts[0].text.startswith("chg1: new obstacle") and "missing element" in texts[1].text
     assert len(change_markers([], "map").markers) == 1
+
+
+def test_a_change_gets_the_room_of_the_maps_storey_not_the_one_above(world, box_world):
+    """Two rooms stacked over the box: the change belongs to the storey the robot scanned."""
+    footprint = [(0, 0), (6, 0), (6, 8), (0, 8)]
+    building = bim.Building(name="stacked", storeys=[bim.Storey("L0", "L0", 0.0), bim.Storey("L1", "L1", 3.0)],
+                            rooms=[bim.Room(id="UP", name="UP", storey="L1", footprint=footprint, area_m2=30.0),
+                                   bim.Room(id="DOWN", name="DOWN", storey="L0", footprint=footprint, area_m2=48.0)])
+    merged = drive(MergedMap(world), box_world, step=1.0)
+    down = ct.ChangeTracker(()).update(merged, cd.detect(merged), building, now=T0, storey="L0")
+    assert [c.room_id for c in down.added] == ["DOWN"]
+    up = ct.ChangeTracker(()).update(merged, cd.detect(merged), building, now=T0, storey="L1")
+    assert [c.room_id for c in up.added] == ["UP"]

@@ -115,3 +115,40 @@ def test_teleport_moves_the_robot_but_not_its_odometry(sample_building):
         for _ in range(100):
             sim.step()
         assert sim.true_pose[0] > 60.2  # and drives on from there (scans see the new place)
+
+
+def _two_storey_building():
+    """A wall across x = 3 on the ground floor (L0, 0 m) only; L1 (3 m) is open: walls at its edges."""
+    import numpy as np
+    from birs_planner import bim
+
+    def slab(x0, y0, x1, y1, z0, z1):
+        v = np.array([(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
+                      (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)], dtype=float)
+        f = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5],
+                      [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
+        return bim.Mesh(v, f)
+
+    def wall(name, storey, x0, x1, z0):
+        return bim.Element(id=name, name=name, ifc_class="IfcWall", category="wall", material_class="concrete",
+                           storey=storey, mesh=slab(x0, -5.0, x1, 5.0, z0, z0 + 2.8))
+    rooms = [bim.Room(id=s, name=s, storey=s, footprint=[(-10, -5), (10, -5), (10, 5), (-10, 5)]) for s in ("L0", "L1")]
+    return bim.Building(name="two storeys", storeys=[bim.Storey("L0", "L0", 0.0), bim.Storey("L1", "L1", 3.0)],
+                        rooms=rooms, elements=[wall("ground", "L0", 2.9, 3.1, 0.0), wall("upper", "L1", 9.0, 9.2, 3.0)])
+
+
+@pytest.mark.parametrize("storey, wall_x", [("L0", 2.9), ("L1", 9.0)])
+def test_the_simulator_drives_on_one_storey_whose_floor_is_z0(storey, wall_x):
+    sim = Simulation(_two_storey_building(), config.SimConfig(spawn_x=0.0, spawn_y=0.0, storey=storey))
+    try:
+        # the lidar sees the wall of its own storey straight ahead, never the other storey's
+        ranges = sim.lidar.true_ranges(sim.true_pose)
+        ahead = ranges[int(abs(sim.lidar.angles).argmin())]
+        assert ahead == pytest.approx(wall_x - sim.lidar.origin(sim.true_pose)[0], abs=0.05)
+    finally:
+        sim.close()
+
+
+def test_an_unknown_storey_is_refused_with_the_known_ones():
+    with pytest.raises(ValueError, match="unknown storey 'L7'.*L0, L1"):
+        Simulation(_two_storey_building(), config.SimConfig(storey="L7"))

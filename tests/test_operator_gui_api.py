@@ -1,6 +1,10 @@
 """Operator GUI core server (birs_planner.operator_gui) against fake backends, no ROS master:
-request validation, 503 when the stack is down, static files, path traversal; and the page
-itself in headless Chromium showing "stack not running" when every backend call fails."""
+request validation, 503 when the stack is down, static files, path traversal, storeys and
+door-less passages in /api/building; the node's conversion of GetBuilding and its storey-scoped
+room lookup; and the page itself in headless Chromium: "stack not running" when every backend
+call fails, equipment and changes, every weight labelled, one storey at a time."""
+import importlib.machinery
+import importlib.util
 import json
 import math
 import os
@@ -42,7 +46,8 @@ class FakeBackend(gui.Backend):
         return bim.parse_time("2026-12-01")
 
     def building(self):
-        return {"name": "fake", "rooms": [dict(ROOM_W), dict(ROOM_S1)], "doors": [], "equipment": [], "changes": []}
+        return {"name": "fake", "storeys": ["0"], "active_storey": "0", "rooms": [dict(ROOM_W), dict(ROOM_S1)],
+                "doors": [], "passages": [], "equipment": [], "changes": []}
 
     def semantic_map(self):
         occ = np.zeros((4, 6), np.int8)
@@ -88,6 +93,46 @@ class DownBackend(gui.Backend):
                 raise gui.BackendUnavailable(f"stack not running: /birs/{name} unavailable")
             return unavailable
         return object.__getattribute__(self, name)
+
+
+ACTIVE_STOREY, UPPER_STOREY = "Niveau 0", "Niveau 1"
+#: Offices upstairs, over the corridors below (same footprints): only the storey tells them apart.
+ROOM_B1 = dict(ROOM_W, id="b1-id", name="B1", long_name="BUREAU 101", label="BUREAU 101", storey=UPPER_STOREY)
+ROOM_B2 = dict(ROOM_S1, id="b2-id", name="B2", long_name="BUREAU 102", label="BUREAU 102", storey=UPPER_STOREY,
+               hazard_level="none", construction_activity="")
+PASSAGE_O1 = {"id": "o1-id", "name": "O1", "kind": "opening", "storey": ACTIVE_STOREY, "center": [4.0, 5.5],
+              "normal": [1.0, 0.0], "width": 2.0, "room_a": "w-id", "room_b": "s1-id"}
+PASSAGE_V1 = dict(PASSAGE_O1, id="v1-id", name="V1", kind="virtual", storey=UPPER_STOREY, room_a="b1-id",
+                  room_b="b2-id")
+DOOR = {"center": [2.0, 30.0], "width": 0.9, "back_room_id": "outside", "has_swing": True}
+
+
+class TwoStoreyBackend(FakeBackend):
+    """The corridors on the active storey, offices on the one above; the fake planner refuses a
+    goal on another storey as the real one does."""
+
+    def building(self):
+        rooms = [dict(ROOM_W, storey=ACTIVE_STOREY), dict(ROOM_S1, storey=ACTIVE_STOREY), dict(ROOM_B1),
+                 dict(ROOM_B2)]
+        return {"name": "two storeys", "storeys": [ACTIVE_STOREY, UPPER_STOREY], "active_storey": ACTIVE_STOREY,
+                "rooms": rooms, "passages": [dict(PASSAGE_O1), dict(PASSAGE_V1)],
+                "doors": [dict(DOOR, id="d01-id", name="D01", storey=ACTIVE_STOREY, swing_room_id="w-id"),
+                          dict(DOOR, id="d11-id", name="D11", storey=UPPER_STOREY, swing_room_id="b1-id")],
+                "equipment": [], "changes": []}
+
+    def plan(self, start, goal):
+        self.calls.append(("plan", start, goal))
+        if goal in ("b1-id", "b2-id"):
+            raise gui.RequestError(f"plan_semantic_path: CORRIDOR OUEST is on storey {ACTIVE_STOREY} and "
+                                   f"{'BUREAU 101' if goal == 'b1-id' else 'BUREAU 102'} on storey {UPPER_STOREY}: "
+                                   "BIRS plans on one storey at a time (a ground robot does not take stairs)")
+        steps = [{"kind": "room", "id": "w-id", "name": "CORRIDOR OUEST", "position": [2.0, 15.0], "weight": 26.0},
+                 {"kind": "passage", "id": "o1-id", "name": "O1", "position": [4.0, 5.5], "weight": 2.0,
+                  "passage_kind": "opening"},
+                 {"kind": "room", "id": "s1-id", "name": "CORRIDOR SUD 1", "position": [17.0, 5.5], "weight": 520.0}]
+        return {"start": start or "w-id", "goal": goal, "storey": ACTIVE_STOREY, "semantic_path": steps,
+                "waypoints": [s["position"] for s in steps], "total_weight": 548.0, "warning": False,
+                "hazard_rooms": [], "avoided_hazards": [], "message": "ok"}
 
 
 def start_server(backend, **kwargs):
@@ -201,6 +246,21 @@ def test_plan_navigate_cancel_reach_the_backend(fake):
     assert request(server, "POST", "/api/navigate", {"room": "S1", "confirm_hazard": True})[0] == 200
     assert request(server, "POST", "/api/cancel", {})[0] == 200
     assert backend.calls == [("plan", "", "E"), ("plan", "W", "Narnia"), ("navigate", "S1", True), ("cancel",)]
+
+
+def test_building_carries_storeys_active_storey_and_passages():
+    server = start_server(TwoStoreyBackend())
+    try:
+        status, body, _ = request(server, "GET", "/api/building")
+    finally:
+        server.shutdown()
+    assert status == 200
+    assert body["storeys"] == [ACTIVE_STOREY, UPPER_STOREY] and body["active_storey"] == ACTIVE_STOREY
+    assert {r["name"]: r["storey"] for r in body["rooms"]} == {"W": ACTIVE_STOREY, "S1": ACTIVE_STOREY,
+                                                               "B1": UPPER_STOREY, "B2": UPPER_STOREY}
+    assert {r["name"]: r["scan_age_days"] for r in body["rooms"]} == {"W": 3.0, "S1": None, "B1": 3.0, "B2": None}
+    assert body["passages"] == [PASSAGE_O1, PASSAGE_V1]
+    assert {d["name"]: d["storey"] for d in body["doors"]} == {"D01": ACTIVE_STOREY, "D11": UPPER_STOREY}
 
 
 def test_building_gets_scan_ages(fake):
@@ -323,11 +383,62 @@ def test_non_finite_numbers_from_the_stack_become_null():
     assert status == 200 and body["pose"] == {"x": None, "y": None, "yaw": 0.0}
 
 
-def test_room_containing():
-    rooms = [ROOM_W, ROOM_S1]
-    assert gui.room_containing(rooms, 2.0, 15.0)["name"] == "W"
-    assert gui.room_containing(rooms, 10.0, 5.0)["name"] == "S1"
-    assert gui.room_containing(rooms, 40.0, 40.0) is None
+# -- the node's side: GetBuilding -> the page's building and the model its room lookups use ------------------
+def two_storey_get_building():
+    """A birs_msgs/GetBuilding response: W on the active storey, B1 above it (same footprint), and an
+    opening between W and S1."""
+    pytest.importorskip("rospy", reason="the node needs rospy (run pytest through tools/with_ros.sh)")
+    from geometry_msgs.msg import Point, Point32, Polygon, Vector3
+    from birs_msgs.msg import Door, Passage, Room
+    from birs_msgs.srv import GetBuildingResponse
+
+    def room(spec):
+        return Room(id=spec["id"], name=spec["name"], long_name=spec["long_name"], storey=spec["storey"],
+                    center=Point(*spec["center"], 0.0), area_m2=spec["area_m2"],
+                    footprint=Polygon([Point32(x, y, 0.0) for x, y in spec["footprint"]]),
+                    wall_materials=spec["wall_materials"], last_scan=spec["last_scan"],
+                    hazard_level=spec["hazard_level"], construction_activity=spec["construction_activity"])
+    return GetBuildingResponse(
+        success=True, name="two storeys", storeys=[ACTIVE_STOREY, UPPER_STOREY], active_storey=ACTIVE_STOREY,
+        rooms=[room(dict(ROOM_W, storey=ACTIVE_STOREY)), room(dict(ROOM_S1, storey=ACTIVE_STOREY)), room(ROOM_B1)],
+        doors=[Door(id="d01-id", name="D01", storey=ACTIVE_STOREY, center=Point(2.0, 30.0, 0.0), width=0.9,
+                    back_room_id="outside", swing_room_id="w-id", has_swing=True)],
+        # "opening", not Passage.OPENING: in a .msg, a string constant's trailing comment is part of its value
+        passages=[Passage(id="o1-id", name="O1", kind="opening", storey=ACTIVE_STOREY,
+                          center=Point(4.0, 5.5, 0.0), normal=Vector3(1.0, 0.0, 0.0), width=2.0,
+                          room_a_id="w-id", room_b_id="s1-id")])
+
+
+def load_node():
+    """The operator_gui node script as a module (rospy is imported, no node is started)."""
+    path = str(ROOT / "src/birs_planner/nodes/operator_gui")
+    loader = importlib.machinery.SourceFileLoader("operator_gui_node", path)
+    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(loader.name, loader))
+    loader.exec_module(module)
+    return module
+
+
+def test_node_building_has_storeys_and_passages():
+    response = two_storey_get_building()
+    b = load_node().building_to_json(response)
+    assert b["storeys"] == [ACTIVE_STOREY, UPPER_STOREY] and b["active_storey"] == ACTIVE_STOREY
+    assert [(r["name"], r["storey"]) for r in b["rooms"]] == [("W", ACTIVE_STOREY), ("S1", ACTIVE_STOREY),
+                                                               ("B1", UPPER_STOREY)]
+    assert b["passages"] == [PASSAGE_O1]
+    assert b["doors"] == [dict(DOOR, id="d01-id", name="D01", storey=ACTIVE_STOREY, swing_room_id="w-id")]
+
+
+def test_robot_room_is_looked_up_on_the_active_storey():
+    """What the node does for the robot's room: Building.room_at on the active storey of the model
+    built from GetBuilding; the office above the corridor never matches."""
+    from birs_planner import ros_convert
+    building, active = ros_convert.building_from_get_building(two_storey_get_building())
+    assert active == ACTIVE_STOREY
+    assert building.room_at(2.0, 15.0, active).name == "W"
+    assert building.room_at(2.0, 15.0, UPPER_STOREY).name == "B1"
+    assert building.room_at(10.0, 5.0, active).name == "S1"
+    assert building.room_at(10.0, 5.0, UPPER_STOREY) is None
+    assert building.room_at(40.0, 40.0, active) is None
 
 
 # -- the page in a real browser, stack down --------------------------------------------------------------
@@ -423,3 +534,104 @@ def test_node_help_needs_no_master():
     r = run_file(ROOT / "src/birs_planner/nodes/operator_gui", "--help", timeout=60)
     assert r.returncode == 0, r.stderr
     assert "operator_gui" in r.stdout and "~port" in r.stdout
+
+
+def test_page_shows_and_saves_every_weight_with_a_label():
+    driver = chromium_driver()
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+    backend = FakeBackend()
+    server = start_server(backend)
+    try:
+        driver.get(server.url)
+        WebDriverWait(driver, 15).until(lambda d: d.find_elements(By.ID, "weight-w_opening"))
+        for name in Weights.names():
+            label = driver.find_element(By.CSS_SELECTOR, f"label[for='weight-{name}']")
+            assert label.text and label.text != name, f"weight {name} has no label on the page"
+        field = driver.find_element(By.ID, "weight-w_opening")
+        assert driver.find_element(By.CSS_SELECTOR, "label[for='weight-w_opening']").text == "door-less passage"
+        assert field.find_element(By.XPATH, "ancestor::fieldset/legend").text == "Doors and passages (W_E)"
+        assert field.get_attribute("value") == "2"
+        field.clear()
+        field.send_keys("3.5")
+        driver.find_element(By.ID, "save-weights").click()
+        WebDriverWait(driver, 10).until(lambda d: "weights saved" in d.find_element(By.ID, "message").text)
+    finally:
+        driver.quit()
+        server.shutdown()
+    assert backend.stored == Weights(w_opening=3.5)
+
+
+def test_page_shows_one_storey_at_a_time():
+    driver = chromium_driver()
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select, WebDriverWait
+    backend = TwoStoreyBackend()
+    server = start_server(backend)
+
+    def ids(selector, attribute):
+        return {e.get_attribute(attribute) for e in driver.find_elements(By.CSS_SELECTOR, selector)}
+
+    def destinations():
+        return [o.text for o in Select(driver.find_element(By.ID, "destination")).options]
+
+    try:
+        driver.get(server.url)
+        wait = WebDriverWait(driver, 15)
+        wait.until(lambda d: destinations() and d.find_elements(By.ID, "map-image")
+                   and d.find_elements(By.ID, "robot-marker"))
+        storey = Select(driver.find_element(By.ID, "storey"))
+        assert [o.get_attribute("value") for o in storey.options] == [ACTIVE_STOREY, UPPER_STOREY]
+        assert storey.first_selected_option.get_attribute("value") == ACTIVE_STOREY, "starts on the robot's storey"
+        assert destinations() == ["CORRIDOR OUEST (W)", "CORRIDOR SUD 1 (S1)"]
+        assert ids("#rooms-layer .room", "data-room-id") == {"w-id", "s1-id"}
+        assert ids("#links-layer .passage-line", "data-passage-id") == {"o1-id"}
+        assert ids("#links-layer .door-mark", "data-door-id") == {"d01-id"}
+        line = driver.find_element(By.CSS_SELECTOR, "[data-passage-id='o1-id']")
+        # across the passage's 2 m width: normal (1, 0) at (4, 5.5), so a north-south line at x = 4
+        assert [float(line.get_attribute(a)) for a in ("x1", "x2")] == [4.0, 4.0]
+        assert abs(float(line.get_attribute("y1")) - float(line.get_attribute("y2"))) == pytest.approx(2.0)
+        assert not driver.find_element(By.ID, "storey-note").is_displayed()
+
+        Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR SUD 1 (S1)")
+        driver.find_element(By.ID, "plan").click()
+        wait.until(lambda d: d.find_elements(By.ID, "route-line"))
+        assert driver.find_element(By.ID, "route-text").text == "CORRIDOR OUEST → O1 (opening) → CORRIDOR SUD 1"
+        assert ids("#route-layer .route-passage", "data-passage-id") == {"o1-id"}
+
+        storey.select_by_value(UPPER_STOREY)
+        wait.until(lambda d: destinations() == ["BUREAU 101 (B1)", "BUREAU 102 (B2)"])
+        assert ids("#rooms-layer .room", "data-room-id") == {"b1-id", "b2-id"}
+        assert ids("#links-layer .passage-line", "data-passage-id") == {"v1-id"}
+        assert ids("#links-layer .door-mark", "data-door-id") == {"d11-id"}
+        note = driver.find_element(By.ID, "storey-note")
+        assert note.is_displayed()
+        assert note.text == (f"Storey {UPPER_STOREY}: outlines only — the robot and its map are on storey "
+                             f"{ACTIVE_STOREY}")
+        # the grid, the robot and the route are of the active storey: not drawn over the offices
+        assert not driver.find_elements(By.ID, "map-image")
+        assert not driver.find_elements(By.ID, "robot-marker")
+        assert not driver.find_elements(By.ID, "route-line")
+        assert [o.text for o in Select(driver.find_element(By.ID, "start-room")).options] == [
+            "the robot's room", "BUREAU 101 (B1)", "BUREAU 102 (B2)"]
+
+        Select(driver.find_element(By.ID, "destination")).select_by_visible_text("BUREAU 101 (B1)")
+        assert driver.find_element(By.ID, "attr-name").text == "BUREAU 101 (B1)"
+        driver.find_element(By.ID, "move").click()
+        wait.until(lambda d: "on storey Niveau 1" in d.find_element(By.ID, "message").text)
+        assert driver.find_element(By.ID, "message").text == (
+            f"plan_semantic_path: CORRIDOR OUEST is on storey {ACTIVE_STOREY} and BUREAU 101 on storey "
+            f"{UPPER_STOREY}: BIRS plans on one storey at a time (a ground robot does not take stairs)")
+        assert ("navigate", "b1-id", False) not in backend.calls, "a refused plan sends no goal"
+        OUT.mkdir(parents=True, exist_ok=True)
+        driver.save_screenshot(str(OUT / "fake_other_storey.png"))
+
+        storey.select_by_value(ACTIVE_STOREY)
+        wait.until(lambda d: d.find_elements(By.ID, "map-image") and d.find_elements(By.ID, "robot-marker"))
+        assert destinations() == ["CORRIDOR OUEST (W)", "CORRIDOR SUD 1 (S1)"]
+        assert not driver.find_element(By.ID, "storey-note").is_displayed()
+        assert driver.find_elements(By.ID, "route-line"), "the route on the active storey shows again"
+    finally:
+        driver.quit()
+        server.shutdown()
+    assert backend.calls == [("plan", "", "s1-id"), ("plan", "", "b1-id")]

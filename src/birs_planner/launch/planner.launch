@@ -10,6 +10,10 @@
   <arg name="lidar_height" default="0.3"/>
   <arg name="use_merged_map" default="true" doc="avoid obstacles found by bim_map_merge (/merged_map)"/>
   <arg name="cruise_vel_x" default="1.0"/>
+  <arg name="storey" default="" doc="the active storey (name or GlobalId); '' = the storey with the most rooms"/>
+
+  <!-- shared by every BIRS node (map server, planner, follower, simulator, AMCL's map, merger, locator, GUI) -->
+  <param name="storey" value="$(arg storey)"/>
 
   <node pkg="birs_planner" type="map_server" name="map_server" required="true">
     <param name="building" value="$(arg building)"/>

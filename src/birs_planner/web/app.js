@@ -1,6 +1,8 @@
 // BIRS operator GUI (vanilla JS, no external assets). Talks to the JSON API of the
 // operator_gui node: /api/building, /api/map, /api/weights, /api/plan, /api/navigate,
 // /api/cancel, /api/status (polled at 4 Hz).
+// One storey at a time: the storey selector picks the rooms, doors and passages shown. The
+// robot and the BIM grid are on the stack's active storey only; other storeys show outlines.
 "use strict";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
@@ -13,7 +15,7 @@ const WEIGHT_GROUPS = [
   ["Room area (w_a)", ["area_small", "area_medium", "area_large", "area_small_below_m2", "area_large_above_m2"]],
   ["Scan age (w_s)", ["scan_recent", "scan_medium", "scan_old", "scan_recent_below_days", "scan_old_above_days"]],
   ["Hazard (w_h)", ["hazard_high", "hazard_low"]],
-  ["Doors (W_E)", ["door_push", "door_pull"]],
+  ["Doors and passages (W_E)", ["door_push", "door_pull", "w_opening"]],
 ];
 const WEIGHT_LABELS = {
   material_curtain_wall: ["curtain wall (glass)", ""], material_other: ["other walls", ""],
@@ -22,13 +24,15 @@ const WEIGHT_LABELS = {
   scan_recent: ["recent scan", ""], scan_medium: ["medium age", ""], scan_old: ["old or never", ""],
   scan_recent_below_days: ["recent below", "days"], scan_old_above_days: ["old above", "days"],
   hazard_high: ["high hazard", ""], hazard_low: ["low hazard", ""],
-  door_push: ["pushed door", ""], door_pull: ["pulled door", ""],
+  door_push: ["pushed door", ""], door_pull: ["pulled door", ""], w_opening: ["door-less passage", ""],
 };
+const PASSAGE_KIND_LABELS = { opening: "opening", virtual: "virtual boundary", open_boundary: "open boundary" };
 // A plain non-negative decimal: what the server accepts (it also rejects NaN and infinities).
 const NUMBER_RE = /^\s*\+?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$/;
 
 const state = {
-  building: null, rooms: [], roomsById: {}, weights: null, weightNames: [], route: null,
+  // rooms: those of the selected storey (sorted by label); roomsById: every storey's
+  building: null, storey: null, rooms: [], roomsById: {}, weights: null, weightNames: [], route: null,
   bounds: null, mapMeta: null, status: null, navSeq: null, navStartRemaining: null,
   pendingHazardGoal: null, liveExtrasKey: "", loading: false,
 };
@@ -70,6 +74,24 @@ function fmt(x, digits = 2) {
 
 function roomLabel(room) { return room.long_name || room.name; }
 
+function passageKindLabel(kind) { return PASSAGE_KIND_LABELS[kind] || kind; }
+
+function storeyLabel(name) { return name || "(no storey)"; }
+
+// A building without storeys still has one level to show: the active one ("").
+function storeyNames() {
+  const b = state.building;
+  return b.storeys && b.storeys.length ? b.storeys : [b.active_storey || ""];
+}
+
+function onActiveStorey() { return Boolean(state.building) && state.storey === (state.building.active_storey || ""); }
+
+// Equipment and map changes show on their room's storey; without a known room, on the robot's.
+function onShownStorey(roomId) {
+  const room = state.roomsById[roomId];
+  return room ? room.storey === state.storey : onActiveStorey();
+}
+
 function optionText(room) {
   return room.long_name && room.long_name !== room.name ? `${room.long_name} (${room.name})` : room.name;
 }
@@ -102,13 +124,11 @@ async function loadBuilding() {
   try {
     const b = await api("GET", "/api/building");
     state.building = b;
-    state.rooms = b.rooms.slice().sort((a, c) => roomLabel(a).localeCompare(roomLabel(c)));
     state.roomsById = Object.fromEntries(b.rooms.map((r) => [r.id, r]));
     $("building-name").textContent = b.name || "";
-    populateRooms();
+    populateStoreys();
     computeBounds();
-    drawBuilding();
-    showAttributes();
+    showStorey();
     return true;
   } catch (e) {
     showMessage(e.message);
@@ -139,6 +159,30 @@ async function loadWeights() {
   }
 }
 
+// -- storeys ------------------------------------------------------------------------------------
+function populateStoreys() {
+  const names = storeyNames();
+  // keep the supervisor's choice across reloads; start on the storey the robot is on
+  if (!names.includes(state.storey)) state.storey = state.building.active_storey || names[0];
+  const active = state.building.active_storey || "";
+  $("storey").replaceChildren(...names.map((name) => new Option(
+    storeyLabel(name) + (name === active ? " (robot)" : ""), name, false, name === state.storey)));
+}
+
+function showStorey() {
+  state.storey = $("storey").value;
+  state.rooms = state.building.rooms.filter((r) => r.storey === state.storey)
+    .sort((a, c) => roomLabel(a).localeCompare(roomLabel(c)));
+  const note = $("storey-note");
+  note.hidden = onActiveStorey();
+  note.textContent = note.hidden ? "" : `Storey ${storeyLabel(state.storey)}: outlines only — the robot and its map `
+    + `are on storey ${storeyLabel(state.building.active_storey)}`;
+  populateRooms();
+  drawMapImage();
+  drawBuilding();
+  drawRobot(state.status && state.status.pose);
+}
+
 // -- rooms --------------------------------------------------------------------------------------
 function populateRooms() {
   const query = $("room-search").value.trim().toLowerCase();
@@ -151,7 +195,9 @@ function populateRooms() {
     dest.append(new Option(text, room.id, false, room.id === selected));
   }
   const start = $("start-room");
-  if (start.options.length !== state.rooms.length + 1) {
+  const startKey = JSON.stringify([state.storey, state.rooms.map((r) => r.id)]);
+  if (start.dataset.key !== startKey) {  // not on every search keystroke: it would reset the choice
+    start.dataset.key = startKey;
     const keep = start.value;
     start.replaceChildren(new Option("the robot's room", ""));
     for (const room of state.rooms) start.append(new Option(optionText(room), room.id, false, room.id === keep));
@@ -223,9 +269,10 @@ function svg(tag, attrs, parent) {
   return el;
 }
 
+// Of every storey, so that the view does not move when the supervisor switches storeys.
 function computeBounds() {
   let minx = Infinity, miny = Infinity, maxx = -Infinity, maxy = -Infinity;
-  for (const room of state.rooms) {
+  for (const room of state.building.rooms) {
     for (const [x, y] of room.footprint) {
       minx = Math.min(minx, x); maxx = Math.max(maxx, x); miny = Math.min(miny, y); maxy = Math.max(maxy, y);
     }
@@ -246,7 +293,7 @@ function drawMapImage() {
   const layer = $("map-image-layer");
   layer.replaceChildren();
   const m = state.mapMeta;
-  if (!m || !state.bounds) return;
+  if (!m || !state.bounds || !onActiveStorey()) return;  // the grid is of the active storey only
   const w = m.width * m.resolution, h = m.height * m.resolution;
   svg("image", { id: "map-image", href: m.image, x: X(m.origin[0]), y: Y(m.origin[1] + h), width: w, height: h,
                  preserveAspectRatio: "none", opacity: 0.8 }, layer);
@@ -275,9 +322,33 @@ function drawBuilding() {
       long.textContent = room.long_name;
     }
   }
+  drawLinks();
   drawExtras();
   drawRoute();
   showAttributes();
+}
+
+// Doors as small squares, door-less passages as a green line across their width.
+function drawLinks() {
+  const layer = $("links-layer");
+  layer.replaceChildren();
+  for (const d of state.building.doors || []) {
+    if (d.storey !== state.storey) continue;
+    const mark = svg("rect", { x: X(d.center[0]) - 0.25, y: Y(d.center[1]) - 0.25, width: 0.5, height: 0.5,
+                               class: "door-mark", "data-door-id": d.id }, layer);
+    svg("title", {}, mark).textContent = `door ${d.name}`;
+  }
+  for (const p of state.building.passages || []) {
+    if (p.storey !== state.storey) continue;
+    const [cx, cy] = p.center, [nx, ny] = p.normal;
+    const half = Math.max(p.width, 0.4) / 2;  // still visible when the width is unknown
+    const [tx, ty] = [-ny * half, nx * half];  // along the boundary: normal to the crossing direction
+    const line = svg("line", { x1: X(cx - tx), y1: Y(cy - ty), x2: X(cx + tx), y2: Y(cy + ty), class: "passage-line",
+                               "data-passage-id": p.id }, layer);
+    const rooms = [p.room_a, p.room_b].map((id) => (state.roomsById[id] ? roomLabel(state.roomsById[id]) : id));
+    svg("title", {}, line).textContent = `${passageKindLabel(p.kind)} ${p.name}: ${fmt(p.width)} m wide, `
+      + `between ${rooms.join(" and ")}`;
+  }
 }
 
 function drawExtras() {
@@ -286,12 +357,14 @@ function drawExtras() {
   ch.replaceChildren();
   if (!state.bounds) return;
   for (const c of liveChanges()) {
+    if (!onShownStorey(c.room_id)) continue;
     const [sx, sy] = [Math.max(c.size[0], 0.2), Math.max(c.size[1], 0.2)];
     const r = svg("rect", { x: X(c.center[0] - sx / 2), y: Y(c.center[1] + sy / 2), width: sx, height: sy,
                             class: "change-mark", "data-change-id": c.id }, ch);
     svg("title", {}, r).textContent = `map change ${c.id}: ${c.kind.replace("_", " ")}`;
   }
   for (const q of liveEquipment()) {
+    if (!onShownStorey(q.room_id)) continue;
     const g = svg("g", { class: "equipment", "data-equipment-id": q.id }, eq);
     svg("rect", { x: X(q.position[0]) - 0.3, y: Y(q.position[1]) - 0.3, width: 0.6, height: 0.6, class: "equipment-mark" }, g);
     const t = svg("text", { x: X(q.position[0]) + 0.45, y: Y(q.position[1]) + 0.25, class: "equipment-label" }, g);
@@ -304,10 +377,17 @@ function drawRoute() {
   layer.replaceChildren();
   if (!state.bounds) return;
   const live = state.status && state.status.route;
-  if (live && live.length > 1) svg("polyline", { id: "live-route-line", points: pointsAttr(live) }, layer);
+  if (live && live.length > 1 && onActiveStorey()) {  // the robot drives it
+    svg("polyline", { id: "live-route-line", points: pointsAttr(live) }, layer);
+  }
   const route = state.route;
-  if (!route || !route.waypoints.length) return;
+  if (!route || !route.waypoints.length || route.storey !== state.storey) return;
   svg("polyline", { id: "route-line", points: pointsAttr(route.waypoints) }, layer);
+  for (const step of route.semantic_path) {
+    if (step.kind !== "passage" || !step.position) continue;
+    svg("circle", { cx: X(step.position[0]), cy: Y(step.position[1]), r: 0.65, class: "route-passage",
+                    "data-passage-id": step.id }, layer);
+  }
   route.waypoints.forEach(([x, y], i) => {
     svg("circle", { cx: X(x), cy: Y(y), r: 0.45, class: "waypoint" }, layer);
     svg("text", { x: X(x), y: Y(y) + 0.25, class: "waypoint-label" }, layer).textContent = String(i + 1);
@@ -316,7 +396,7 @@ function drawRoute() {
 
 function drawRobot(pose) {
   const layer = $("robot-layer");
-  if (!pose || !state.bounds) { layer.replaceChildren(); return; }
+  if (!pose || !state.bounds || !onActiveStorey()) { layer.replaceChildren(); return; }
   let g = $("robot-marker");
   if (!g) {
     g = svg("g", { id: "robot-marker" }, layer);
@@ -328,9 +408,13 @@ function drawRobot(pose) {
 }
 
 // -- route --------------------------------------------------------------------------------------
+function stepText(step) {
+  return step.kind === "passage" ? `${step.name} (${passageKindLabel(step.passage_kind)})` : step.name;
+}
+
 function showRoute(route) {
   state.route = route;
-  $("route-text").textContent = route.semantic_path.map((s) => s.name).join(" → ");
+  $("route-text").textContent = route.semantic_path.map(stepText).join(" → ");
   $("total-weight").textContent = fmt(route.total_weight);
   const warn = $("route-warning");
   warn.hidden = !route.warning;
@@ -577,6 +661,7 @@ function init() {
     }
   });
   $("destination").addEventListener("change", showAttributes);
+  $("storey").addEventListener("change", () => showStorey());
   $("plan").addEventListener("click", guarded(planRoute));
   $("replan").addEventListener("click", guarded(planRoute));
   $("move").addEventListener("click", guarded(moveRobot));

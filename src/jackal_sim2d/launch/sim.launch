@@ -1,6 +1,6 @@
 <!-- The BIRS digital twin: a simulated Jackal in the BIM building, on sim time.
      roslaunch jackal_sim2d sim.launch [building:=...] [x:= y:= yaw:=] [anchors:=...] [obstacles:=...]
-       [closed_doors:="D01 D05" | all] [real_time_factor:=3] [publish_map_to_odom:=true] [seed:=0]
+       [closed_doors:="D01 D05" | all] [storey:=NAME] [real_time_factor:=3] [publish_map_to_odom:=true] [seed:=0]
      Every other simulator parameter (python3 -m jackal_sim2d.config lists them) can be set
      from a YAML file with params:=path. -->
 <launch>
@@ -11,6 +11,7 @@
   <arg name="anchors" default="$(find jackal_sim2d)/config/anchors_sample.yaml"/>
   <arg name="obstacles" default=""/>
   <arg name="closed_doors" default=""/>
+  <arg name="storey" default="" doc="storey to drive on; '' = the shared storey parameter, else the one with most rooms"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="publish_map_to_odom" default="false"/>
   <arg name="seed" default="0"/>
@@ -27,6 +28,7 @@
     <param name="anchors" value="$(arg anchors)"/>
     <param name="obstacles" value="$(arg obstacles)"/>
     <param name="closed_doors" type="str" value="$(arg closed_doors)"/>
+    <param name="storey" type="str" value="$(arg storey)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
     <param name="seed" value="$(arg seed)"/>

@@ -163,8 +163,8 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     if unknown:
         raise ValueError(f"closed_doors: unknown door(s) {', '.join(sorted(unknown))}")
     elements = []
-    for e in building.elements:
-        if e.mesh is None or not on_level(e.storey):
+    for e in building.elements_on(level_name):
+        if e.mesh is None:
             continue
         if e.category == "door" and e.id not in closed_door_ids:
             continue  # open door leaves do not block the opening

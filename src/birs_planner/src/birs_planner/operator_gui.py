@@ -10,7 +10,8 @@ The server validates every request body strictly and answers:
 
 API::
 
-    GET  /api/building   rooms (with scan_age_days), doors, equipment, map changes, now
+    GET  /api/building   storeys, active_storey, rooms (with storey, scan_age_days), doors,
+                         door-less passages, equipment, map changes, now
     GET  /api/map        the BIM grid's geometry; GET /api/map.png its picture (north up)
     GET  /api/weights    {"weights": {name: value}, "names": [...]}
     POST /api/weights    {"weights": {every name: number}}           -> set_weights (persisted)
@@ -86,9 +87,14 @@ class Backend:
     (stack down) or RequestError (input refused by the stack)."""
 
     def building(self):
-        """{"name", "rooms": [room dicts], "doors", "equipment", "changes"}; a room dict has
-        id, name, long_name, label, center [x, y], area_m2, footprint [[x, y]...], wall_materials,
-        has_curtain_wall, last_scan (ISO or ""), hazard_level, construction_activity, equipment_ids."""
+        """{"name", "storeys": [names], "active_storey", "rooms": [room dicts], "doors", "passages",
+        "equipment", "changes"}. The stack works on its active storey only (the robot, the BIM grid).
+        A room dict has id, name, long_name, label, storey, center [x, y], area_m2, footprint
+        [[x, y]...], wall_materials, has_curtain_wall, last_scan (ISO or ""), hazard_level,
+        construction_activity, equipment_ids; a door dict id, name, storey, center, width,
+        back_room_id, swing_room_id, has_swing; a passage dict (door-less) id, name, kind
+        ("opening", "virtual" or "open_boundary"), storey, center [x, y], normal [x, y] (across it,
+        room_a to room_b), width, room_a, room_b."""
         raise NotImplementedError
 
     def now(self):
@@ -108,8 +114,10 @@ class Backend:
         raise NotImplementedError
 
     def plan(self, start, goal):
-        """Route dict: semantic_path [{kind, id, name, position [x, y], weight}], waypoints
-        [[x, y]], total_weight, warning, hazard_rooms, avoided_hazards, message, start."""
+        """Route dict: semantic_path [{kind ("room", "door" or "passage"), id, name, position
+        [x, y], weight, and passage_kind for a passage}], waypoints [[x, y]], total_weight,
+        warning, hazard_rooms, avoided_hazards, message, start, goal, storey (the one the route
+        stays on). Start and goal on different storeys: RequestError with the planner's message."""
         raise NotImplementedError
 
     def navigate(self, room, confirm_hazard):
@@ -121,9 +129,9 @@ class Backend:
         raise NotImplementedError
 
     def status(self):
-        """{"pose": {x, y, yaw} or None, "pose_error", "room", "navigation": {state, goal,
-        message, feedback}, "route": [[x, y]], "equipment": [...], "changes": [...],
-        "stack": {"ok", "message"}}."""
+        """{"pose": {x, y, yaw} or None, "pose_error", "room" (label of the robot's room on the
+        active storey, "" if none), "navigation": {state, goal, message, feedback}, "route":
+        [[x, y]], "equipment": [...], "changes": [...], "stack": {"ok", "message"}}."""
         raise NotImplementedError
 
 
@@ -134,14 +142,6 @@ def scan_age_days(last_scan, now):
     if not last_scan:
         return None
     return round(hypergraph.scan_age_days(bim.parse_time(last_scan, "last_scan"), now), 2)
-
-
-def room_containing(rooms, x, y):
-    """The first room dict whose footprint contains (x, y), else None."""
-    for room in rooms:
-        if bim.point_in_polygon(x, y, [tuple(p) for p in room["footprint"]]):
-            return room
-    return None
 
 
 def parse_weights_body(body):

@@ -27,7 +27,8 @@ def dataclass_from_params(cls, get, none_if_zero=()):
 
 
 def active_storey_param(get_param):
-    """The storey a node works on as configured: its private ``~storey``, else the shared
+    """The storey a node works on as configured: its private ``~storey`` if set, else the shared
     ``storey`` parameter every BIRS launch file sets, else "" (the building's default: the
     storey with the most rooms, see ``Building.storey``). ``get_param`` is ``rospy.get_param``."""
-    return str(get_param("~storey", get_param("storey", "")) or "").strip()
+    own = str(get_param("~storey", "") or "").strip()
+    return own or str(get_param("storey", "") or "").strip()

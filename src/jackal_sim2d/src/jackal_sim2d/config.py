@@ -196,6 +196,9 @@ class SimConfig:
     spawn_yaw: float = _param(0.0, "yaw", "rad")
     closed_doors: Tuple[str, ...] = _param(
         (), "closed_doors", "door names or GlobalIds closed by a slab filling the opening, or 'all'")
+    storey: str = _param(
+        "", "storey", "storey the robot drives on (name or GlobalId; '' = the shared storey parameter, else "
+        "the one with the most rooms); its floor is the plane z = 0")
     seed: int = _param(0, "seed", "seed of every random number (same seed, same run)")
     robot: RobotConfig = field(default_factory=RobotConfig)
     odometry: OdometryNoise = field(default_factory=OdometryNoise)
@@ -249,6 +252,10 @@ def parse_closed_doors(value):
 
 
 def _convert(name, kind, value):
+    if kind is str:
+        if not isinstance(value, (str, int, float)) or isinstance(value, bool):
+            raise ConfigError(f"parameter {name}: expected a text, got {value!r}")
+        return str(value).strip()
     if kind is bool:
         if isinstance(value, bool):
             return value

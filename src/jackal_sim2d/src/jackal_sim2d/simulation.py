@@ -45,7 +45,7 @@ class Simulation:
         self.config = config
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
-            self.world = build_world(self.client, building, obstacles, config.closed_doors)
+            self.world = build_world(self.client, building, obstacles, config.closed_doors, storey=config.storey)
             spawn = (config.spawn_x, config.spawn_y, config.spawn_yaw)
             self.robot = DiffDriveRobot(self.world, config.robot, spawn)
         except Exception:

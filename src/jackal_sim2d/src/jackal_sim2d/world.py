@@ -13,6 +13,10 @@ Which elements become bodies:
   cover the plane the robot drives on;
 * extra obstacles (config.Obstacle) as boxes standing on the floor.
 
+One storey at a time: only the elements of the active storey (and those of no known storey)
+become bodies, moved down by the storey's elevation so its floor is the plane z = 0 the robot
+drives on; other storeys are not there at all.
+
 Collision filter groups: glass (curtain walls, windows, glass obstacles) is in GROUP_GLASS,
 everything else in GROUP_OPAQUE. The lidar's rays use ``LIDAR_MASK`` (glass is invisible to
 it); UWB line-of-sight rays use ``LINE_OF_SIGHT_MASK`` (any element); the robot collides with
@@ -119,16 +123,25 @@ def door_slab(door, leaf=None):
     return box_mesh(center[0], center[1], yaw, size_along, size_across, z0, z1)
 
 
-def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES):
-    """material class -> list of (vertices, faces) pieces, and the names of the closed doors."""
+def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey=""):
+    """material class -> list of (vertices, faces) pieces, and the names of the closed doors.
+
+    ``storey``: the storey (name or GlobalId; "" = the one with the most rooms) whose floor
+    becomes z = 0; only its elements are kept.
+    """
+    level = building.storey(storey)
+    name, floor = (level.name, level.elevation) if level is not None else ("", 0.0)
+    lift = np.array([0.0, 0.0, floor])
     pieces = {}
-    for element in building.elements:
+    elements = building.elements_on(name)
+    for element in elements:
         if element.category in categories and element.mesh is not None and len(element.mesh.faces):
-            pieces.setdefault(element.material_class, []).append((element.mesh.vertices, element.mesh.faces))
-    leaves = {e.id: e for e in building.elements if e.category == "door"}
-    doors = select_doors(building, closed_doors)
+            pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift, element.mesh.faces))
+    leaves = {e.id: e for e in elements if e.category == "door"}
+    doors = [d for d in select_doors(building, closed_doors) if not name or not d.storey or d.storey == name]
     for door in doors:
-        pieces.setdefault("door", []).append(door_slab(door, leaves.get(door.id)))
+        vertices, faces = door_slab(door, leaves.get(door.id))
+        pieces.setdefault("door", []).append((vertices - lift, faces))
     for ob in obstacles:
         pieces.setdefault(ob.material, []).append(box_mesh(ob.x, ob.y, ob.yaw, ob.size_x, ob.size_y, 0.0, ob.height))
     return pieces, [d.name for d in doors]
@@ -163,9 +176,9 @@ def static_trimesh_body(client, vertices, faces, group, mask=0xFFFF):
     return body
 
 
-def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES):
-    """Add the static bodies of ``building`` (+ obstacles) to pybullet client ``client``."""
-    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories)
+def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey=""):
+    """Add the static bodies of ``building``'s storey ``storey`` (+ obstacles) to pybullet client ``client``."""
+    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories, storey)
     world = World(client=client, closed_doors=closed)
     for material in sorted(pieces):
         vertices, faces = merge(pieces[material])

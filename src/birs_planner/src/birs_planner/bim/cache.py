@@ -82,6 +82,7 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
             try:
                 building = xml.read(target)
                 building.source = os.path.abspath(path)
+                building.warnings = _read_notes(target)
                 if progress:
                     progress(f"loaded {os.path.basename(path)} from the model cache")
                 return building
@@ -89,12 +90,27 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
                 if progress:
                     progress(f"damaged model cache entry, re-importing: {exc}")
         building = import_ifc(path, progress, passage_params)
-        warnings = list(building.warnings)
+        _write_notes(target, building.warnings)
         xml.write(building, target)
         os.chmod(target, 0o600)
-        building.warnings = warnings
         _prune(cache_dir, path, target)
         return building
+
+
+def _read_notes(target):
+    """The importer's warnings, kept beside the entry (the database format has no place for them)."""
+    try:
+        with open(target + ".warnings", encoding="utf-8") as f:
+            return [line.rstrip("\n") for line in f if line.strip()]
+    except OSError:
+        return []
+
+
+def _write_notes(target, warnings):
+    tmp = target + ".warnings.tmp"
+    with open(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "w", encoding="utf-8") as f:
+        f.write("".join(w.replace("\n", " ") + "\n" for w in warnings))
+    os.replace(tmp, target + ".warnings")
 
 
 def _prune(cache_dir, path, keep):
@@ -108,7 +124,8 @@ def _prune(cache_dir, path, keep):
         try:
             with open(full + ".lock", "a") as lock:
                 fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # nobody is reading or writing it
-                os.unlink(full)
-                os.unlink(full + ".lock")
+                for victim in (full, full + ".warnings", full + ".lock"):
+                    if os.path.exists(victim):
+                        os.unlink(victim)
         except OSError:
             pass

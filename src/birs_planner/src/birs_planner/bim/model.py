@@ -332,6 +332,12 @@ class Building:
         level = self.storey(name)
         return level.name if level is not None else ""
 
+    def elements_on(self, storey):
+        """Elements of storey ``storey``, and those whose storey is unknown (they may stand on any).
+        The grid, the simulator and the merger's prior all slice the same set. "" = every element
+        (a building without storeys)."""
+        return [e for e in self.elements if not storey or not e.storey or e.storey == storey]
+
     def rooms_on(self, storey):
         """Rooms of storey ``storey`` (a name; "" = rooms with no storey)."""
         return [r for r in self.rooms if r.storey == storey]
