@@ -2,7 +2,7 @@
 import pytest
 
 from birs_planner import bim
-from conftest import SAMPLE_IFC, run_file, run_script, shared_path
+from conftest import SAMPLE_IFC, run_file, run_script
 
 
 def by_name(building):

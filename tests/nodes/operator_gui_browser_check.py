@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """rostest: the operator GUI driven in headless Chromium against the running stack.
 
-Choose a room and see its attributes, plan, raise a weight and see the route change, have
+See the one storey of the sample building (selected, the map drawn, the robot's room looked up
+on it), choose a room and see its attributes, plan, raise a weight and see the route change, have
 bad weights refused by the page and the server, meet the hazard confirmation (it blocks until
 Confirm), press Move Robot and see the pose move, Cancel and see it stop. Screenshots go to
 out/gui/*.png in the repository.
@@ -151,6 +152,17 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertIn("⚠ S1", labels)
         self.assertTrue(self.driver.find_elements(By.ID, "robot-marker"))
         self.assertEqual(self.text("stack-state"), "stack running")
+        building = self.api("GET", "/api/building")[1]
+        self.assertEqual((building["storeys"], building["active_storey"]), (["Niveau 0"], "Niveau 0"))
+        self.assertEqual({r["storey"] for r in building["rooms"]}, {"Niveau 0"})
+        self.assertEqual(building["passages"], [], "the sample's rooms are joined by doors only")
+        storey = Select(self.el("storey"))
+        self.assertEqual([o.get_attribute("value") for o in storey.options], ["Niveau 0"])
+        self.assertEqual(storey.first_selected_option.get_attribute("value"), "Niveau 0")
+        self.assertFalse(self.el("storey-note").is_displayed(), "the robot's storey: the grid shows")
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#links-layer .door-mark")),
+                         len(building["doors"]))
+        self.assertEqual(self.el("weight-w_opening").get_attribute("value"), "2")
         self.shot("01_page.png")
 
     def test_2_choose_room_and_see_attributes(self):
@@ -188,6 +200,9 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertEqual(len(points), 5)
         self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#route-layer .waypoint")), 5)
         self.shot("03_route.png")
+        code, route = self.api("POST", "/api/plan", {"goal": "E"})
+        self.assertEqual((code, route["storey"]), (200, "Niveau 0"), route)
+        self.assertEqual([s["kind"] for s in route["semantic_path"]], ["room", "door", "room", "door", "room"])
 
     def test_4_raised_weight_changes_the_route(self):
         self.choose("corridor est", "CORRIDOR EST (E)")

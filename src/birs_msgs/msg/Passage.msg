@@ -1,7 +1,11 @@
 # A door-less passage between two rooms of one storey: a hyperedge like a door, weighed w_opening.
-string OPENING=opening              # an IfcOpeningElement in a wall, filled by nothing
-string VIRTUAL=virtual              # a virtual space boundary (IfcVirtualElement, VIRTUAL IfcRelSpaceBoundary)
-string OPEN_BOUNDARY=open_boundary  # two footprints sharing a stretch that is free at lidar height
+# Kinds (a string constant takes the rest of its line, so the comments stand above):
+#   opening: an IfcOpeningElement in a wall, filled by nothing
+#   virtual: a virtual space boundary (IfcVirtualElement, VIRTUAL IfcRelSpaceBoundary)
+#   open_boundary: two footprints sharing a stretch that is free at lidar height
+string OPENING=opening
+string VIRTUAL=virtual
+string OPEN_BOUNDARY=open_boundary
 string id                           # IFC GlobalId it comes from, or a derived "open-..." id
 string name
 string kind                         # one of the constants above

@@ -24,7 +24,6 @@ module adds the geometric ones and decides.
 from dataclasses import asdict, dataclass, field
 import hashlib
 import math
-from typing import List
 
 import numpy as np
 

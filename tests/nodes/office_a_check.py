@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""rostest (office_a.test): semantic navigation on a real IFC building, one storey at a time."""
+import os
+import sys
+import unittest
+
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+from scenario import StackClient  # noqa: E402
+
+from birs_msgs.srv import GetBuilding  # noqa: E402
+from birs_planner import bim, ros_convert as rc  # noqa: E402
+
+#: Behind door M_Single-Flush ...184835 from corridor 121.
+ROOM_BEHIND_A_DOOR = "115"
+
+
+class OfficeALevel1(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("office_a_check")
+        cls.database = rospy.get_param("~database")
+        cls.stack = StackClient()
+        cls.stack.wait_ready(240)
+        response = rospy.ServiceProxy("/birs/get_building", GetBuilding)()
+        cls.building, cls.storey = rc.building_from_get_building(response)
+
+    def truth_room(self):
+        truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10)
+        x, y, _ = rc.pose_to_xyyaw(truth.pose)
+        room = self.building.room_at(x, y, self.storey)
+        return (room.name if room is not None else None), (x, y)
+
+    def drive(self, goal):
+        state, result, samples = self.stack.drive(goal, 300)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        name, (x, y) = self.truth_room()
+        self.assertEqual(name, goal, f"robot at ({x:.2f}, {y:.2f}) is in {name}, not {goal}")
+        stats = self.stack.localization_stats(samples)
+        rospy.loginfo("office_a: to %s: %s; rooms crossed %s", goal, stats, result.rooms_crossed)
+        self.assertLess(stats["mean_error_m"], 0.3, f"AMCL lost the robot: {stats}")
+        return result
+
+    def test_1_active_storey_is_level_1_and_the_robot_is_in_corridor_121(self):
+        self.assertEqual(self.storey, "Level 1")
+        self.assertEqual(self.truth_room()[0], "121")
+        self.assertTrue(self.building.passages, "GetBuilding carries the door-less passages")
+
+    def test_2_plan_to_entry_needs_open_passages_and_stays_indoors(self):
+        route = self.stack.plan("121", "101")
+        self.assertTrue(route.success, route.message)
+        self.assertEqual(route.storey, "Level 1")
+        kinds = [s.kind for s in route.semantic_path]
+        self.assertIn(route.semantic_path[0].PASSAGE, kinds)
+        self.assertNotIn(bim.OUTSIDE, [s.id for s in route.semantic_path])
+
+    def test_3_cross_storey_plan_fails_naming_both_storeys(self):
+        route = self.stack.plan("121", "203")
+        self.assertFalse(route.success)
+        self.assertIn("Level 1", route.message)
+        self.assertIn("Level 2", route.message)
+
+    def test_4_drive_into_entry_then_back_behind_a_door(self):
+        there = self.drive("101")
+        crossed = {self.building.room_by_id(r).name for r in there.rooms_crossed}
+        self.assertTrue({"121", "142", "141", "101"} <= crossed, crossed)
+        back = self.drive(ROOM_BEHIND_A_DOOR)
+        self.assertIn(self.building.room(ROOM_BEHIND_A_DOOR).id, back.rooms_crossed)
+        stored = bim.read(self.database)
+        scanned_above = [r.name for r in stored.rooms if r.storey != "Level 1" and r.last_scan is not None]
+        self.assertEqual(scanned_above, [], "a drive on Level 1 marked rooms of another storey scanned")
+        self.assertIsNotNone(stored.room("101").last_scan)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "office_a_level_1", OfficeALevel1, sys.argv)
