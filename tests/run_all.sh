@@ -15,6 +15,12 @@ rostest_rc=0
 for t in "$root"/tests/*.test; do
   [ -e "$t" ] || continue
   name="$(basename "$t" .test)"
+  # a test on real data names it ("needs: ../shared/..." relative to the repo): skip it clearly without
+  needs="$(grep -o 'needs: [^ ]*' "$t" | head -1 | cut -d' ' -f2)"
+  if [ -n "$needs" ] && [ ! -e "$root/$needs" ]; then
+    echo "== rostest $name: SKIPPED, shared data not available: $root/$needs"
+    continue
+  fi
   echo "== rostest $name"
   start=$(date +%s)
   if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \

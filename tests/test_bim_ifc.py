@@ -2,7 +2,7 @@
 import pytest
 
 from birs_planner import bim
-from conftest import SAMPLE_IFC, run_file, run_script
+from conftest import SAMPLE_IFC, run_file, run_script, shared_path
 
 
 def by_name(building):
@@ -234,3 +234,24 @@ def test_birs_import_cli_writes_database_and_summary(tmp_path):
 def test_birs_import_help():
     proc = run_script("birs_planner", "birs_import", "--help")
     assert proc.returncode == 0 and "BIRS XML database" in proc.stdout
+
+
+@pytest.mark.parametrize("name", ["duplex.ifc", "AC20-FZK-Haus.ifc"])
+def test_fast_geometry_kernel_gives_the_grid_of_open_cascade(monkeypatch, shared_ifc, name):
+    """The import triangulates with CGAL's simple kernel first: the BIM grid and the rooms and
+    passages must be those of Open CASCADE, ifcopenshell's reference kernel."""
+    from birs_planner import grid as bim_grid
+    from birs_planner.bim import ifc
+    fast = shared_ifc(name)
+    monkeypatch.setattr(ifc, "GEOMETRY_LIBRARY", "opencascade")
+    reference = ifc.read(str(shared_path("data", "ifc", name)))
+    from shapely.geometry import Polygon
+    assert [r.id for r in fast.rooms] == [r.id for r in reference.rooms]
+    for r1, r2 in zip(fast.rooms, reference.rooms):  # the same outline (its first vertex may differ)
+        assert Polygon(r1.footprint).symmetric_difference(Polygon(r2.footprint)).area < 1e-6, r1.name
+    assert [(d.back_room, d.swing_room) for d in fast.doors] == [(d.back_room, d.swing_room) for d in reference.doors]
+    assert [(p.kind, p.rooms) for p in fast.passages] == [(p.kind, p.rooms) for p in reference.passages]
+    for storey in {r.storey for r in fast.rooms}:
+        a, b = bim_grid.rasterize(fast, storey=storey), bim_grid.rasterize(reference, storey=storey)
+        assert a.occupancy.shape == b.occupancy.shape
+        assert (a.occupancy != b.occupancy).mean() < 5e-4, f"{name} {storey}: grids differ"

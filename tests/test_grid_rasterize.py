@@ -142,3 +142,26 @@ def test_birs_rasterize_cli(tmp_path):
     assert "glass" in g.class_names and (g.classes == g.class_id("glass")).sum() > 400
     bad = run_script("birs_planner", "birs_rasterize", SAMPLE_IFC, "--resolution", "0", "-o", tmp_path)
     assert bad.returncode == 2 and "resolution" in bad.stderr
+
+
+def test_cached_base_grid_gives_the_same_grid_and_passage_strips_stay_fresh(tmp_path, sample_building):
+    import copy
+    from birs_planner import bim
+    cache = str(tmp_path / "grids")
+    plain = bim_grid.rasterize(sample_building)
+    first = bim_grid.rasterize(sample_building, cache_dir=cache)
+    again = bim_grid.rasterize(sample_building, cache_dir=cache)
+    assert first.digest() == again.digest() == plain.digest()
+    assert len([n for n in (tmp_path / "grids").iterdir() if n.suffix == ".npz"]) == 1
+    # a passage added later is drawn on the cached base: the gap behind it becomes free
+    with_passage = copy.deepcopy(sample_building)
+    with_passage.passages.append(bim.Passage(id="p", name="p", kind="opening", storey="Niveau 0", center=(-0.5, 10.0),
+                                             normal=(1.0, 0.0), width=1.0, depth=0.8, room_a="x", room_b="y"))
+    with_passage.passages[0].room_a, with_passage.passages[0].room_b = with_passage.rooms[0].id, with_passage.rooms[1].id
+    g = bim_grid.rasterize(with_passage, cache_dir=cache)
+    assert cell(plain, -0.8, 10.0)[0] == -1 and cell(g, -0.8, 10.0)[0] == 0
+    assert len([n for n in (tmp_path / "grids").iterdir() if n.suffix == ".npz"]) == 1  # same base entry
+    # a damaged entry is rebuilt
+    entry = next(n for n in (tmp_path / "grids").iterdir() if n.suffix == ".npz")
+    entry.write_bytes(b"not a numpy file")
+    assert bim_grid.rasterize(sample_building, cache_dir=cache).digest() == plain.digest()

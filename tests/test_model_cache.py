@@ -84,9 +84,9 @@ def counted_imports(monkeypatch):
     calls = []
     real = bim._import_ifc
 
-    def spy(path, progress, params):
+    def spy(path, progress, params, cache_dir=None):
         calls.append(path)
-        return real(path, progress, params)
+        return real(path, progress, params, cache_dir)
     monkeypatch.setattr(bim, "_import_ifc", spy)
     return calls
 

@@ -170,10 +170,9 @@ def test_table_cache_on_disk(synthetic, tmp_path):
 
 
 def test_native_tables_pack_signed_runs_and_codes(synthetic):
-    """The kernel's uint32 entries hold |run| and the code of the float64 march tables (the
-    octant gives the run's sign, which is negative for rays towards -a)."""
+    """The kernel's uint32 entries (built directly) hold |run| and the code of the float64 march
+    tables (the octant gives the run's sign, which is negative for rays towards -a)."""
     from semantic_amcl.map.raycast_march import RUN_UNIT
-    from semantic_amcl.map.raycast_native import pack_tables
     smap = SensorMap.from_grid(synthetic)
     tables = MarchCaster(smap).table.reshape(8, -1)
     packed = NativeCaster(smap).table
@@ -182,7 +181,6 @@ def test_native_tables_pack_signed_runs_and_codes(synthetic):
     assert (run[2:4] < 0).any() and (run[0:2] > 0).any()  # both signs occur
     assert np.array_equal(packed >> 16, np.abs(run).astype(np.uint32))
     assert np.array_equal(packed & 0xFFFF, (tables - run * RUN_UNIT).astype(np.uint32))
-    assert np.array_equal(pack_tables(tables), packed)
 
 
 @pytest.mark.parametrize("name", ["synthetic", "willow-full.yaml"])

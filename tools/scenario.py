@@ -5,6 +5,7 @@ UWB equipment. rospy must be initialised by the caller.
 """
 import math
 import os
+import time
 
 import yaml
 
@@ -49,7 +50,12 @@ class StackClient:
             rospy.wait_for_service(name, timeout=timeout)
         if not self.nav.wait_for_server(rospy.Duration(timeout)):
             raise RuntimeError("navigate_to_room action server did not come up")
-        self.tf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(timeout))
+        # tf2's own wait polls every 1 % of the timeout (seconds here): poll in short steps instead
+        deadline = time.monotonic() + timeout
+        while not self.tf.can_transform("map", "base_link", rospy.Time(0)):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"no tf map -> base_link after {timeout:.0f} s: the robot is not localized")
+            time.sleep(0.02)
 
     # -- localization recording -------------------------------------------------------------------
     def _on_truth(self, msg):

@@ -14,7 +14,9 @@ wall thinner than a cell still shows), with the element's material class. So, at
 Cells inside a room footprint that no element occupies are free; everything else is unknown.
 """
 from dataclasses import dataclass, field
+import hashlib
 import math
+import os
 from typing import Sequence
 
 import numpy as np
@@ -145,10 +147,27 @@ def _passage_strip(passage, grid):
     return _strip(passage.center, passage.normal, passage.width, max(passage.depth, 2 * DOOR_STRIP_HALF_DEPTH), grid)
 
 
-def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=()):
-    """Building -> GridMap (occupancy + material classes) sliced at ``lidar_height``."""
+def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=(), cache_dir=None):
+    """Building -> GridMap (occupancy + material classes) sliced at ``lidar_height``.
+
+    ``cache_dir``: keep the expensive part (rooms, doors, element slices) on disk, keyed by the
+    geometry and the options; the strips of the door-less passages are cheap and always drawn
+    afresh, so the import (which finds the passages on the grid) and the map server share it."""
     opts = RasterOptions(resolution, lidar_height, storey, margin, tuple(closed_doors))
     level = building.storey(opts.storey)
+    level_name = level.name if level is not None else ""
+    grid = _cached_base(building, opts, level, cache_dir) if cache_dir else _base_grid(building, opts, level)
+    strips = np.zeros(grid.occupancy.shape, dtype=bool)
+    for p in building.passages:
+        if (not level_name or not p.storey or p.storey == level_name) and p.joins():
+            strips |= _passage_strip(p, grid)
+    # what drawing them with the rooms would give: elements stay occupied, only unknown turns free
+    grid.occupancy[strips & (grid.occupancy == UNKNOWN)] = FREE
+    return grid
+
+
+def _base_grid(building, opts, level):
+    """The grid of ``level`` without the passage strips: rooms, open doors, element slices."""
     level_name = level.name if level is not None else ""
     z = (level.elevation if level is not None else 0.0) + opts.lidar_height + 1e-7
 
@@ -197,9 +216,6 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     for d in building.doors:
         if on_level(d.storey) and d.id not in closed_door_ids and d.joins():
             room_area |= _door_strip(d, grid)
-    for p in building.passages:
-        if on_level(p.storey) and p.joins():
-            room_area |= _passage_strip(p, grid)
     grid.occupancy[room_area] = FREE
 
     occupied = np.zeros(grid.occupancy.shape, dtype=bool)
@@ -214,6 +230,74 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     grid.occupancy[occupied] = OCCUPIED
     grid.classes[~occupied] = CLASS_ID["free"]
     return grid
+
+
+# -- the on-disk cache of base grids ----------------------------------------------------------------
+#: Bump when _base_grid() draws differently: old cache entries are then never matched.
+RASTER_VERSION = 1
+#: Base grids kept on disk (the most recently used; one is a few MB).
+GRID_CACHE_ENTRIES = 32
+
+
+def geometry_digest(building):
+    """Hash of everything _base_grid() reads: storeys, room footprints, doors, element meshes.
+    Passages (drawn afterwards) and site knowledge (scan dates, hazards, equipment) are not in it."""
+    h = hashlib.sha1(f"raster v{RASTER_VERSION}".encode())
+
+    def text(*values):
+        h.update(repr(values).encode())
+    for st in building.storeys:
+        text(st.id, st.name, st.elevation)
+    for r in building.rooms:
+        text(r.id, r.storey, r.footprint)
+    for d in building.doors:
+        text(d.id, d.name, d.storey, d.center, d.swing_direction, d.width, d.back_room, d.swing_room)
+    for e in building.elements:
+        text(e.id, e.name, e.storey, e.category, e.material_class)
+        if e.mesh is not None:
+            h.update(e.mesh.vertices.tobytes())
+            h.update(e.mesh.faces.tobytes())
+    return h.hexdigest()
+
+
+def _cached_base(building, opts, level, cache_dir):
+    """_base_grid() from ``cache_dir`` when this geometry was rasterised with these options before
+    (an .npz per entry, written atomically; an unreadable entry is rebuilt)."""
+    level_key = (level.name, level.elevation) if level is not None else ("", 0.0)
+    options = (opts.resolution, opts.lidar_height, level_key, opts.margin, tuple(sorted(opts.closed_doors)))
+    key = hashlib.sha1(f"{geometry_digest(building)}|{options!r}".encode()).hexdigest()[:24]
+    path = os.path.join(cache_dir, f"grid-{key}.npz")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = z["meta"]
+            grid = GridMap(z["occupancy"], float(meta[0]), (float(meta[1]), float(meta[2])), z["classes"],
+                           [str(n) for n in z["class_names"]])
+        os.utime(path)  # recently used: kept by _prune_grids
+        return grid
+    except (OSError, KeyError, ValueError):
+        pass
+    grid = _base_grid(building, opts, level)
+    try:
+        os.makedirs(cache_dir, mode=0o700, exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "wb") as f:
+            np.savez(f, occupancy=grid.occupancy, classes=grid.classes, class_names=np.array(grid.class_names),
+                     meta=np.array([grid.resolution, *grid.origin]))
+        os.replace(tmp, path)
+        _prune_grids(cache_dir)
+    except OSError:
+        pass  # a read-only cache only costs the rasterisation next time
+    return grid
+
+
+def _prune_grids(cache_dir):
+    entries = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir) if n.startswith("grid-") and n.endswith(".npz")]
+    entries.sort(key=os.path.getmtime, reverse=True)
+    for old in entries[GRID_CACHE_ENTRIES:]:
+        try:
+            os.unlink(old)
+        except OSError:
+            pass
 
 
 # -- pictures for people -------------------------------------------------------------------------

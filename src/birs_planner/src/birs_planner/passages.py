@@ -298,8 +298,9 @@ def _passage_id(stretch, storey, center, n):
     return "open-" + hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
-def find_passages(building, stretches=(), params=None, progress=None):
-    """Door-less passages of every storey with rooms; returns (passages, [StoreyReport])."""
+def find_passages(building, stretches=(), params=None, progress=None, cache_dir=None):
+    """Door-less passages of every storey with rooms; returns (passages, [StoreyReport]).
+    ``cache_dir``: the grid cache (the map server then finds the storey's grid there)."""
     from .grid import rasterize
     params = params or PassageParams()
     by_storey = {}
@@ -311,7 +312,8 @@ def find_passages(building, stretches=(), params=None, progress=None):
     for name in storeys:
         if progress:
             progress(f"finding passages on storey {name or '(none)'}")
-        grid = rasterize(building, resolution=params.resolution, lidar_height=params.lidar_height, storey=name)
+        grid = rasterize(building, resolution=params.resolution, lidar_height=params.lidar_height, storey=name,
+                         cache_dir=cache_dir)
         found, report = find_on_storey(grid, building, name, by_storey.get(name, []), params)
         passages += found
         reports.append(report)

@@ -56,10 +56,10 @@ def read(path, progress=None, passage_params=None, cache_dir=None):
     return _import_ifc(path, progress, passage_params)
 
 
-def _import_ifc(path, progress, passage_params):
+def _import_ifc(path, progress, passage_params, cache_dir=None):
     from . import ifc  # ifcopenshell is only needed for IFC input
     try:
-        return ifc.read(path, progress=progress, passage_params=passage_params)
+        return ifc.read(path, progress=progress, passage_params=passage_params, cache_dir=cache_dir)
     except ImportError as exc:
         raise BuildingError(f"{path}: reading IFC needs ifcopenshell ({exc}); run 'make setup' and use "
                             "the project venv (.venv/bin on PATH)") from None

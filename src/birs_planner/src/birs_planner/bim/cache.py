@@ -59,7 +59,8 @@ def entry_path(cache_dir, path, key):
 def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=None):
     """The building of IFC ``path``, imported at most once per content (see the module doc).
 
-    ``import_ifc(path, progress, passage_params)`` does the actual import on a miss.
+    ``import_ifc(path, progress, passage_params, cache_dir)`` does the actual import on a miss
+    (it keeps the grids it rasterises in the same directory).
     """
     from . import xml
     from ..passages import PassageParams
@@ -89,7 +90,7 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
             except BuildingError as exc:
                 if progress:
                     progress(f"damaged model cache entry, re-importing: {exc}")
-        building = import_ifc(path, progress, passage_params)
+        building = import_ifc(path, progress, passage_params, cache_dir)
         _write_notes(target, building.warnings)
         xml.write(building, target)
         os.chmod(target, 0o600)

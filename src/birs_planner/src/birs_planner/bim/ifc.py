@@ -58,6 +58,8 @@ _CONCRETE = re.compile(r"concrete|b[eé]ton|masonry|ma[cç]onnerie|brick|block|c
                        r"kalksand|porenbeton|leichtbeton|stahlbeton|cement", re.IGNORECASE)
 _DRYWALL = re.compile(r"gypsum|drywall|plaster|gyp|gips|placo|stud|partition|metal stud", re.IGNORECASE)
 
+#: ifcopenshell geometry kernel of the import.
+GEOMETRY_LIBRARY = "hybrid-cgal-simple-opencascade"
 #: Steps (m) tried either side of a door along its Y axis to find the room there.
 DOOR_PROBE_STEPS = (0.3, 0.5, 0.8, 1.2)
 #: A wall bounds a room when its footprint (grown by this tolerance, m) covers at least
@@ -203,7 +205,10 @@ def _triangulate(model, products, threads=None, progress=None):
     if not products:
         return meshes
     threads = threads or max(1, min(4, multiprocessing.cpu_count()))
-    iterator = ifcopenshell.geom.iterator(settings, model, threads, include=products)
+    # CGAL's simple kernel first (2-3x faster on the extrusions and openings buildings are made
+    # of), Open CASCADE for what it cannot do; the grids come out the same (tests/test_bim_ifc.py)
+    iterator = ifcopenshell.geom.iterator(settings, model, threads, include=products,
+                                          geometry_library=GEOMETRY_LIBRARY)
     total = len(products)
     if not iterator.initialize():
         return meshes
@@ -334,11 +339,12 @@ def _space_area(space, area_scale):
 
 
 # -- the reader ----------------------------------------------------------------------------------
-def read(path, threads=None, progress=None, passage_params=None):
+def read(path, threads=None, progress=None, passage_params=None, cache_dir=None):
     """IFC file -> :class:`Building`. Raises BuildingError with a one-line message.
 
     ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how door-less
-    passages are found; default: a Jackal's width plus clearance, the lidar at 0.3 m."""
+    passages are found; default: a Jackal's width plus clearance, the lidar at 0.3 m.
+    ``cache_dir``: where the grids rasterised to find them are kept (see ``grid.rasterize``)."""
     import ifcopenshell.util.unit as uu
     path = str(path)
     model, warnings = open_ifc(path)
@@ -433,7 +439,7 @@ def read(path, threads=None, progress=None, passage_params=None):
     params = passage_params or PassageParams()
     stretches = (_opening_stretches(model, building, finder, storey_of, params.resolution)
                  + _virtual_stretches(model, building, finder, params, scale))
-    building.passages, _ = find_passages(building, stretches, params, progress)
+    building.passages, _ = find_passages(building, stretches, params, progress, cache_dir)
     building.passage_params = params.to_dict()
     return building
 

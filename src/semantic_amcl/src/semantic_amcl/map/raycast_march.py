@@ -96,14 +96,17 @@ def _runs_forward(obstacles):
     return np.minimum(after - cols[None, :] - 1, 65535).astype(np.uint32)
 
 
-def build_tables(blocking):
+def build_tables(blocking, packed=False):
     """(8, Hp * Wp) float64 tables of a bool blocking mask, Hp, Wp = H + 2, W + 2 (module docstring).
 
     One block per octant of ray directions: block 4 f + 2 sa + sb is for rays of frame f (0: the
     padded grid, x-major rays; 1: its transpose, y-major rays) going towards -a if sa else +a
     and towards -b if sb else +b (a = the frame's columns, b = its rows). An entry packs
     ``run * RUN_UNIT + code``: the signed run length along a, and the safe distance for that
-    octant (max of the isotropic and the octant's directional one, 1/32 cell) or BLOCK / OUTSIDE."""
+    octant (max of the isotropic and the octant's directional one, 1/32 cell) or BLOCK / OUTSIDE.
+
+    ``packed``: the native kernel's uint32 form instead, ``|run| << 16 | code`` (the sign of a
+    run is its octant's, which the kernel knows); built directly, it costs a third less."""
     H, W = blocking.shape
     if max(H, W) + 2 > 65535:
         raise ValueError(f"grid of {W} x {H} cells is too large for the march caster (max 65533 per side)")
@@ -119,14 +122,17 @@ def build_tables(blocking):
         special[frame_obst & inner] = BLOCK
         for sa in (False, True):
             fa = (slice(None), slice(None, None, -1)) if sa else (slice(None), slice(None))
-            run = _runs_forward(frame_obst[fa])[fa].astype(np.float64)
-            signed_run = -run if sa else run  # runs towards -a are negative
+            run = _runs_forward(frame_obst[fa])[fa]
+            signed_run = None if packed else (-1.0 if sa else 1.0) * run  # runs towards -a are negative
             for sb in (False, True):
                 f = (slice(None, None, -1) if sb else slice(None), fa[1])
                 octant = _octant_safe(frame_obst[f])[f]
                 safe = np.minimum(np.floor(np.maximum(frame_iso, octant) * SAFE_SCALE), SAFE_CAP)
                 code = np.where(frame_obst, special, safe)
-                blocks.append((signed_run * RUN_UNIT + code).ravel())
+                if packed:
+                    blocks.append(((run << np.uint32(16)) | code.astype(np.uint32)).ravel())
+                else:
+                    blocks.append((signed_run * RUN_UNIT + code).ravel())
     return np.stack(blocks)
 
 

@@ -2,9 +2,9 @@
 
 The kernel (``src/semantic_amcl_raycast.c``, built by catkin_make into
 ``libsemantic_amcl_raycast.so``, called through ctypes without the GIL) steps each ray on the
-march caster's tables (row runs + octant safe jumps, shared with MarchCaster and its on-disk
-cache, each entry packed into a uint32 by :func:`pack_tables`: half the memory and a cheaper
-decode, 1.7x faster than on the float64 entries), so it returns the reference's ranges up to
+march caster's tables (row runs + octant safe jumps, built by the same code, each entry packed
+into a uint32 by ``build_tables(packed=True)``: half the memory and a cheaper decode, 1.7x
+faster than on the float64 entries; cached on disk), so it returns the reference's ranges up to
 rounding without numpy's per-pass cost.
 """
 import ctypes
@@ -13,7 +13,7 @@ import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import RUN_UNIT, load_or_build, march_tables, table_shape
+from .raycast_march import build_tables, load_or_build, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -25,15 +25,6 @@ def _declare(lib):
                             ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
 
 
-def pack_tables(tables):
-    """The march tables (float64, ``signed run * RUN_UNIT + code``) as the kernel's uint32
-    ``|run| << 16 | code``: the sign of a run is its octant's, which the kernel knows. Runs are
-    below 65 536 (build_tables caps them)."""
-    run = np.floor(tables / RUN_UNIT)
-    code = (tables - run * RUN_UNIT).astype(np.uint32)
-    return np.ascontiguousarray((np.abs(run).astype(np.uint32) << 16) | code)
-
-
 class NativeCaster:
     """Class-aware exact ray casting in C; same interface as MarchCaster and ReferenceCaster."""
 
@@ -42,10 +33,10 @@ class NativeCaster:
     def __init__(self, smap, cache_dir=None):
         self.smap = smap
         self._lib = load_library(_KERNEL_NAME, "SEMANTIC_AMCL_RAYCAST_LIB", _declare)
-        # cached packed: packing the float64 tables takes longer than loading them (0.13 s for
+        # cached packed: building the tables takes longer than loading them (0.13 s for
         # the sample building), and the kernel never needs the float64 ones
         self.table = np.ascontiguousarray(load_or_build(
-            "native_tables_v1_" + smap.key, lambda: pack_tables(march_tables(smap)), cache_dir,
+            "native_tables_v1_" + smap.key, lambda: build_tables(smap.blocking, packed=True), cache_dir,
             table_shape(smap), np.uint32))
         # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)

@@ -1,0 +1,201 @@
+#!/usr/bin/env python3
+"""Stack start-up on a real IFC: cold (nothing cached) and warm (model cache filled), beside one
+``birs_import`` of the file and a plain ifcopenshell geometry iteration of it, in one run.
+
+"Ready" is what a user waits for before sending a goal: the planner and map services, the
+navigate_to_room action server, the merger and locator services, and the robot localized by
+semantic AMCL (tf map -> base_link). Each start is a fresh ``roslaunch launch/birs.launch`` on
+its own master; cold uses an empty ROS_HOME, warm the same ROS_HOME again.
+
+Targets (issue 15): cold <= 1.3 x one birs_import; warm <= 3 s. For scale, the same run also
+starts the stack warm on the bundled sample building, whose import is trivial: that is the
+cost of starting ROS and the nodes themselves (roslaunch, the master, eight Python processes)
+on this machine, which no caching can remove. "Building cost" = cold start minus that floor.
+
+    bash tools/with_ros.sh python3 bench/startup.py [--building FILE] [--x X --y Y] [--repeat N]
+"""
+import argparse
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+OFFICE_A = os.path.normpath(os.path.join(ROOT, "..", "shared", "data", "ifc", "Office_A_20110811.ifc"))
+SAMPLE = os.path.join(ROOT, "src", "birs_planner", "data", "sample_floor.ifc")
+READY_SERVICES = ("/birs/plan_semantic_path", "/birs/get_building", "/static_map", "/merger/get_changes",
+                  "/locator/start_survey")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def probe(args):
+    """One stack start; prints 'ready <seconds>' and the moment each part came up."""
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
+    os.environ.update(ROS_MASTER_URI=env["ROS_MASTER_URI"], ROS_IP="127.0.0.1")
+    log = open(os.path.join(os.environ["ROS_HOME"], "roslaunch.log"), "w")
+    t0 = time.monotonic()
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), f"building:={args.building}",
+         f"x:={args.x}", f"y:={args.y}", "anchors:=", "now:=2026-12-01"],
+        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    try:
+        import rosgraph
+        import rospy
+        import actionlib
+        import tf2_ros
+        from birs_msgs.msg import NavigateToRoomAction
+        while True:
+            try:
+                rosgraph.Master("/startup_probe").getPid()
+                break
+            except Exception:  # master not up yet (socket errors of several kinds)
+                if launch.poll() is not None or time.monotonic() - t0 > args.timeout:
+                    raise SystemExit("roslaunch did not start a master")
+                time.sleep(0.05)
+        rospy.init_node("startup_probe", disable_signals=True)
+        parts = {"master": time.monotonic() - t0}
+        tf = tf2_ros.Buffer()
+        tf2_ros.TransformListener(tf)
+        from birs_msgs.msg import SemanticMap
+        from geometry_msgs.msg import PoseWithCovarianceStamped
+        from sensor_msgs.msg import LaserScan
+        from tf2_msgs.msg import TFMessage
+        subs = []
+
+        def on_tf(msg):
+            if any(t.child_frame_id == "odom" for t in msg.transforms):
+                parts.setdefault("/tf map->odom", time.monotonic() - t0)
+        subs.append(rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=50))
+        for topic, kind in (("/semantic_map", SemanticMap), ("/scan", LaserScan),
+                            ("/amcl_pose", PoseWithCovarianceStamped)):
+            def first(_msg, topic=topic):
+                parts.setdefault(topic, time.monotonic() - t0)
+            subs.append(rospy.Subscriber(topic, kind, first, queue_size=1))
+        def alive():
+            if launch.poll() is not None:
+                raise SystemExit(f"roslaunch ended (exit {launch.returncode}); see {log.name}")
+            if time.monotonic() - t0 > args.timeout:
+                raise SystemExit(f"not ready after {args.timeout:.0f} s; see {log.name}")
+        for name in READY_SERVICES:
+            while True:
+                alive()
+                try:
+                    rospy.wait_for_service(name, timeout=0.5)
+                    break
+                except rospy.ROSException:
+                    pass
+            parts[name] = time.monotonic() - t0
+        nav = actionlib.SimpleActionClient("navigate_to_room", NavigateToRoomAction)
+        if not nav.wait_for_server(rospy.Duration(args.timeout)):
+            raise SystemExit("navigate_to_room did not come up")
+        parts["navigate_to_room"] = time.monotonic() - t0
+        # poll ourselves: tf2's own wait polls every 1 % of its timeout (1.2 s here)
+        while not tf.can_transform("map", "base_link", rospy.Time(0)):
+            alive()
+            time.sleep(0.01)
+        parts["tf map->base_link"] = time.monotonic() - t0
+        ready = time.monotonic() - t0
+        print("parts " + " ".join(f"{k}={v:.2f}" for k, v in sorted(parts.items(), key=lambda kv: kv[1])),
+              flush=True)
+        print(f"ready {ready:.3f}", flush=True)
+        print(f"t0 {time.time() - (time.monotonic() - t0):.3f}", flush=True)
+    finally:
+        if launch.poll() is None:
+            os.killpg(launch.pid, signal.SIGINT)
+            try:
+                launch.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(launch.pid, signal.SIGKILL)
+
+
+def timed(cmd, env=None):
+    t0 = time.monotonic()
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {r.stderr.strip()[-500:]}")
+    return time.monotonic() - t0, r.stdout
+
+
+def start(args, ros_home, building=None, x=None, y=None):
+    env = dict(os.environ, ROS_HOME=ros_home)
+    _, out = timed([sys.executable, os.path.abspath(__file__), "--probe", "--building", building or args.building,
+                    "--x", str(args.x if x is None else x), "--y", str(args.y if y is None else y),
+                    "--timeout", str(args.timeout)], env)
+    ready = float(next(line for line in out.splitlines() if line.startswith("ready ")).split()[1])
+    parts = next(line for line in out.splitlines() if line.startswith("parts "))[6:]
+    return ready, parts
+
+
+GEOMETRY_ITERATION = """
+import multiprocessing, sys
+import ifcopenshell, ifcopenshell.geom
+model = ifcopenshell.open(sys.argv[1])
+settings = ifcopenshell.geom.settings()
+settings.set("use-world-coords", True)
+it = ifcopenshell.geom.iterator(settings, model, max(1, min(4, multiprocessing.cpu_count())))
+n = 0
+if it.initialize():
+    while True:
+        n += 1
+        if not it.next():
+            break
+print(n)
+"""
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--building", default=OFFICE_A, help="IFC file (default: Office_A from ../shared)")
+    p.add_argument("--x", type=float, default=24.37, help="spawn x (default: Office_A corridor 121)")
+    p.add_argument("--y", type=float, default=-13.46, help="spawn y")
+    p.add_argument("--repeat", type=int, default=1, help="cold/warm pairs to run (each reported)")
+    p.add_argument("--timeout", type=float, default=120.0)
+    p.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
+    args = p.parse_args()
+    args.building = os.path.abspath(args.building)  # the nodes run in ROS_HOME
+    if not os.path.exists(args.building):
+        print(f"startup: {args.building} not found (the default needs ../shared beside the repo); "
+              "give --building", file=sys.stderr)
+        return 2
+    if args.probe:
+        probe(args)
+        return 0
+    name = os.path.basename(args.building)
+    plain, products = timed([sys.executable, "-c", GEOMETRY_ITERATION, args.building])
+    importer, _ = timed(["rosrun", "birs_planner", "birs_import", "-q", args.building])
+    print(f"{name}: plain ifcopenshell geometry iteration {plain:.2f} s ({products.strip()} shapes); "
+          f"one birs_import {importer:.2f} s ({importer / plain:.2f}x the iteration)")
+    floor_home = tempfile.mkdtemp(prefix="birs_startup_floor_")
+    try:
+        start(args, floor_home, SAMPLE, 2.0, 15.0)  # fills the caches
+        floor, _ = start(args, floor_home, SAMPLE, 2.0, 15.0)
+    finally:
+        shutil.rmtree(floor_home, ignore_errors=True)
+    print(f"floor: the stack on the bundled sample building, warm: {floor:.2f} s")
+    for k in range(args.repeat):
+        ros_home = tempfile.mkdtemp(prefix="birs_startup_")
+        try:
+            cold, cold_parts = start(args, ros_home)
+            warm, warm_parts = start(args, ros_home)
+        finally:
+            shutil.rmtree(ros_home, ignore_errors=True)
+        print(f"run {k + 1}: cold start {cold:.2f} s = {cold / importer:.2f}x one birs_import (target <= 1.3x); "
+              f"building cost {cold - floor:.2f} s = {(cold - floor) / importer:.2f}x; "
+              f"warm start {warm:.2f} s (target <= 3 s)")
+        print(f"   cold: {cold_parts}")
+        print(f"   warm: {warm_parts}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
