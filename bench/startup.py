@@ -17,8 +17,6 @@ on this machine, which no caching can remove. "Building cost" = cold start minus
 import argparse
 import os
 import shutil
-import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -26,22 +24,16 @@ import tempfile
 import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.join(ROOT, "tools"))  # scenario.py: start and stop the stack
 OFFICE_A = os.path.normpath(os.path.join(ROOT, "..", "shared", "data", "ifc", "Office_A_20110811.ifc"))
 SAMPLE = os.path.join(ROOT, "src", "birs_planner", "data", "sample_floor.ifc")
 READY_SERVICES = ("/birs/plan_semantic_path", "/birs/get_building", "/static_map", "/merger/get_changes",
                   "/locator/start_survey")
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def probe(args):
     """One stack start; prints 'ready <seconds>' and the moment each part came up."""
     # the client is loaded before the clock starts: a user's tools are already running
-    import rosgraph
     import rospy
     import actionlib
     import tf2_ros
@@ -49,44 +41,36 @@ def probe(args):
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
-    port = free_port()
-    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
-    os.environ.update(ROS_MASTER_URI=env["ROS_MASTER_URI"], ROS_IP="127.0.0.1")
+    from scenario import launch_stack, master_online, stop_stack
     log = open(os.path.join(os.environ["ROS_HOME"], "roslaunch.log"), "w")
     t0 = time.monotonic()
-    launch = subprocess.Popen(
-        ["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), f"building:={args.building}",
-         f"x:={args.x}", f"y:={args.y}", "anchors:=", "now:=2026-12-01"],
-        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    launch = launch_stack([f"building:={args.building}", f"x:={args.x}", f"y:={args.y}", "anchors:=",
+                           "now:=2026-12-01"], log)
+
+    def alive():
+        if launch.poll() is not None:
+            raise SystemExit(f"roslaunch ended (exit {launch.returncode}); see {log.name}")
+        if time.monotonic() - t0 > args.timeout:
+            raise SystemExit(f"not ready after {args.timeout:.0f} s; see {log.name}")
     try:
-        while True:
-            try:
-                rosgraph.Master("/startup_probe").getPid()
-                break
-            except Exception:  # master not up yet (socket errors of several kinds)
-                if launch.poll() is not None or time.monotonic() - t0 > args.timeout:
-                    raise SystemExit("roslaunch did not start a master")
-                time.sleep(0.05)
+        while not master_online():
+            alive()
+            time.sleep(0.05)
         rospy.init_node("startup_probe", disable_signals=True)
         parts = {"master": time.monotonic() - t0}
         tf = tf2_ros.Buffer()
-        tf2_ros.TransformListener(tf)
-        subs = []
+        listener = tf2_ros.TransformListener(tf)  # noqa: F841  (kept alive while waiting)
+
+        def first(_msg, topic):
+            parts.setdefault(topic, time.monotonic() - t0)
 
         def on_tf(msg):
             if any(t.child_frame_id == "odom" for t in msg.transforms):
-                parts.setdefault("/tf map->odom", time.monotonic() - t0)
-        subs.append(rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=50))
+                first(msg, "/tf map->odom")
+        subs = [rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=50)]
         for topic, kind in (("/semantic_map", SemanticMap), ("/scan", LaserScan),
                             ("/amcl_pose", PoseWithCovarianceStamped)):
-            def first(_msg, topic=topic):
-                parts.setdefault(topic, time.monotonic() - t0)
-            subs.append(rospy.Subscriber(topic, kind, first, queue_size=1))
-        def alive():
-            if launch.poll() is not None:
-                raise SystemExit(f"roslaunch ended (exit {launch.returncode}); see {log.name}")
-            if time.monotonic() - t0 > args.timeout:
-                raise SystemExit(f"not ready after {args.timeout:.0f} s; see {log.name}")
+            subs.append(rospy.Subscriber(topic, kind, first, callback_args=topic, queue_size=1))
         for name in READY_SERVICES:
             while True:
                 alive()
@@ -97,10 +81,10 @@ def probe(args):
                     pass
             parts[name] = time.monotonic() - t0
         nav = actionlib.SimpleActionClient("navigate_to_room", NavigateToRoomAction)
-        if not nav.wait_for_server(rospy.Duration(args.timeout)):
-            raise SystemExit("navigate_to_room did not come up")
+        while not nav.wait_for_server(rospy.Duration(0.5)):
+            alive()
         parts["navigate_to_room"] = time.monotonic() - t0
-        # poll ourselves: tf2's own wait polls every 1 % of its timeout (1.2 s here)
+        # poll ourselves: tf2's own wait polls every 1 % of its timeout
         while not tf.can_transform("map", "base_link", rospy.Time(0)):
             alive()
             time.sleep(0.01)
@@ -109,14 +93,8 @@ def probe(args):
         print("parts " + " ".join(f"{k}={v:.2f}" for k, v in sorted(parts.items(), key=lambda kv: kv[1])),
               flush=True)
         print(f"ready {ready:.3f}", flush=True)
-        print(f"t0 {time.time() - (time.monotonic() - t0):.3f}", flush=True)
     finally:
-        if launch.poll() is None:
-            os.killpg(launch.pid, signal.SIGINT)
-            try:
-                launch.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(launch.pid, signal.SIGKILL)
+        stop_stack(launch)
 
 
 def timed(cmd, env=None):

@@ -165,3 +165,22 @@ def test_cached_base_grid_gives_the_same_grid_and_passage_strips_stay_fresh(tmp_
     entry = next(n for n in (tmp_path / "grids").iterdir() if n.suffix == ".npz")
     entry.write_bytes(b"not a numpy file")
     assert bim_grid.rasterize(sample_building, cache_dir=cache).digest() == plain.digest()
+
+
+def test_preview_labels_only_the_rooms_of_the_grids_storey(shared_ifc):
+    b = shared_ifc("Office_A_20110811.ifc")
+    g = bim_grid.rasterize(b, storey="Level 1")
+    names = {text.split("\n")[0] for _, _, text, _ in bim_grid.preview_labels(g, b, "Level 1")}
+    assert "121" in names and "101" in names
+    assert not any(n.startswith("2") for n in names), "a Level 2 room labelled on the Level 1 grid"
+    assert len(names) == len(b.rooms_on("Level 1"))
+
+
+def test_birs_rasterize_draws_the_storey_asked(tmp_path):
+    path = shared_path("data", "ifc", "duplex.ifc")
+    r = run_script("birs_planner", "birs_rasterize", path, "--storey", "Level 2", "-o", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("storey Level 2:")
+    assert (tmp_path / "preview.png").stat().st_size > 10_000
+    bad = run_script("birs_planner", "birs_rasterize", path, "--storey", "Level 9", "-o", tmp_path)
+    assert bad.returncode == 2 and "unknown storey 'Level 9'" in bad.stderr

@@ -17,9 +17,6 @@ import atexit
 import json
 import math
 import os
-import signal
-import socket
-import subprocess
 import sys
 import threading
 import time
@@ -27,17 +24,11 @@ import time
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")
-from scenario import NOW, SCENARIO_DIR  # noqa: E402  (tools/ is not a package)
+from scenario import NOW, SCENARIO_DIR, launch_stack, master_online, stop_stack  # noqa: E402  (tools/ is not a package)
 
 
 def progress(phase, text):
     print(f"[demo {phase}/7] {text}", flush=True)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def main():
@@ -50,29 +41,18 @@ def main():
     args = p.parse_args()
     os.makedirs(args.out, exist_ok=True)
     database = os.path.join(args.out, "building.birs.xml")
-    port = free_port()
-    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
-    os.environ.update(ROS_MASTER_URI=env["ROS_MASTER_URI"], ROS_IP="127.0.0.1")
     log = open(os.path.join(args.out, "roslaunch.log"), "w")
-    launch = subprocess.Popen(
-        ["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), f"building:={args.building}",
-         f"database:={database}", "reset_database:=true", f"now:={NOW}", f"localization:={args.localization}",
-         f"obstacles:={os.path.join(SCENARIO_DIR, 'obstacles.yaml')}",
-         f"anchors:={os.path.join(SCENARIO_DIR, 'anchors.yaml')}", "survey_lane_spacing:=4.0"],
-        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    launch = launch_stack(
+        [f"building:={args.building}", f"database:={database}", "reset_database:=true", f"now:={NOW}",
+         f"localization:={args.localization}", f"obstacles:={os.path.join(SCENARIO_DIR, 'obstacles.yaml')}",
+         f"anchors:={os.path.join(SCENARIO_DIR, 'anchors.yaml')}", "survey_lane_spacing:=4.0"], log)
     try:
-        return run(args, database, launch, env)
+        return run(args, database, launch)
     finally:
-        if launch.poll() is None:
-            os.killpg(launch.pid, signal.SIGINT)
-            try:
-                launch.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(launch.pid, signal.SIGKILL)
+        stop_stack(launch)
 
 
-def run(args, database, launch, env):
-    import rosgraph
+def run(args, database, launch):
     import rospy
     from actionlib_msgs.msg import GoalStatus
 
@@ -82,7 +62,7 @@ def run(args, database, launch, env):
     t_start = time.time()
     progress(1, "starting the stack (map server, planner, follower, semantic AMCL, merger, UWB locator, simulator)")
     deadline = time.time() + 120
-    while not _master_online(rosgraph):
+    while not master_online():
         if launch.poll() is not None or time.time() > deadline:
             raise SystemExit(f"demo: roslaunch did not start; see {args.out}/roslaunch.log")
         time.sleep(0.5)
@@ -187,7 +167,7 @@ def run(args, database, launch, env):
     names = {r.id: r.label for r in building.rooms}
     for e in report["equipment"]:
         e["room"] = names.get(e["room_id"], "")
-        expected = building.room_at(*e["truth"]) if e["truth"] else None
+        expected = building.room_at(*e["truth"], building.storey_name()) if e["truth"] else None
         e["expected_room"] = expected.label if expected else ""
         stored = next((q for q in building.equipment if q.id == e["id"]), None)
         e["in_database"] = stored is not None and stored.room_id == e["room_id"]
@@ -202,13 +182,6 @@ def run(args, database, launch, env):
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
     return 0
-
-
-def _master_online(rosgraph):
-    try:
-        return rosgraph.Master("/demo").is_online()
-    except Exception:  # no master yet
-        return False
 
 
 def write_plot(out, building, samples, report):

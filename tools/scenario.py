@@ -24,6 +24,39 @@ def scenario_truth():
     return obstacles, anchors
 
 
+def launch_stack(launch_args, log):
+    """``roslaunch launch/birs.launch`` with its own master on a free port (ROS_MASTER_URI of
+    this process is set to it); returns the Popen. Stop it with :func:`stop_stack`."""
+    import socket
+    import subprocess
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    os.environ.update(ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
+    return subprocess.Popen(["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), *launch_args],
+                            stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ), start_new_session=True)
+
+
+def stop_stack(launch):
+    """SIGINT the whole launch (as Ctrl-C would), SIGKILL after 30 s."""
+    import signal
+    import subprocess
+    if launch.poll() is None:
+        os.killpg(launch.pid, signal.SIGINT)
+        try:
+            launch.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(launch.pid, signal.SIGKILL)
+
+
+def master_online():
+    import rosgraph
+    try:
+        return rosgraph.Master("/scenario").is_online()
+    except Exception:  # no master yet (socket errors of several kinds)
+        return False
+
+
 class StackClient:
     def __init__(self):
         import actionlib

@@ -59,7 +59,7 @@ class PaperScenario(unittest.TestCase):
         for aid, a in anchors.items():
             e = found[aid]
             self.assertLess(math.hypot(e.position.x - a["x"], e.position.y - a["y"]), 0.3, f"{aid} too far")
-            self.assertEqual(e.room_id, building.room_at(a["x"], a["y"]).id, f"{aid} in the wrong room")
+            self.assertEqual(e.room_id, building.room_at(a["x"], a["y"], building.storey_name()).id, f"{aid} in the wrong room")
 
         back = stack.plan(GOAL_ROOM, START_ROOM)
         self.assertTrue(back.success, back.message)

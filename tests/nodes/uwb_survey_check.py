@@ -40,7 +40,7 @@ class UwbSurvey(unittest.TestCase):
         model = bim.read(rospy.get_param("~building"))
         cls.true_room = {}
         for a in cls.anchors.values():
-            room = model.room_at(a.x, a.y)
+            room = model.room_at(a.x, a.y, model.storey_name())
             assert room is not None, f"anchor {a.id} at ({a.x}, {a.y}) is in no room of the building"
             cls.true_room[a.id] = room.id
         cls.response = rospy.ServiceProxy("/locator/start_survey", StartSurvey)(room=cls.room, positions=70)

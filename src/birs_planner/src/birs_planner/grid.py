@@ -320,6 +320,19 @@ def class_image(grid):
     return img[::-1]
 
 
+def preview_labels(grid, building, storey):
+    """(x, y, text, high hazard) of the room labels a preview of ``storey``'s grid shows: the rooms
+    of that storey only (another storey's rooms lie over the same plan)."""
+    x0, y0 = grid.origin
+    x1, y1 = x0 + grid.width * grid.resolution, y0 + grid.height * grid.resolution
+    labels = []
+    for r in building.rooms_on(storey):
+        if x0 <= r.center[0] <= x1 and y0 <= r.center[1] <= y1:
+            hazard = {"high": " ⚠ high hazard", "low": " (low hazard)"}.get(r.hazard_level, "")
+            labels.append((r.center[0], r.center[1], f"{r.name}\n{r.long_name}{hazard}", r.hazard_level == "high"))
+    return labels
+
+
 def save_preview(grid, building, path, title="", storey=None):
     """A coloured PNG with the labels of the rooms of ``storey`` (default: the building's active
     storey, the one the grid was rasterised for by default) (matplotlib, headless)."""
@@ -333,11 +346,8 @@ def save_preview(grid, building, path, title="", storey=None):
     aspect = grid.height / max(grid.width, 1)
     fig, ax = plt.subplots(figsize=(14, max(4.0, 14 * aspect + 1.2)), dpi=110)
     ax.imshow(class_image(grid), extent=extent, interpolation="nearest")
-    for r in building.rooms_on(storey):
-        if extent[0] <= r.center[0] <= extent[1] and extent[2] <= r.center[1] <= extent[3]:
-            hazard = {"high": " ⚠ high hazard", "low": " (low hazard)"}.get(r.hazard_level, "")
-            ax.text(r.center[0], r.center[1], f"{r.name}\n{r.long_name}{hazard}", ha="center", va="center",
-                    fontsize=7, color="darkred" if r.hazard_level == "high" else "black")
+    for x, y, text, high in preview_labels(grid, building, storey):
+        ax.text(x, y, text, ha="center", va="center", fontsize=7, color="darkred" if high else "black")
     used = sorted({int(c) for c in np.unique(grid.classes[grid.occupancy >= 50])})
     ax.legend(handles=[Patch(color=np.array(CLASS_COLOURS.get(grid.class_names[i], (0, 0, 0))) / 255,
                              label=grid.class_names[i]) for i in used],
