@@ -37,8 +37,7 @@ def two_rooms(gap=0.0, walls=(), doors=(), storey_b="L0"):
 
 
 def passages_of(building, **params):
-    found, _ = find_passages(building, (), PassageParams(**params))
-    return found
+    return find_passages(building, (), PassageParams(**params))
 
 
 def test_rooms_sharing_a_wall_free_boundary_get_one_open_boundary():
@@ -103,7 +102,7 @@ def test_furniture_along_the_boundary_narrows_the_passage():
 
 def test_passage_strip_is_free_in_the_grid_and_planned_through_with_w_opening():
     b = two_rooms(gap=0.3)
-    b.passages, _ = find_passages(b)
+    b.passages = find_passages(b)
     g = bim_grid.rasterize(b, storey="L0")
     col, row = g.world_to_cell(4.15, 2.0)  # in the gap between the footprints: no room covers it
     assert g.occupancy[row, col] == 0

@@ -21,7 +21,7 @@ boundary seen from both rooms gives one passage.
 Pure numpy/shapely; the IFC reader collects the opening and virtual-boundary stretches, this
 module adds the geometric ones and decides.
 """
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 import hashlib
 import math
 
@@ -231,27 +231,16 @@ def door_claims(doors):
     return np.asarray(segs, dtype=float).reshape(-1, 2, 2)
 
 
-@dataclass
-class StoreyReport:
-    """What the finder saw on one storey (for people)."""
-
-    storey: str
-    candidates: dict = field(default_factory=dict)  #: kind -> stretches examined
-    found: dict = field(default_factory=dict)  #: kind -> passages made
-
-
 def find_on_storey(grid, building, storey, stretches, params):
     """Passages of one storey from its candidate stretches, decided on ``grid`` (its BIM grid)."""
     rooms = {r.id: r for r in building.rooms}
     doors = [d for d in building.doors if d.storey == storey and d.joins()]
     claims = [door_claims(doors)]
     radius = 0.5 * params.max_gap + params.resolution
-    report = StoreyReport(storey)
     candidates = list(stretches) + open_boundary_stretches(building.rooms_on(storey), params)
     candidates.sort(key=lambda s: KIND_ORDER.index(s.kind))  # stable: IFC order within a kind
-    passages, names = [], {}
+    passages, names, ids = [], {}, set()
     for st in candidates:
-        report.candidates[st.kind] = report.candidates.get(st.kind, 0) + 1
         if st.room_a not in rooms or st.room_b not in rooms or st.room_a == st.room_b or not len(st.points):
             continue
         ok = passable(grid, st) & ~_claimed(st.points, np.concatenate(claims), radius, params.resolution)
@@ -260,15 +249,12 @@ def find_on_storey(grid, building, storey, stretches, params):
             width = (i1 - i0) * spacing
             if width < params.min_width - 1e-9:
                 continue
-            mid = (i0 + i1 - 1) // 2 if (i1 - i0) % 2 else None
-            normal = st.normals[(i0 + i1) // 2]
-            if mid is not None:
-                base = st.points[mid]
-            else:
-                base = 0.5 * (st.points[(i0 + i1) // 2 - 1] + st.points[(i0 + i1) // 2])
+            # the middle of the run (points are evenly spaced; an even run has two middle points),
+            # moved across to halfway between the two rooms
             k = (i0 + i1) // 2
-            shift = 0.5 * (st.reach_b[k] - st.reach_a[k])
-            center = base + normal * shift
+            base = 0.5 * (st.points[(i0 + i1 - 1) // 2] + st.points[k])
+            normal = st.normals[k]
+            center = base + normal * 0.5 * (st.reach_b[k] - st.reach_a[k])
             run = st.points[i0:i1] + st.normals[i0:i1] * (0.5 * (st.reach_b[i0:i1] - st.reach_a[i0:i1]))[:, None]
             claims.append(np.array([[run[0], run[-1]]]))
             a, b = rooms[st.room_a], rooms[st.room_b]
@@ -276,13 +262,14 @@ def find_on_storey(grid, building, storey, stretches, params):
             names[(st.kind, pair)] = names.get((st.kind, pair), 0) + 1
             n = names[(st.kind, pair)]
             name = f"{KIND_LABELS[st.kind]} {pair[0]}/{pair[1]}" + (f" #{n}" if n > 1 else "")
+            pid = _passage_id(st, storey, center, ids)
+            ids.add(pid)
             passages.append(Passage(
-                id=_passage_id(st, storey, center, n), name=name, kind=st.kind, storey=storey,
+                id=pid, name=name, kind=st.kind, storey=storey,
                 center=(float(center[0]), float(center[1])), normal=(float(normal[0]), float(normal[1])),
                 width=float(width), depth=float(st.reach_a[k] + st.reach_b[k]), room_a=st.room_a,
                 room_b=st.room_b, source_id=st.source_id))
-            report.found[st.kind] = report.found.get(st.kind, 0) + 1
-    return passages, report
+    return passages
 
 
 def _spacing(points):
@@ -291,15 +278,22 @@ def _spacing(points):
     return float(np.median(np.hypot(*np.diff(points, axis=0).T)))
 
 
-def _passage_id(stretch, storey, center, n):
+def _passage_id(stretch, storey, center, taken):
+    """The IFC entity's GlobalId (":2", ":3"... for its further runs), else a hash of where it is."""
     if stretch.source_id:
-        return stretch.source_id if n == 1 else f"{stretch.source_id}:{n}"
-    key = f"{storey}|{stretch.room_a}|{stretch.room_b}|{center[0]:.2f}|{center[1]:.2f}"
-    return "open-" + hashlib.sha1(key.encode()).hexdigest()[:16]
+        base = stretch.source_id
+    else:
+        key = f"{storey}|{stretch.room_a}|{stretch.room_b}|{center[0]:.2f}|{center[1]:.2f}"
+        base = "open-" + hashlib.sha1(key.encode()).hexdigest()[:16]
+    pid, n = base, 1
+    while pid in taken:
+        n += 1
+        pid = f"{base}:{n}"
+    return pid
 
 
 def find_passages(building, stretches=(), params=None, progress=None, cache_dir=None):
-    """Door-less passages of every storey with rooms; returns (passages, [StoreyReport]).
+    """Door-less passages of every storey with rooms.
     ``cache_dir``: the grid cache (the map server then finds the storey's grid there)."""
     from .grid import rasterize
     params = params or PassageParams()
@@ -308,13 +302,11 @@ def find_passages(building, stretches=(), params=None, progress=None, cache_dir=
         by_storey.setdefault(st.storey, []).append(st)
     # rooms with no storey in a building that has storeys are left out: their floor is unknown
     storeys = [s.name for s in building.storeys if building.rooms_on(s.name)] if building.storeys else [""]
-    passages, reports = [], []
+    passages = []
     for name in storeys:
         if progress:
             progress(f"finding passages on storey {name or '(none)'}")
         grid = rasterize(building, resolution=params.resolution, lidar_height=params.lidar_height, storey=name,
                          cache_dir=cache_dir)
-        found, report = find_on_storey(grid, building, name, by_storey.get(name, []), params)
-        passages += found
-        reports.append(report)
-    return passages, reports
+        passages += find_on_storey(grid, building, name, by_storey.get(name, []), params)
+    return passages

@@ -20,6 +20,12 @@ along its Y axis. The +Y side is the room the door swings into. A side with no r
 Which walls bound a room: ``IfcRelSpaceBoundary`` where the model has any for that room, else
 geometry (the wall's footprint runs along the room's outline for at least 0.5 m).
 
+Door-less passages (:mod:`birs_planner.passages` decides on the BIM grid): an
+``IfcOpeningElement`` voiding a wall and filled by nothing, with a room either side of the
+wall; a virtual space boundary (an ``IfcVirtualElement``, or an ``IfcRelSpaceBoundary`` marked
+VIRTUAL) that stands across the lidar plane, between the spaces it bounds; and, found from the
+geometry alone, footprints of one storey that share a stretch free at lidar height.
+
 Site knowledge from ``Pset_BIRS`` on IfcSpace: ``LastScanDate`` (ISO date), ``HazardLevel``
 (none/low/high), ``ConstructionActivity`` (text). Missing means never scanned / no hazard.
 """
@@ -439,7 +445,7 @@ def read(path, threads=None, progress=None, passage_params=None, cache_dir=None)
     params = passage_params or PassageParams()
     stretches = (_opening_stretches(model, building, finder, storey_of, params.resolution)
                  + _virtual_stretches(model, building, finder, params, scale))
-    building.passages, _ = find_passages(building, stretches, params, progress, cache_dir)
+    building.passages = find_passages(building, stretches, params, progress, cache_dir)
     building.passage_params = params.to_dict()
     return building
 
