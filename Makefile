@@ -26,7 +26,7 @@ APT_PACKAGES := \
   chromium chromium-driver python3-selenium
 
 CATKIN_INPUTS := $(shell find $(ROOT)/src -name package.xml -o -name CMakeLists.txt -o -name setup.py \
-  -o -name '*.msg' -o -name '*.srv' -o -name '*.action' 2>/dev/null | grep -v '^$(ROOT)/src/CMakeLists.txt$$')
+  -o -name '*.msg' -o -name '*.srv' -o -name '*.action' -o -name '*.c' 2>/dev/null | grep -v '^$(ROOT)/src/CMakeLists.txt$$')
 
 .PHONY: setup build test demo bench clean help
 help:

@@ -65,8 +65,8 @@ static double cast_one(int32_t h, int32_t w, const uint8_t *blocking, double gx,
     }
 }
 
-/* The kernel's table entries: raycast_march.py's float64 entries (run * 65536 + code) packed by
- * raycast_march.build_tables(packed=True) into one uint32, |run| << 16 | code (the run's sign is the octant's
+/* The kernel's table entries: raycast_march.py's float64 entries (run * 65536 + code) as one
+ * uint32, |run| << 16 | code (build_tables(packed=True); the run's sign is the octant's
  * direction along a). Half the memory, and decoding is a shift and a mask instead of float
  * divisions. */
 #define BLOCK 65535u

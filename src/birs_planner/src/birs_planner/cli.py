@@ -226,7 +226,8 @@ def rasterize_main(argv=None):
     preview = bim_grid.save_preview(grid, building, os.path.join(args.output, "preview.png"), storey=storey)
     occupied = int((grid.occupancy >= 50).sum())
     glass = int(((grid.classes == grid.class_id("glass")) & (grid.occupancy >= 50)).sum())
-    print(f"storey {storey or '(none)'}: {grid.width} x {grid.height} cells at {grid.resolution} m, origin {grid.origin}: "
+    print(f"storey {storey or '(none)'}: {grid.width} x {grid.height} cells at {grid.resolution} m, "
+          f"origin {grid.origin}: "
           f"{occupied} occupied ({glass} glass)")
     print(f"wrote {yaml_path}, {os.path.join(args.output, 'classes.yaml')}, {preview}")
     return 0

@@ -291,7 +291,8 @@ def _cached_base(building, opts, level, cache_dir):
 
 
 def _prune_grids(cache_dir):
-    entries = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir) if n.startswith("grid-") and n.endswith(".npz")]
+    entries = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir)
+               if n.startswith("grid-") and n.endswith(".npz")]
     entries.sort(key=os.path.getmtime, reverse=True)
     for old in entries[GRID_CACHE_ENTRIES:]:
         try:

@@ -49,7 +49,8 @@ def building_markers(building, frame_id="map", stamp=None, now=None, storey=None
     for i, door in enumerate(d for d in building.doors if d.storey == storey):
         arrow = _marker("doors", i, Marker.ARROW, frame_id, stamp, (0.55, 0.3, 0.1, 1.0), (0.06, 0.15, 0.15))
         x, y = door.center[0], door.center[1]
-        arrow.points = [Point(x, y, 0.1), Point(x + 0.6 * door.swing_direction[0], y + 0.6 * door.swing_direction[1], 0.1)]
+        sx, sy = door.swing_direction
+        arrow.points = [Point(x, y, 0.1), Point(x + 0.6 * sx, y + 0.6 * sy, 0.1)]
         out.markers.append(arrow)
     for i, p in enumerate(p for p in building.passages if p.storey == storey):
         line = _marker("passages", i, Marker.LINE_LIST, frame_id, stamp, (0.1, 0.75, 0.3, 1.0), (0.1, 0, 0))

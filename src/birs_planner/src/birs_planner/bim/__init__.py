@@ -17,7 +17,8 @@ from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, O
                     now_utc, parse_time, point_in_polygon, polygon_area)
 
 __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element", "Equipment", "MapChange",
-           "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES", "CATEGORIES",
+           "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES",
+           "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
            "is_database", "default_cache_dir"]
 
