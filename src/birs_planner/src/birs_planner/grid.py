@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .bim import MATERIAL_CLASSES
+from .bim import MATERIAL_CLASSES, on_storey
 from .gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
 
 CLASS_ID = {name: i for i, name in enumerate(MATERIAL_CLASSES)}
@@ -159,7 +159,7 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     grid = _cached_base(building, opts, level, cache_dir) if cache_dir else _base_grid(building, opts, level)
     strips = np.zeros(grid.occupancy.shape, dtype=bool)
     for p in building.passages:
-        if (not level_name or not p.storey or p.storey == level_name) and p.joins():
+        if on_storey(p.storey, level_name) and p.joins():
             strips |= _passage_strip(p, grid)
     # what drawing them with the rooms would give: elements stay occupied, only unknown turns free
     grid.occupancy[strips & (grid.occupancy == UNKNOWN)] = FREE
@@ -170,11 +170,7 @@ def _base_grid(building, opts, level):
     """The grid of ``level`` without the passage strips: rooms, open doors, element slices."""
     level_name = level.name if level is not None else ""
     z = (level.elevation if level is not None else 0.0) + opts.lidar_height + 1e-7
-
-    def on_level(item_storey):
-        return not level_name or not item_storey or item_storey == level_name
-
-    rooms = [r for r in building.rooms if on_level(r.storey)]
+    rooms = [r for r in building.rooms if on_storey(r.storey, level_name)]
     closed = set(opts.closed_doors)
     all_closed = "*" in closed or "all" in closed
     closed_door_ids = {d.id for d in building.doors if all_closed or d.name in closed or d.id in closed}
@@ -214,7 +210,7 @@ def _base_grid(building, opts, level):
     for r in rooms:
         room_area |= _polygon_mask(r.footprint, grid)
     for d in building.doors:
-        if on_level(d.storey) and d.id not in closed_door_ids and d.joins():
+        if on_storey(d.storey, level_name) and d.id not in closed_door_ids and d.joins():
             room_area |= _door_strip(d, grid)
     grid.occupancy[room_area] = FREE
 

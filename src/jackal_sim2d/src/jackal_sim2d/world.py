@@ -29,6 +29,8 @@ from typing import Dict, List
 import numpy as np
 import pybullet
 
+from birs_planner import bim
+
 GROUP_OPAQUE = 1
 GROUP_GLASS = 2
 GROUP_ROBOT = 4
@@ -138,7 +140,7 @@ def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_C
         if element.category in categories and element.mesh is not None and len(element.mesh.faces):
             pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift, element.mesh.faces))
     leaves = {e.id: e for e in elements if e.category == "door"}
-    doors = [d for d in select_doors(building, closed_doors) if not name or not d.storey or d.storey == name]
+    doors = [d for d in select_doors(building, closed_doors) if bim.on_storey(d.storey, name)]
     for door in doors:
         vertices, faces = door_slab(door, leaves.get(door.id))
         pieces.setdefault("door", []).append((vertices - lift, faces))

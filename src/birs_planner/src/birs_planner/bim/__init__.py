@@ -14,13 +14,13 @@ from . import xml
 from .cache import default_cache_dir
 from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, PASSAGE_KINDS, Building,
                     BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey, format_time,
-                    now_utc, parse_time, point_in_polygon, polygon_area)
+                    now_utc, on_storey, parse_time, point_in_polygon, polygon_area)
 
 __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element", "Equipment", "MapChange",
            "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES",
            "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
-           "is_database", "default_cache_dir"]
+           "is_database", "default_cache_dir", "on_storey"]
 
 
 def _sniff(path):

@@ -35,7 +35,7 @@ import re
 
 import numpy as np
 
-from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey,
+from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey, on_storey,
                     parse_time, polygon_area, unit)
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X1", "IFC4X2", "IFC4X3")
@@ -507,7 +507,7 @@ class _RoomFinder:
         from shapely.geometry import Point
         pt = Point(x, y)
         hits = [self.ids[int(i)] for i in self.tree.query(pt) if self.shapes[int(i)].covers(pt)]
-        hits = [rid for rid in hits if not storey or not self.rooms[rid].storey or self.rooms[rid].storey == storey]
+        hits = [rid for rid in hits if on_storey(self.rooms[rid].storey, storey)]
         return min(hits, key=lambda rid: self.rooms[rid].area_m2) if hits else ""
 
     def probe(self, cx, cy, dx, dy, storey, offset=0.0):

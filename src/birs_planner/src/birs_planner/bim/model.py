@@ -333,10 +333,9 @@ class Building:
         return level.name if level is not None else ""
 
     def elements_on(self, storey):
-        """Elements of storey ``storey``, and those whose storey is unknown (they may stand on any).
-        The grid, the simulator and the merger's prior all slice the same set. "" = every element
-        (a building without storeys)."""
-        return [e for e in self.elements if not storey or not e.storey or e.storey == storey]
+        """Elements of storey ``storey`` (see :func:`on_storey`). The grid, the simulator and the
+        merger's prior all slice the same set."""
+        return [e for e in self.elements if on_storey(e.storey, storey)]
 
     def rooms_on(self, storey):
         """Rooms of storey ``storey`` (a name; "" = rooms with no storey)."""
@@ -429,6 +428,13 @@ class Building:
             "equipment": len(self.equipment),
             "changes": len(self.changes),
         }
+
+
+def on_storey(item_storey, storey):
+    """Does an item (element, door, passage) of storey ``item_storey`` stand on ``storey``? An
+    item of unknown storey may stand on any, and "" (a building without storeys) takes every
+    item. Rooms are the exception: a room is on its own storey only (``rooms_on``, ``room_at``)."""
+    return not storey or not item_storey or item_storey == storey
 
 
 # -- small polygon helpers (pure numpy/python, shared by the model users) -----
