@@ -138,8 +138,7 @@ def _strip(center, across, width, depth, grid):
 
 def _door_strip(door, grid):
     """Cells of the opening of a door: width x 2*DOOR_STRIP_HALF_DEPTH, across the wall."""
-    return _strip(door.center, door.swing_direction, door.width if door.width > 0 else 0.9,
-                  2 * DOOR_STRIP_HALF_DEPTH, grid)
+    return _strip(door.center, door.swing_direction, door.opening_width, 2 * DOOR_STRIP_HALF_DEPTH, grid)
 
 
 def _passage_strip(passage, grid):

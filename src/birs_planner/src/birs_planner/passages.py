@@ -70,10 +70,6 @@ class PassageParams:
     def to_dict(self):
         return {k: float(v) for k, v in asdict(self).items()}
 
-    @classmethod
-    def from_dict(cls, values):
-        return cls(**{k: float(v) for k, v in (values or {}).items()})
-
 
 @dataclass
 class Stretch:
@@ -225,7 +221,7 @@ def door_claims(doors):
     for d in doors:
         sx, sy = d.swing_direction
         ax, ay = -sy, sx
-        half = 0.5 * (d.width if d.width > 0 else 0.9) + DOOR_CLAIM_MARGIN
+        half = 0.5 * d.opening_width + DOOR_CLAIM_MARGIN
         cx, cy = d.center[0], d.center[1]
         segs.append([(cx - ax * half, cy - ay * half), (cx + ax * half, cy + ay * half)])
     return np.asarray(segs, dtype=float).reshape(-1, 2, 2)

@@ -163,6 +163,12 @@ class Door:
     kind = "door"
 
     @property
+    def opening_width(self):
+        """The width of the opening, metres: ``width``, or a common door's 0.9 m when the model
+        does not give one."""
+        return self.width if self.width > 0 else 0.9
+
+    @property
     def rooms(self):
         return self.back_room, self.swing_room
 
@@ -213,13 +219,6 @@ class Passage:
 
     def joins(self):
         return bool(self.room_a) and bool(self.room_b) and self.room_a != self.room_b
-
-    def other_side(self, room_id):
-        if room_id == self.room_a:
-            return self.room_b
-        if room_id == self.room_b:
-            return self.room_a
-        raise ValueError(f"passage {self.name} ({self.id}) does not join room {room_id}")
 
 
 @dataclass
