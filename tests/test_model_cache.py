@@ -43,8 +43,12 @@ def test_a_database_from_before_passages_still_loads(tmp_path, sample_building):
     old = bim.read(str(path))
     assert old.passages == [] and old.passage_params is None
     assert old.weights.w_opening == 2.0
-    assert any("before BIRS stored passages" in w for w in old.warnings)
     assert len(old.rooms) == len(sample_building.rooms)
+    # people are told, once: birs_import's summary, the planner server's log
+    from birs_planner.cli import format_summary
+    assert "written before BIRS stored passages" in format_summary(old)
+    store = BuildingStore.open(str(path), str(path))
+    assert any("written before BIRS stored passages" in n for n in store.notes)
 
 
 def test_passage_joining_an_unknown_room_is_rejected(tmp_path, shared_ifc):

@@ -71,7 +71,7 @@ def format_summary(building):
                 how = ", closed off: no door or passage reaches it"
             lines.append(f"    {k}. {_plural(len(names), 'room')}{how}: {', '.join(shown)}")
     if building.passage_params is None:
-        lines.append("note: this database was written before BIRS stored passages: only doors join rooms")
+        lines.append(f"note: this database was {bim.model.OLD_DATABASE}")
     return "\n".join(lines)
 
 

@@ -31,7 +31,6 @@ def _add_passages(building, imported, database_path):
         return (f"{database_path}: written before BIRS stored passages, and its rooms differ from the IFC's: "
                 "only doors join rooms (reset_database:=true re-imports, discarding what the robot learned)")
     building.passages, building.passage_params = list(imported.passages), imported.passage_params
-    building.warnings = [w for w in building.warnings if "before BIRS stored passages" not in w]
     bim.save(building, database_path)
     return f"{database_path}: added {len(imported.passages)} door-less passage(s) from the IFC (older database)"
 
@@ -62,14 +61,16 @@ class BuildingStore:
         notes = []
         if os.path.exists(database_path) and not reset:
             building = bim.read(database_path)
-            if building.passage_params is None and not bim.is_database(building_path):
+            if building.passage_params is None and bim.is_database(building_path):
+                notes.append(f"{database_path}: {bim.model.OLD_DATABASE}")
+            elif building.passage_params is None:
                 notes.append(_add_passages(building, bim.read(building_path, progress=progress, cache_dir=cache_dir),
                                            database_path))
         else:
             building = bim.read(building_path, progress=progress, cache_dir=cache_dir)
             bim.save(building, database_path)
         store = cls(building, database_path, now=now, storey=storey)
-        store.notes += [n for n in notes if n]
+        store.notes += notes
         return store
 
     def now(self, when=None):

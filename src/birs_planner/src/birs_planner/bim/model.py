@@ -13,6 +13,10 @@ import numpy as np
 
 from ..weights import Weights
 
+#: What to tell people about a building whose ``passage_params`` is None.
+OLD_DATABASE = ("written before BIRS stored passages: only its doors join rooms; re-import the IFC "
+                "(birs_import -o, or reset_database:=true) to find openings and open boundaries")
+
 #: Pseudo-room on the far side of an exterior door.
 OUTSIDE = "outside"
 HAZARD_LEVELS = ("none", "low", "high")
@@ -258,7 +262,7 @@ class Building:
     doors: List[Door] = field(default_factory=list)
     passages: List[Passage] = field(default_factory=list)  #: door-less passages (openings, ...)
     #: How the passages were found (e.g. {"min_width": 0.7, ...}); None when they never were
-    #: (a database written before BIRS stored passages: only its doors join rooms).
+    #: (a database written before BIRS stored passages: only its doors join rooms; see OLD_DATABASE).
     passage_params: Optional[dict] = None
     elements: List[Element] = field(default_factory=list)
     equipment: List[Equipment] = field(default_factory=list)

@@ -207,9 +207,6 @@ def from_element_tree(tree):
                 normal=(float(e.get("normal_x")), float(e.get("normal_y"))), width=float(e.get("width")),
                 depth=float(e.get("depth")), room_a=e.get("room_a"), room_b=e.get("room_b"),
                 source_id=e.get("source_id", "")))
-    else:
-        b.warnings.append("written before BIRS stored passages: only its doors join rooms; re-import the "
-                          "IFC (birs_import -o, or reset_database:=true) to find openings and open boundaries")
     for e in root.find("elements"):
         mesh = None
         m = e.find("mesh")
