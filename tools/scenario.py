@@ -5,6 +5,9 @@ UWB equipment. rospy must be initialised by the caller.
 """
 import math
 import os
+import signal
+import socket
+import subprocess
 import time
 
 import yaml
@@ -27,8 +30,6 @@ def scenario_truth():
 def launch_stack(launch_args, log):
     """``roslaunch launch/birs.launch`` with its own master on a free port (ROS_MASTER_URI of
     this process is set to it); returns the Popen. Stop it with :func:`stop_stack`."""
-    import socket
-    import subprocess
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -39,8 +40,6 @@ def launch_stack(launch_args, log):
 
 def stop_stack(launch):
     """SIGINT the whole launch (as Ctrl-C would), SIGKILL after 30 s."""
-    import signal
-    import subprocess
     if launch.poll() is None:
         os.killpg(launch.pid, signal.SIGINT)
         try:
