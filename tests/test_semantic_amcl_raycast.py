@@ -157,16 +157,32 @@ def test_table_cache_on_disk(synthetic, tmp_path):
     files[0].write_bytes(b"garbage")  # a corrupt cache file is rebuilt, not fatal
     c = MarchCaster(smap, cache_dir=str(tmp_path))
     assert np.array_equal(a.table, c.table)
-    # the native caster caches its packed tables beside them, under its own name
-    native_dir = tmp_path / "native"
-    n1 = NativeCaster(smap, cache_dir=str(native_dir))
-    cached = list(native_dir.iterdir())
-    assert len(cached) == 1 and cached[0].name.startswith("native_tables") and smap.key in cached[0].name
-    assert np.array_equal(NativeCaster(smap, cache_dir=str(native_dir)).table, n1.table)
-    np.save(cached[0], a.table.reshape(8, -1))  # a foreign file (float64 march tables): rebuilt
-    n3 = NativeCaster(smap, cache_dir=str(native_dir))
-    assert n3.table.dtype == np.uint32 and np.array_equal(n3.table, n1.table)
-    assert np.load(cached[0]).dtype == np.uint32  # and replaced
+
+
+@pytest.mark.parametrize("shape, density", [((1, 1), 0.0), ((1, 1), 1.0), ((2, 7), 0.3), ((40, 30), 0.1),
+                                            ((33, 77), 0.02), ((120, 3), 0.5), ((64, 64), 0.0), ((90, 140), 0.01)])
+def test_native_table_build_is_numpys_entry_for_entry(shape, density):
+    """The C build of the kernel's tables gives numpy's build_tables(packed=True) bit for bit
+    (same float steps in the same order), on random masks of odd shapes, empty and full ones."""
+    from semantic_amcl.map.raycast_march import build_tables
+    from semantic_amcl.map.raycast_native import native_tables
+    blocking = np.random.default_rng(hash(shape) % 2 ** 32).random(shape) < density
+    assert np.array_equal(native_tables(blocking), build_tables(blocking, packed=True))
+
+
+@pytest.mark.parametrize("name", ["synthetic", "willow-full.yaml"])
+def test_native_table_build_on_real_maps(synthetic, name):
+    from semantic_amcl.map.raycast_march import build_tables
+    from birs_planner.gridmap import load_map_yaml
+    grid = synthetic if name == "synthetic" else load_map_yaml(str(shared_path("data", "maps", name)))
+    smap = SensorMap.from_grid(grid)
+    assert np.array_equal(NativeCaster(smap).table, build_tables(smap.blocking, packed=True))
+
+
+def test_native_table_build_refuses_grids_too_large_for_16_bit_runs():
+    from semantic_amcl.map.raycast_native import native_tables
+    with pytest.raises(ValueError, match="too large"):
+        native_tables(np.zeros((1, 65534), dtype=bool))
 
 
 def test_native_tables_pack_signed_runs_and_codes(synthetic):

@@ -214,3 +214,160 @@ int64_t sa_cast(int32_t h, int32_t w, const uint32_t *table, const uint8_t *bloc
         }
     }
 }
+
+/* ---- The tables, built in C: raycast_march.build_tables(blocking, packed=True), entry for entry.
+ *
+ * The numpy build takes ~0.5 s on an office floor, all of it between a new map arriving and the
+ * first pose; this one takes a few tens of ms, so the tables need no disk cache. The float
+ * steps are numpy's, in numpy's order, so both builds give the same bits (the tests compare
+ * them entry by entry). */
+#define SAFE_CAP 65000.0
+#ifndef M_PI /* not in strict C99's math.h */
+#define M_PI 3.14159265358979323846
+#endif
+
+/* Squared distance from every cell to the nearest zero cell, as exact integers (scipy's
+ * distance_transform_edt before its sqrt): the nearest zero of each column (two sweeps over the
+ * rows), then per row the lower envelope of parabolas (Felzenszwalb & Huttenlocher). Every
+ * column must hold a zero: the padded grid's border ring does. f, v: w entries, z: w + 1. */
+static void squared_edt(int32_t h, int32_t w, const uint8_t *zero, double *d2, double *f, int32_t *v, double *z)
+{
+    for (int32_t c = 0; c < w; c++)
+        f[c] = INFINITY; /* cells since the last zero above */
+    for (int32_t r = 0; r < h; r++)
+        for (int32_t c = 0; c < w; c++) {
+            f[c] = zero[(int64_t)r * w + c] ? 0.0 : f[c] + 1.0;
+            d2[(int64_t)r * w + c] = f[c];
+        }
+    for (int32_t c = 0; c < w; c++)
+        f[c] = INFINITY; /* below */
+    for (int32_t r = h - 1; r >= 0; r--)
+        for (int32_t c = 0; c < w; c++) {
+            f[c] = zero[(int64_t)r * w + c] ? 0.0 : f[c] + 1.0;
+            double *d = &d2[(int64_t)r * w + c];
+            double near = f[c] < *d ? f[c] : *d;
+            *d = near * near;
+        }
+    for (int32_t r = 0; r < h; r++) {
+        double *row = d2 + (int64_t)r * w;
+        for (int32_t c = 0; c < w; c++)
+            f[c] = row[c];
+        int32_t k = 0;
+        v[0] = 0;
+        z[0] = -INFINITY;
+        z[1] = INFINITY;
+        for (int32_t q = 1; q < w; q++) {
+            double s;
+            for (;;) { /* z[0] = -inf ends this at k = 0 at the latest: every f is finite */
+                int32_t p = v[k];
+                s = ((f[q] + (double)q * q) - (f[p] + (double)p * p)) / (2.0 * (double)(q - p));
+                if (s > z[k])
+                    break;
+                k--;
+            }
+            k++;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = INFINITY;
+        }
+        k = 0;
+        for (int32_t c = 0; c < w; c++) {
+            while (z[k + 1] < c)
+                k++;
+            double dc = (double)(c - v[k]);
+            row[c] = dc * dc + f[v[k]];
+        }
+    }
+}
+
+/* One octant block (see build_tables) of a frame: nb x na row-major obst and iso (frame 1 is
+ * the transposed grid) and out. sa / sb reverse a / b as numpy's [::-1] views do; i, j are
+ * the reversed coordinates, in which _octant_safe's chamfer distance P(i, j) depends on
+ * P(i, j + 1) and P(i + 1, j + 1): rows are done from the last, each from its last column.
+ * p_below, p_row: na scratch entries each. */
+static void octant_block(int32_t nb, int32_t na, const uint8_t *obst, const double *iso, int sa, int sb,
+                         double *p_below, double *p_row, uint32_t *out)
+{
+    const double sqrt2 = sqrt(2.0), cos8 = cos(M_PI / 8.0);
+    for (int32_t j = 0; j < na; j++)
+        p_below[j] = 0.0; /* beyond the last row (and column): outside, an obstacle */
+    for (int32_t i = nb - 1; i >= 0; i--) {
+        int32_t b = sb ? nb - 1 - i : i;
+        const uint8_t *o = obst + (int64_t)b * na;
+        const double *d = iso + (int64_t)b * na;
+        uint32_t *e = out + (int64_t)b * na;
+#define FRAME_A(j) (sa ? na - 1 - (j) : (j))
+        double next = 0.0; /* P(i, j + 1) */
+        for (int32_t j = na - 1; j >= 0; j--) {
+            double straight = next + 1.0, diag = (j + 1 < na ? p_below[j + 1] : 0.0) + sqrt2;
+            next = o[FRAME_A(j)] ? 0.0 : (straight < diag ? straight : diag);
+            p_row[j] = next;
+        }
+        int64_t run = 0; /* free cells after j along +j (_runs_forward) */
+        for (int32_t j = na - 1; j >= 0; j--) {
+            int32_t a = FRAME_A(j);
+            uint32_t code;
+            if (o[a]) {
+                code = b == 0 || b == nb - 1 || a == 0 || a == na - 1 ? OUTSIDE : BLOCK;
+            } else {
+                double behind = j >= 1 ? p_row[j - 1] : 0.0; /* P of the cell behind */
+                double octant = behind * cos8 - 1.0 - sqrt2;
+                octant = octant > 0.0 ? octant : 0.0;
+                double safe = (double)floor_i64((d[a] > octant ? d[a] : octant) * SAFE_SCALE);
+                code = (uint32_t)(safe < SAFE_CAP ? safe : SAFE_CAP);
+            }
+            e[a] = (uint32_t)(run < 65535 ? run : 65535) << 16 | code;
+            run = o[a] ? 0 : run + 1;
+        }
+#undef FRAME_A
+        double *t = p_below;
+        p_below = p_row;
+        p_row = t;
+    }
+}
+
+/* The scratch sa_build_tables needs, in doubles. */
+int64_t sa_table_scratch(int32_t h, int32_t w)
+{
+    int64_t cells = (int64_t)(h + 2) * (w + 2), side = (h > w ? h : w) + 3;
+    return 3 * cells + 5 * side;
+}
+
+/* build_tables(blocking, packed=True) into table (8 x (h + 2) * (w + 2) uint32). scratch:
+ * sa_table_scratch(h, w) doubles from the caller (numpy), so this allocates nothing and cannot fail. */
+void sa_build_tables(int32_t h, int32_t w, const uint8_t *blocking, uint32_t *table, double *scratch)
+{
+    int32_t hp = h + 2, wp = w + 2, side = (hp > wp ? hp : wp) + 1;
+    int64_t cells = (int64_t)hp * wp;
+    double *iso = scratch, *iso_t = scratch + cells; /* squared first, then the distance; transposed */
+    uint8_t *obst = (uint8_t *)(scratch + 2 * cells); /* 3 x cells bytes: obst, its transpose, dilated */
+    uint8_t *obst_t = obst + cells, *dilated = obst_t + cells;
+    double *f = scratch + 3 * cells, *z = f + side, *p_below = z + side, *p_row = p_below + side;
+    int32_t *v = (int32_t *)(p_row + side);
+    for (int32_t r = 0; r < hp; r++)
+        for (int32_t c = 0; c < wp; c++)
+            obst[(int64_t)r * wp + c] = r == 0 || c == 0 || r == hp - 1 || c == wp - 1 ||
+                                        blocking[(int64_t)(r - 1) * w + (c - 1)];
+    /* _safe_distance: distance to the obstacles dilated by one cell (3 x 3) */
+    for (int32_t r = 0; r < hp; r++)
+        for (int32_t c = 0; c < wp; c++) {
+            uint8_t any = 0;
+            for (int32_t rr = r > 0 ? r - 1 : 0; rr <= r + 1 && rr < hp && !any; rr++)
+                for (int32_t cc = c > 0 ? c - 1 : 0; cc <= c + 1 && cc < wp && !any; cc++)
+                    any = obst[(int64_t)rr * wp + cc];
+            dilated[(int64_t)r * wp + c] = any;
+        }
+    squared_edt(hp, wp, dilated, iso, f, v, z);
+    for (int64_t k = 0; k < cells; k++)
+        iso[k] = sqrt(iso[k]);
+    for (int32_t r = 0; r < hp; r++)
+        for (int32_t c = 0; c < wp; c++) {
+            iso_t[(int64_t)c * hp + r] = iso[(int64_t)r * wp + c];
+            obst_t[(int64_t)c * hp + r] = obst[(int64_t)r * wp + c];
+        }
+    for (int frame = 0; frame < 2; frame++)
+        for (int sa = 0; sa < 2; sa++)
+            for (int sb = 0; sb < 2; sb++)
+                octant_block(frame ? wp : hp, frame ? hp : wp, frame ? obst_t : obst, frame ? iso_t : iso, sa, sb,
+                             p_below, p_row, table + (4 * frame + 2 * sa + sb) * cells);
+}

@@ -17,8 +17,8 @@ CASTERS = {"native": NativeCaster, "march": MarchCaster, "reference": ReferenceC
 
 def make_caster(smap, method="native", cache_dir=None):
     """A caster by name: ``native`` (C, default), ``march`` (numpy) or ``reference`` (slow); all exact."""
-    if method == "reference":
-        return ReferenceCaster(smap)
+    if method in ("reference", "native"):  # no tables to cache (native builds its own in ms)
+        return CASTERS[method](smap)
     if method in CASTERS:
         return CASTERS[method](smap, cache_dir=cache_dir)
     raise ValueError(f"unknown ray casting method {method!r} (known: {', '.join(CASTERS)})")

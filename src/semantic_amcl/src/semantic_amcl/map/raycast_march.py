@@ -96,6 +96,12 @@ def _runs_forward(obstacles):
     return np.minimum(after - cols[None, :] - 1, 65535).astype(np.uint32)
 
 
+def check_table_size(h, w):
+    """The tables index cells with 16-bit runs: ValueError past 65533 cells a side."""
+    if max(h, w) + 2 > 65535:
+        raise ValueError(f"grid of {w} x {h} cells is too large for the march caster (max 65533 per side)")
+
+
 def build_tables(blocking, packed=False):
     """(8, Hp * Wp) float64 tables of a bool blocking mask, Hp, Wp = H + 2, W + 2 (module docstring).
 
@@ -106,10 +112,9 @@ def build_tables(blocking, packed=False):
     octant (max of the isotropic and the octant's directional one, 1/32 cell) or BLOCK / OUTSIDE.
 
     ``packed``: the native kernel's uint32 form instead, ``|run| << 16 | code`` (the sign of a
-    run is its octant's, which the kernel knows); built directly, it costs a third less."""
+    run is its octant's, which the kernel knows): the reference for the C build, raycast_native.native_tables."""
     H, W = blocking.shape
-    if max(H, W) + 2 > 65535:
-        raise ValueError(f"grid of {W} x {H} cells is too large for the march caster (max 65533 per side)")
+    check_table_size(H, W)
     obstacles = np.ones((H + 2, W + 2), dtype=bool)
     obstacles[1:-1, 1:-1] = blocking
     iso = _safe_distance(obstacles)

@@ -2,10 +2,12 @@
 
 The kernel (``src/semantic_amcl_raycast.c``, built by catkin_make into
 ``libsemantic_amcl_raycast.so``, called through ctypes without the GIL) steps each ray on the
-march caster's tables (row runs + octant safe jumps, built by the same code, each entry packed
-into a uint32 by ``build_tables(packed=True)``: half the memory and a cheaper decode, 1.7x
-faster than on the float64 entries; cached on disk), so it returns the reference's ranges up to
-rounding without numpy's per-pass cost.
+march caster's tables (row runs + octant safe jumps, each entry packed into a uint32 as
+``build_tables(packed=True)`` does: half the memory and a cheaper decode, 1.7x faster than on
+the float64 entries), so it returns the reference's ranges up to rounding without numpy's
+per-pass cost. The kernel also builds those tables, entry for entry the same as numpy's
+(`native_tables`): ~20x faster, which takes the build off the time between a new map and the
+first pose, and leaves no disk cache to keep.
 """
 import ctypes
 
@@ -13,7 +15,7 @@ import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import build_tables, load_or_build, table_shape
+from .raycast_march import check_table_size, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -23,6 +25,27 @@ def _declare(lib):
     lib.sa_cast.argtypes = [ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
                             ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64, ctypes.c_void_p,
                             ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
+    lib.sa_table_scratch.restype = ctypes.c_int64
+    lib.sa_table_scratch.argtypes = [ctypes.c_int32, ctypes.c_int32]
+    lib.sa_build_tables.restype = None
+    lib.sa_build_tables.argtypes = [ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+
+
+def kernel():
+    """The loaded C kernel (ctypes library)."""
+    return load_library(_KERNEL_NAME, "SEMANTIC_AMCL_RAYCAST_LIB", _declare)
+
+
+def native_tables(blocking, lib=None):
+    """``build_tables(blocking, packed=True)``, built by the C kernel: (8, Hp * Wp) uint32."""
+    lib = lib or kernel()
+    h, w = blocking.shape
+    check_table_size(h, w)
+    mask = np.ascontiguousarray(blocking, dtype=np.uint8)
+    table = np.empty((8, (h + 2) * (w + 2)), dtype=np.uint32)
+    scratch = np.empty(lib.sa_table_scratch(h, w), dtype=np.float64)
+    lib.sa_build_tables(h, w, mask.ctypes.data, table.ctypes.data, scratch.ctypes.data)
+    return table
 
 
 class NativeCaster:
@@ -30,14 +53,11 @@ class NativeCaster:
 
     name = "native"
 
-    def __init__(self, smap, cache_dir=None):
+    def __init__(self, smap):
         self.smap = smap
-        self._lib = load_library(_KERNEL_NAME, "SEMANTIC_AMCL_RAYCAST_LIB", _declare)
-        # cached packed: building the tables takes longer than loading them (0.13 s for
-        # the sample building), and the kernel never needs the float64 ones
-        self.table = np.ascontiguousarray(load_or_build(
-            "native_tables_v1_" + smap.key, lambda: build_tables(smap.blocking, packed=True), cache_dir,
-            table_shape(smap), np.uint32))
+        self._lib = kernel()
+        self.table = native_tables(smap.blocking, self._lib)
+        assert self.table.shape == table_shape(smap)
         # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)
         self.last_fallbacks = 0  #: rays of the last cast that needed the plain walk
