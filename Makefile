@@ -9,7 +9,12 @@ STAMPS := $(ROOT)/build/.stamps
 # numpy and scipy come from Debian and only PyPI-only packages live in the venv.
 export PATH := $(VENV)/bin:$(PATH)
 export ROS_HOME := $(ROOT)/build/ros_home
-export PYTHONDONTWRITEBYTECODE := 1
+# Bytecode goes to one tree in build/ rather than __pycache__ beside the sources: every node
+# starts faster (~0.1 s CPU each, eight at once on start-up) and src/ stays clean.
+unexport PYTHONDONTWRITEBYTECODE
+export PYTHONPYCACHEPREFIX := $(ROOT)/build/pycache
+# roslaunch imports distutils; setuptools' stand-in for it costs every roslaunch 0.2 s
+export SETUPTOOLS_USE_DISTUTILS := stdlib
 
 APT_PACKAGES := \
   catkin rosbash librostest-dev ros-message-generation ros-message-runtime \
@@ -20,7 +25,7 @@ APT_PACKAGES := \
   python3-nav-msgs python3-sensor-msgs python3-std-srvs python3-geometry-msgs \
   python3-visualization-msgs python3-actionlib python3-tf2-geometry-msgs \
   python3-numpy python3-scipy python3-networkx python3-lxml python3-yaml \
-  python3-matplotlib python3-pil python3-pytest python3-venv python3-pip \
+  python3-matplotlib python3-pil python3-pytest python3-venv python3-pip python3-distutils \
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libactionlib-msgs-dev \
   rviz xvfb imagemagick \
   chromium chromium-driver python3-selenium

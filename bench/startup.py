@@ -41,6 +41,7 @@ def probe(args):
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
+    from birs_planner.ros_wait import wait_for_service
     from scenario import launch_stack, master_online, stop_stack
     log = open(os.path.join(os.environ["ROS_HOME"], "roslaunch.log"), "w")
     t0 = time.monotonic()
@@ -71,11 +72,13 @@ def probe(args):
         for topic, kind in (("/semantic_map", SemanticMap), ("/scan", LaserScan),
                             ("/amcl_pose", PoseWithCovarianceStamped)):
             subs.append(rospy.Subscriber(topic, kind, first, callback_args=topic, queue_size=1))
+        # every wait polls every 20 ms itself: rospy.wait_for_service sleeps 0.3 s between
+        # tries, and tf2's own wait polls every 1 % of its timeout
         for name in READY_SERVICES:
             while True:
                 alive()
                 try:
-                    rospy.wait_for_service(name, timeout=0.5)
+                    wait_for_service(name, timeout=0.5, period=0.02)
                     break
                 except rospy.ROSException:
                     pass
@@ -84,10 +87,9 @@ def probe(args):
         while not nav.wait_for_server(rospy.Duration(0.5)):
             alive()
         parts["navigate_to_room"] = time.monotonic() - t0
-        # poll ourselves: tf2's own wait polls every 1 % of its timeout
         while not tf.can_transform("map", "base_link", rospy.Time(0)):
             alive()
-            time.sleep(0.01)
+            time.sleep(0.02)
         parts["tf map->base_link"] = time.monotonic() - t0
         ready = time.monotonic() - t0
         print("parts " + " ".join(f"{k}={v:.2f}" for k, v in sorted(parts.items(), key=lambda kv: kv[1])),
@@ -151,9 +153,7 @@ def main():
         return 0
     name = os.path.basename(args.building)
     plain, products = timed([sys.executable, "-c", GEOMETRY_ITERATION, args.building])
-    importer, _ = timed(["rosrun", "birs_planner", "birs_import", "-q", args.building])
-    print(f"{name}: plain ifcopenshell geometry iteration {plain:.2f} s ({products.strip()} shapes); "
-          f"one birs_import {importer:.2f} s ({importer / plain:.2f}x the iteration)")
+    print(f"{name}: plain ifcopenshell geometry iteration {plain:.2f} s ({products.strip()} shapes)")
     floor_home = tempfile.mkdtemp(prefix="birs_startup_floor_")
     try:
         start(args, floor_home, SAMPLE, 2.0, 15.0)  # fills the caches
@@ -161,25 +161,32 @@ def main():
     finally:
         shutil.rmtree(floor_home, ignore_errors=True)
     print(f"floor: the stack on the bundled sample building, warm: {floor:.2f} s")
-    colds, warms = [], []
+    # each run times its own birs_import right before its cold start: this machine's speed
+    # drifts, and the target is a ratio of the two
+    ratios, costs, colds, warms, imports = [], [], [], [], []
     for k in range(args.repeat):
+        importer, _ = timed(["rosrun", "birs_planner", "birs_import", "-q", args.building])
         ros_home = tempfile.mkdtemp(prefix="birs_startup_")
         try:
             cold, cold_parts = start(args, ros_home)
             warm, warm_parts = start(args, ros_home)
         finally:
             shutil.rmtree(ros_home, ignore_errors=True)
-        print(f"run {k + 1}: cold start {cold:.2f} s = {cold / importer:.2f}x one birs_import (target <= 1.3x); "
+        print(f"run {k + 1}: one birs_import {importer:.2f} s ({importer / plain:.2f}x the iteration); "
+              f"cold start {cold:.2f} s = {cold / importer:.2f}x it (target <= 1.3x); "
               f"building cost {cold - floor:.2f} s = {(cold - floor) / importer:.2f}x; "
               f"warm start {warm:.2f} s (target <= 3 s)")
         print(f"   cold: {cold_parts}")
         print(f"   warm: {warm_parts}")
+        ratios.append(cold / importer)
+        costs.append((cold - floor) / importer)
         colds.append(cold)
         warms.append(warm)
-    cold, warm = statistics.median(colds), statistics.median(warms)
-    print(f"median of {args.repeat}: cold start {cold:.2f} s = {cold / importer:.2f}x one birs_import "
-          f"(target <= 1.3x), building cost {(cold - floor) / importer:.2f}x; warm start {warm:.2f} s "
-          f"(target <= 3 s; floor {floor:.2f} s)")
+        imports.append(importer)
+    med = statistics.median
+    print(f"median of {args.repeat}: birs_import {med(imports):.2f} s; cold start {med(colds):.2f} s, "
+          f"{med(ratios):.2f}x its run's birs_import (target <= 1.3x), building cost {med(costs):.2f}x; "
+          f"warm start {med(warms):.2f} s (target <= 3 s; floor {floor:.2f} s)")
     return 0
 
 

@@ -15,5 +15,9 @@ source "$root/devel/setup.bash"
 export PATH="$root/.venv/bin:$PATH"
 export ROS_HOME="${ROS_HOME:-$root/build/ros_home}"
 export ROS_PACKAGE_PATH="$root/tests:$ROS_PACKAGE_PATH"
-export PYTHONDONTWRITEBYTECODE=1
+# bytecode in one tree under build/ (as the Makefile): faster node starts, a clean src/
+unset PYTHONDONTWRITEBYTECODE
+export PYTHONPYCACHEPREFIX="${PYTHONPYCACHEPREFIX:-$root/build/pycache}"
+# roslaunch imports distutils: the standard one, not setuptools' stand-in (0.2 s per roslaunch)
+export SETUPTOOLS_USE_DISTUTILS=stdlib
 exec "${cmd_args[@]}"
