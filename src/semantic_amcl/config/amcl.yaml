@@ -1,4 +1,5 @@
-# semantic_amcl parameters: ROS amcl's names, amcl's defaults unless noted.
+# semantic_amcl parameters: ROS amcl's names, the defaults of ROS 1 amcl's node (noetic
+# amcl_node.cpp, not always its wiki page) unless noted.
 # Loaded by launch/amcl.launch into the node's private namespace.
 # amcl: 100. The sharp product beam model (below) lets KLD shrink a tracking cloud to the minimum;
 # 100 particles then cost accuracy (bench/amcl_glass.py, semantic: mean error 0.043 m at 100,
@@ -9,9 +10,9 @@ kld_err: 0.01
 kld_z: 0.99
 update_min_d: 0.2
 update_min_a: 0.5236          # pi / 6
-resample_interval: 1
-recovery_alpha_slow: 0.001    # amcl default 0 (off)
-recovery_alpha_fast: 0.1      # amcl default 0 (off)
+resample_interval: 1          # amcl: 2
+recovery_alpha_slow: 0.001    # as amcl_node.cpp (its wiki says 0, off)
+recovery_alpha_fast: 0.1      # as amcl_node.cpp (its wiki says 0, off)
 recovery_fit: best            # new: best particle (default) or mean (amcl), see semantic_amcl.pf.recovery
 recovery_candidates: 10       # new: an injected particle is the likelihood-weighted pick of 10 uniform poses (amcl: 1)
 recovery_max_candidates: 10000  # new: at most this many candidates per resampling (~75 ms of ray casting)
@@ -27,7 +28,7 @@ odom_alpha1: 0.02
 odom_alpha2: 0.02
 odom_alpha3: 0.02
 odom_alpha4: 0.02
-laser_model_type: beam        # beam | likelihood_field
+laser_model_type: beam        # beam | likelihood_field (amcl: likelihood_field)
 laser_max_beams: 60           # amcl default 30
 laser_min_range: -1.0
 laser_max_range: -1.0

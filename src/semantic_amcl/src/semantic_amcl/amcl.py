@@ -16,8 +16,9 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
-Euclidean distance travelled (amcl: on |dx| or |dy| separately); augmented MCL is on by default
-(0.001 / 0.1), averages the likelihood of the *best* particle of the belief (``recovery_fit``;
+Euclidean distance travelled (amcl: on |dx| or |dy| separately); resampling after every update
+(amcl: every 2nd); the beam model by default (amcl: likelihood_field); augmented MCL (on, at
+amcl's node's 0.001 / 0.1) averages the likelihood of the *best* particle of the belief (``recovery_fit``;
 amcl: the mean), and is not reset after each injection (see pf.recovery); it can inject
 likelihood-picked poses instead of uniform ones (``recovery_candidates``,
 :meth:`Amcl._injected_poses`);
@@ -59,7 +60,9 @@ class AmclError(RuntimeError):
 
 @dataclass(frozen=True)
 class AmclParams:
-    """Every parameter of the filter, under its ROS amcl name (defaults = amcl's unless noted)."""
+    """Every parameter of the filter, under its ROS amcl name. Defaults are those of ROS 1
+    amcl's node (noetic ``amcl_node.cpp``, which is not always what its wiki page says) unless
+    noted."""
 
     # -- particle filter ------------------------------------------------------------------------
     min_particles: int = 100  #: lower bound of the KLD-adapted particle count
@@ -70,9 +73,9 @@ class AmclParams:
     kld_bin_yaw: float = math.radians(10.0)  #: rad, idem
     update_min_d: float = 0.2  #: m travelled before a filter update
     update_min_a: float = math.pi / 6.0  #: rad turned before a filter update
-    resample_interval: int = 1  #: filter updates per resampling
-    recovery_alpha_slow: float = 0.001  #: augmented MCL slow average rate (amcl default 0 = off)
-    recovery_alpha_fast: float = 0.1  #: augmented MCL fast average rate (amcl default 0 = off)
+    resample_interval: int = 1  #: filter updates per resampling (amcl: 2)
+    recovery_alpha_slow: float = 0.001  #: augmented MCL slow average rate (0 = off; amcl's node: 0.001)
+    recovery_alpha_fast: float = 0.1  #: augmented MCL fast average rate (0 = off; amcl's node: 0.1)
     estimate_from: str = "best_cluster"  #: best_cluster (amcl) or all
     #: what augmented MCL averages: the likelihood of the best particle of the belief (best) or
     #: the prior-weighted mean likelihood (mean, Probabilistic Robotics / amcl), see pf.recovery
@@ -89,7 +92,7 @@ class AmclParams:
     odom_alpha3: float = 0.2  #: translation noise from translation
     odom_alpha4: float = 0.2  #: translation noise from rotation
     # -- laser ------------------------------------------------------------------------------------
-    laser_model_type: str = "beam"  #: beam (ray casting) or likelihood_field
+    laser_model_type: str = "beam"  #: beam (ray casting) or likelihood_field (amcl: likelihood_field)
     laser_max_beams: int = 60  #: beams used per scan, evenly spread (amcl default 30)
     laser_min_range: float = -1.0  #: m; > 0 overrides the scan's range_min
     laser_max_range: float = -1.0  #: m; > 0 overrides the scan's range_max

@@ -17,8 +17,8 @@ hypothesis is still being narrowed down it stays low and injection goes on, dest
 the kidnapped-robot test the mean never let the filter recover; the best did within ~30
 updates); ``recovery_fit: mean`` is the prior-weighted mean ``sum_i w_i p(z | x_i)``. Averages are kept in log space (the product beam combination gives
 likelihoods like e^-300; for it the filter feeds the *per-beam* log average, so that scans
-of different content stay comparable). ROS amcl's defaults are 0 (off); we default to
-``recovery_alpha_slow`` 0.001 and ``recovery_alpha_fast`` 0.1, its recommended values.
+of different content stay comparable). ``recovery_alpha_slow`` 0.001 and
+``recovery_alpha_fast`` 0.1 are ROS 1 amcl's node defaults (``amcl_node.cpp``; its wiki page says 0).
 
 ROS amcl also resets both averages after every resampling that injected anything. Since the
 fast average drifts below the slow one gradually, that reset fires at the first, tiny
