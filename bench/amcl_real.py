@@ -1,13 +1,24 @@
 #!/usr/bin/env python3
-"""AMCL on the real Intel Research Lab laser log: error statistics and time per update.
+"""Semantic AMCL on the real CARMEN logs (Intel Research Lab, Freiburg building 079): tracking
+error and time per update for every laser model and beam combination over several seeds, and
+global-localization convergence counts, in one run.
 
-The map is built from the log itself (bim_map_merge: CARMEN reader + log-odds mapper, 0.05 m);
-the log's corrected poses are the ground truth; the odometry is synthetic (the true increments
-with 5 % / 1.5 % / 2 % noise, accumulated: tests/semantic_amcl_helpers.noisy_odometry).
-Two runs per beam combination: tracking from the first pose with a 0.5 m / 0.3 rad spread over
-the whole log, and global localisation (particles over the whole map) on its first 150 scans.
+Inputs, as in issue 16's comparison with ROS 1 amcl and Nav2's AMCL core: the map is built from
+the log itself (bim_map_merge: CARMEN reader + log-odds mapper, 0.05 m); the log's corrected
+poses are the ground truth; the odometry is synthetic (the true increments with 5 % / 1.5 % / 2 %
+noise, accumulated: tests/semantic_amcl_helpers.noisy_odometry, seeded by the run's seed); the
+filter's motion noise is alpha = 0.01, 30 beams, 1000 particles for tracking (from the first
+pose, 0.5 m / 0.3 rad spread) and 5000 for global localization (over the whole map).
 
-    python3 bench/amcl_real.py [--particles 1000] [--beams 30] [--alpha 0.01] [--log PATH]
+Two tracking errors are reported: the *held* estimate (the filter's pose of its last update, as
+/amcl_pose gives it) and the estimate *carried forward* with odometry (map -> odom of the last
+update composed with the odometry now: what a tf user sees between updates). Global localization
+converges when the held estimate is within 0.5 m from some scan on, up to the last of
+``--global-scans``.
+
+    python3 bench/amcl_real.py [--seeds 3] [--logs intel,freiburg] [--models beam:product,...]
+                               [--particles 1000] [--global-particles 5000] [--beams 30]
+                               [--alpha 0.01] [--global-scans 600] [--no-global]
 """
 import argparse
 import math
@@ -22,63 +33,112 @@ sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "sr
 from bim_map_merge import carmen, mapping  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402
+from semantic_amcl.transforms import compose, map_to_odom  # noqa: E402
 from semantic_amcl_helpers import noisy_odometry  # noqa: E402
 
-DEFAULT_LOG = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs", "intel-corrected.log.gz")
+LOGS = {"intel": "intel-corrected.log.gz", "freiburg": "freiburg-079-corrected.log.gz"}
+LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
+MODELS = ("beam:cube_sum", "beam:product", "likelihood_field:cube_sum", "likelihood_field:product")
+LOST = 0.5  #: m: a tracking run whose error ever reaches this lost the robot
 
 
 def run(amcl, truth, odom, scans):
-    err, times, counts = [], [], []
+    """Held and carried-forward position errors per scan, and CPU seconds per filter update."""
+    held, carried, times = [], [], []
+    map_odom = None
     for p, o, s in zip(truth, odom, scans):
         t0 = time.process_time()
         r = amcl.update(o, s)
         if r.updated:
             times.append(time.process_time() - t0)
-            counts.append(r.n_particles)
+        if r.updated or map_odom is None:
+            map_odom = map_to_odom(amcl.estimate.mean, o)
         m = amcl.estimate.mean
-        err.append(math.hypot(m[0] - p[0], m[1] - p[1]))
-    return np.array(err), np.array(times), np.array(counts)
+        c = compose(map_odom, o)
+        held.append(math.hypot(m[0] - p[0], m[1] - p[1]))
+        carried.append(math.hypot(c[0] - p[0], c[1] - p[1]))
+    return np.array(held), np.array(carried), np.array(times)
+
+
+def params(args, model, n):
+    laser_model, combination = model.split(":")
+    a = args.alpha
+    return AmclParams(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
+                      laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--log", default=DEFAULT_LOG)
+    ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(LOGS)}")
+    ap.add_argument("--models", default=",".join(MODELS), help="comma-separated laser_model:combination")
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (odometry noise and filter)")
     ap.add_argument("--particles", type=int, default=1000)
     ap.add_argument("--global-particles", type=int, default=5000)
+    ap.add_argument("--global-scans", type=int, default=600)
     ap.add_argument("--beams", type=int, default=30)
     ap.add_argument("--alpha", type=float, default=0.01, help="odom_alpha1..4")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-global", action="store_true", help="tracking only")
     args = ap.parse_args()
-    t0 = time.perf_counter()
-    log = carmen.read(args.log)
-    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
-    print(f"{log.summary()}\nmap from the log: {grid.width} x {grid.height} cells at 0.05 m ({time.perf_counter() - t0:.1f} s)")
-    truth = log.poses
-    odom = noisy_odometry(truth, np.random.default_rng(args.seed))
-    drift = np.hypot(*(odom[:, :2] - truth[:, :2]).T)
-    print(f"synthetic odometry: drifts {drift.max():.1f} m from the truth over {np.hypot(*np.diff(truth[:, :2], axis=0).T).sum():.0f} m")
-    scans = [Scan.from_ranges(r, log.angles, 0.0, 40.0) for r in log.ranges]
-    a = args.alpha
-    for combination in ("cube_sum", "product"):
-        for label, n, init in (("tracking", args.particles, "pose"), ("global", args.global_particles, "global")):
-            params = AmclParams(max_particles=n, laser_max_beams=args.beams, laser_beam_combination=combination,
-                                odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
-            amcl = Amcl(params, grid, seed=args.seed + 1)
-            if init == "pose":
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    for m in models:  # a bad name fails here, before minutes of work
+        try:
+            params(args, m, args.particles)
+        except ValueError as exc:
+            raise SystemExit(f"amcl_real: --models {m}: {exc}") from None
+    rows, convergence = [], []
+    for name in [n.strip() for n in args.logs.split(",") if n.strip()]:
+        if name not in LOGS:
+            raise SystemExit(f"amcl_real: unknown log {name!r} (known: {', '.join(LOGS)})")
+        path = os.path.join(LOG_DIR, LOGS[name])
+        if not os.path.exists(path):
+            print(f"amcl_real: {path} not found (needs ../shared beside the repo): skipping {name}")
+            continue
+        log = carmen.read(path)
+        grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+        truth = log.poses
+        scans = [Scan.from_ranges(r, log.angles, 0.0, 40.0) for r in log.ranges]
+        print(f"{name}: {log.summary()}; map {grid.width} x {grid.height} cells at 0.05 m", flush=True)
+        for model in models:
+            held_means, carried_means, p95s, maxes, ms, lost = [], [], [], [], [], 0
+            converged = []
+            for seed in range(args.seeds):
+                odom = noisy_odometry(truth, np.random.default_rng(seed))
+                amcl = Amcl(params(args, model, args.particles), grid, seed=seed + 1)
                 amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
-                e, t, c = run(amcl, truth, odom, scans)
-                print(f"{combination:8s} {label:8s} {len(e)} scans: position error mean {e.mean():.3f} median {np.median(e):.3f} "
-                      f"p95 {np.percentile(e, 95):.3f} max {e.max():.3f} m | {t.mean() * 1e3:.1f} ms per update, "
-                      f"{np.median(c):.0f} particles (median)")
-            else:
-                amcl.global_localization()
-                e, t, c = run(amcl, truth[:150], odom[:150], scans[:150])
-                bad = np.flatnonzero(e >= 0.5)
-                settled = int(bad[-1]) + 1 if bad.size else 0  # from here on always within 0.5 m
-                verdict = f"converged: within 0.5 m from scan {settled} on" if settled < len(e) else "NOT converged"
-                print(f"{combination:8s} {label:8s} from {n} particles over the whole map, {len(e)} scans: {verdict}; "
-                      f"last 50 scans mean {e[-50:].mean():.3f} m | {t.mean() * 1e3:.1f} ms per update")
+                held, carried, t = run(amcl, truth, odom, scans)
+                held_means.append(held.mean())
+                carried_means.append(carried.mean())
+                p95s.append(np.percentile(held, 95))
+                maxes.append(held.max())
+                ms.append(1e3 * t.mean())
+                lost += bool(held.max() >= LOST)
+                if not args.no_global:
+                    k = min(args.global_scans, len(truth))
+                    amcl = Amcl(params(args, model, args.global_particles), grid, seed=seed + 1)
+                    amcl.global_localization()
+                    e, _, _ = run(amcl, truth[:k], odom[:k], scans[:k])
+                    bad = np.flatnonzero(e >= LOST)
+                    converged.append(not bad.size or bad[-1] < k - 1)
+                print(f"  {name} {model} seed {seed}: held mean {held.mean():.3f} max {held.max():.3f} m, "
+                      f"carried mean {carried.mean():.3f} m, {ms[-1]:.2f} ms per update"
+                      + ("" if args.no_global else f"; global {'converged' if converged[-1] else 'NOT converged'}"),
+                      flush=True)
+            rows.append((name, model, np.mean(held_means), np.mean(p95s), max(maxes), np.mean(carried_means),
+                         np.mean(ms), lost))
+            if converged:
+                convergence.append((name, model, sum(converged), len(converged)))
+    print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}, mean over {args.seeds} seeds "
+          f"(max: over all seeds)")
+    print(f"| log | model | held mean / p95 / max (m) | carried forward mean (m) | ms per update | runs lost (>= {LOST} m) |")
+    print("|---|---|---|---|---|---|")
+    for name, model, mean, p95, mx, carried, ms, lost in rows:
+        print(f"| {name} | {model} | {mean:.3f} / {p95:.3f} / {mx:.3f} | {carried:.3f} | {ms:.2f} | {lost} of {args.seeds} |")
+    if convergence:
+        print(f"\nglobal localization, {args.global_particles} particles, within {LOST} m by scan {args.global_scans}")
+        for name, model, ok, n in convergence:
+            print(f"  {name} {model}: converged on {ok} of {n} seeds")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

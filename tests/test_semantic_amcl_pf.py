@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from birs_planner.gridmap import GridMap
-from semantic_amcl.pf import (AugmentedMcl, FreeSpaceError, FreeSpaceSampler, RecoveryParams, bin_keys,
+from semantic_amcl.pf import (AugmentedMcl, FreeSpaceError, FreeSpaceSampler, RecoveryParams, bin_keys, confirmation_weights,
                               cluster_labels, estimate_pose, kld_prefix_length, kld_sample_count,
                               log_mean_likelihood, low_variance_resample, normalize_log_weights, occupied_bins)
 
@@ -91,6 +91,22 @@ def test_augmented_mcl_injection():
     with pytest.raises(ValueError, match="recovery_alpha_fast"):
         RecoveryParams(0.001, 1.5)
     assert log_mean_likelihood([0.5, 0.5], [math.log(2.0), math.log(4.0)]) == pytest.approx(math.log(3.0))
+
+
+def test_confirmation_weights_keep_injected_hypotheses_on_probation():
+    w = np.array([0.05, 0.05, 0.6, 0.3])  # particles 2, 3: injected, on probation, heavier than the rest
+    young = np.array([False, False, True, True])
+    capped = confirmation_weights(w, young, max_share=0.3, collapsed_below=1e-9)
+    assert capped.sum() == pytest.approx(1.0) and capped[young].sum() == pytest.approx(0.3)
+    assert capped[2] / capped[3] == pytest.approx(2.0)  # within each group the ranking is kept
+    assert capped[0] == pytest.approx(capped[1]) == pytest.approx(0.35)
+    # below the share, nothing changes
+    assert np.array_equal(confirmation_weights(np.array([0.4, 0.4, 0.1, 0.1]), young, 0.3, 1e-9),
+                          [0.4, 0.4, 0.1, 0.1])
+    # the established particles are ruled out by the scan (kidnapped): the newcomers take over at once
+    ruled_out = np.array([1e-12, 1e-12, 0.5, 0.5 - 2e-12])
+    assert np.array_equal(confirmation_weights(ruled_out, young, 0.3, 1e-9), ruled_out)
+    assert np.array_equal(confirmation_weights(w, np.zeros(4, dtype=bool), 0.3, 1e-9), w)
 
 
 def test_free_space_sampler():

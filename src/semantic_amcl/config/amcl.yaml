@@ -16,6 +16,14 @@ recovery_alpha_fast: 0.1      # as amcl_node.cpp (its wiki says 0, off)
 recovery_fit: best            # new: best particle (default) or mean (amcl), see semantic_amcl.pf.recovery
 recovery_candidates: 10       # new: an injected particle is the likelihood-weighted pick of 10 uniform poses (amcl: 1)
 recovery_max_candidates: 10000  # new: at most this many candidates per resampling (~75 ms of ray casting)
+# new: injected hypotheses are on probation for 20 resamplings, holding at most 30 % of the cloud,
+# unless the scan rules the established particles out (share < 1e-9: a kidnapping). Without it
+# a random pose fitting one scan better took over a tracked robot on the Freiburg 079 log (lost
+# by 33.5 m); with it every run of bench/amcl_real.py (2 logs x 4 models x 10 seeds) stays
+# within 0.5 m, and bench/amcl_kidnap.py recovers as before. 0 = off (amcl).
+recovery_probation_updates: 20
+recovery_probation_share: 0.3
+recovery_collapse_share: 1.0e-9
 transform_tolerance: 0.1
 odom_frame_id: odom
 base_frame_id: base_link

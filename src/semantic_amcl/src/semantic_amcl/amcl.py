@@ -12,7 +12,9 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
 3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
    each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
    free-space pose (or one picked by the scan among several, ``recovery_candidates``), the set
-   cut to the KLD-sampling size (:mod:`.pf.kld`);
+   cut to the KLD-sampling size (:mod:`.pf.kld`); injected particles and their descendants stay
+   on probation for a while, holding a capped share of the cloud unless the scan rules the
+   established particles out (``recovery_probation_*``, :func:`.pf.recovery.confirmation_weights`);
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
@@ -21,7 +23,8 @@ Euclidean distance travelled (amcl: on |dx| or |dy| separately); resampling afte
 amcl's node's 0.001 / 0.1) averages the likelihood of the *best* particle of the belief (``recovery_fit``;
 amcl: the mean), and is not reset after each injection (see pf.recovery); it can inject
 likelihood-picked poses instead of uniform ones (``recovery_candidates``,
-:meth:`Amcl._injected_poses`);
+:meth:`Amcl._injected_poses`) and keeps injected ones on probation; the beam model expects a
+wall half a cell into its first blocking cell (:func:`.sensors.beam_model.expected_ranges`);
 unknown cells do not stop beams (but a particle must be in a free cell, as amcl's ray casting
 implies); NaN / too-close readings are dropped, not turned into max readings;
 ``laser_max_beams`` defaults to 60 (amcl: 30).
@@ -45,7 +48,7 @@ from .map.sensor_map import DEFAULT_TRANSPARENT_CLASSES, SensorMap
 from .pf.estimate import PoseEstimate, estimate_pose
 from .pf.free_space import FreeSpaceSampler
 from .pf.kld import bin_keys, kld_prefix_length
-from .pf.recovery import AugmentedMcl, RecoveryParams, log_mean_likelihood
+from .pf.recovery import AugmentedMcl, RecoveryParams, confirmation_weights, log_mean_likelihood
 from .pf.resampling import low_variance_resample, normalize_log_weights
 from .sensors.beam_model import BeamModelParams, beam_log_weights
 from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_log_weights
@@ -86,6 +89,13 @@ class AmclParams:
     recovery_candidates: int = 1
     #: new: at most this many candidates per resampling (bounds the cost: 10 000 x 60 beams ~ 75 ms)
     recovery_max_candidates: int = 10000
+    #: new: injected particles and their descendants are on probation for this many resamplings
+    #: (filter updates, at resample_interval 1): together they hold at most ``recovery_probation_share`` of the resampled cloud,
+    #: unless the established particles' share of the weight falls below
+    #: ``recovery_collapse_share`` (see pf.recovery.confirmation_weights). 0 = off (amcl).
+    recovery_probation_updates: int = 20
+    recovery_probation_share: float = 0.3
+    recovery_collapse_share: float = 1e-9
     # -- odometry (Probabilistic Robotics table 5.6) ---------------------------------------------
     odom_alpha1: float = 0.2  #: rotation noise from rotation
     odom_alpha2: float = 0.2  #: rotation noise from translation
@@ -123,6 +133,11 @@ class AmclParams:
             raise ValueError(f"recovery_candidates must be >= 1, got {self.recovery_candidates}")
         if self.recovery_max_candidates < 1:
             raise ValueError(f"recovery_max_candidates must be >= 1, got {self.recovery_max_candidates}")
+        if self.recovery_probation_updates < 0:
+            raise ValueError(f"recovery_probation_updates must be >= 0, got {self.recovery_probation_updates}")
+        for name in ("recovery_probation_share", "recovery_collapse_share"):
+            if not (0.0 < getattr(self, name) <= 1.0):
+                raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
         if self.resample_interval < 1:
             raise ValueError(f"resample_interval must be >= 1, got {self.resample_interval}")
         if self.laser_model_type not in LASER_MODELS:
@@ -226,6 +241,7 @@ class Amcl:
         self._odom_ref = None  # odometry pose at the last filter update
         self._force_update = False
         self._injected = None  # which particles the last resampling drew at random
+        self._age = None  # filter updates each particle's line has survived since its injection
         self._last_scan = None  # the scan of the last measurement update (scores injection candidates)
         self._updates = 0
         if grid is not None:
@@ -290,6 +306,7 @@ class Amcl:
         n = self.particles.shape[0]
         self.weights = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, dtype=np.float64) / np.sum(weights)
         self._injected = np.zeros(n, dtype=bool)
+        self._age = np.full(n, self.params.recovery_probation_updates)  # established, not on probation
         self._odom_ref = None  # the next scan is a first one: sensor update where we are
         self.recovery.reset()
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
@@ -384,8 +401,14 @@ class Amcl:
     def _resample(self):
         p = self.params
         m = p.max_particles
-        idx = low_variance_resample(self.weights, m, self.rng)
-        new = self.particles[idx[self.rng.permutation(m)]]  # the KLD cut keeps a prefix: a random subset
+        weights = self.weights
+        if p.recovery_probation_updates > 0:
+            weights = confirmation_weights(weights, self._age < p.recovery_probation_updates,
+                                           p.recovery_probation_share, p.recovery_collapse_share)
+        idx = low_variance_resample(weights, m, self.rng)
+        idx = idx[self.rng.permutation(m)]  # the KLD cut keeps a prefix: a random subset
+        new = self.particles[idx]
+        age = np.minimum(self._age[idx] + 1, max(p.recovery_probation_updates, 1))
         p_inject = self.recovery.injection_probability
         swap = np.zeros(m, dtype=bool)
         if p_inject > 0 and len(self.free_space):
@@ -393,9 +416,11 @@ class Amcl:
             k = int(swap.sum())
             if k:
                 new[swap] = self._injected_poses(k)
+                age[swap] = 0
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
                               p.min_particles, p.max_particles)
         self.particles = new[:n].copy()
+        self._age = age[:n].copy()
         self._injected = swap[:n].copy()
         self.weights = np.full(n, 1.0 / n)
         return p_inject

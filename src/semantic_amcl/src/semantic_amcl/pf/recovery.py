@@ -32,6 +32,15 @@ letting the fast average rise at once to the current fit: injection stops as soo
 belief fits again (with the plain average it went on at 60-90 % for tens of updates and kept
 destroying the recovered hypothesis), while a fit that degrades still ramps it up at
 ``alpha_fast``.
+
+Injection is never off during tracking, though: the best particle's fit dips 5-10 % below its
+long-run average on real logs (ROS amcl injected nothing there, its mean fit being smoother),
+so some random poses are always being tried, and now and then one fits a scan better than the
+truth. What keeps it from taking a tracked cloud over is probation
+(:func:`confirmation_weights`), not a threshold on the averages: on the real logs the dips of
+good tracking (p up to 0.55 with the product beam model) are as deep as what a kidnapping in the
+sample building gives (0.1-0.3), so no threshold tells them apart, while a kidnapping rules the
+old cloud out and a lucky pose does not.
 """
 from dataclasses import dataclass
 import math
@@ -88,6 +97,30 @@ class AugmentedMcl:
         if not self.params.enabled or self.log_w_slow is None:
             return 0.0
         return max(0.0, 1.0 - math.exp(self.log_w_fast - self.log_w_slow))
+
+
+def confirmation_weights(weights, young, max_share, collapsed_below):
+    """The weights to resample from while injected hypotheses are on probation.
+
+    ``young`` marks particles injected by augmented MCL (and their descendants) that have not yet
+    survived the confirmation period. Together they may take at most ``max_share`` of the
+    resampled cloud, unless the established particles have collapsed: their share of the weight
+    is below ``collapsed_below``, i.e. the scan rules them out (a kidnapped robot).
+
+    Why: during good tracking a random pose somewhere else now and then fits one scan better than
+    the true one (a repetitive corridor, an unmapped obstacle); with a sharp beam model one
+    resampling then gives it the whole cloud, and the robot is lost while it was tracked. On
+    probation such a pose must keep beating the tracked cloud for the whole period before it can
+    replace it; a real kidnapping rules the old cloud out at once and is not slowed down."""
+    w = np.asarray(weights, dtype=np.float64)
+    young = np.asarray(young, dtype=bool)
+    share = float(w[young].sum())
+    if share <= max_share or 1.0 - share < collapsed_below:
+        return w
+    out = w.copy()
+    out[young] *= max_share / share
+    out[~young] *= (1.0 - max_share) / (1.0 - share)
+    return out
 
 
 def log_mean_likelihood(prior_weights, log_likelihood):

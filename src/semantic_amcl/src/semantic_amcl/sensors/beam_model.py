@@ -77,8 +77,23 @@ def combine_beams(pz, combination):
     raise ValueError(f"unknown beam combination {combination!r}")
 
 
+def expected_ranges(caster, ox, oy, angles, range_max):
+    """The ranges a beam model expects: where each ray enters its first blocking cell, plus half a
+    cell, at most ``range_max``.
+
+    A blocking cell says a surface lies somewhere inside it, not on its near edge: a grid built
+    from scans marks the cell a reading ended in, and the BIM rasteriser marks every cell a wall's
+    outline crosses (grid.py), so in both the surface is on average half a cell past the edge the
+    ray enters by. Without the half cell the predicted walls are too close and the estimate sits
+    ~1 cm behind the truth along the heading on 0.05 m maps (bench/amcl_real.py); ROS amcl, which
+    casts to cell centres, gets the same half cell on average."""
+    expected = caster.cast(ox, oy, angles, range_max)
+    half = 0.5 * float(caster.smap.resolution)
+    return np.where(expected < range_max, np.minimum(expected + half, range_max), expected)
+
+
 def beam_log_weights(caster, particles, scan, params):
     """Log weight (N,) of every particle for a :class:`~semantic_amcl.sensors.scan.Scan`."""
     ox, oy, angles = scan.beam_origins(particles)
-    expected = caster.cast(ox[:, None], oy[:, None], angles, scan.range_max)
+    expected = expected_ranges(caster, ox[:, None], oy[:, None], angles, scan.range_max)
     return combine_beams(beam_probabilities(scan.ranges, expected, scan.range_max, params), params.combination)

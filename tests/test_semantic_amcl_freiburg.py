@@ -1,0 +1,62 @@
+"""AMCL on real laser data: the Freiburg building 079 log (CARMEN, 4791 scans of 360 beams).
+
+Set up as the Intel test (test_semantic_amcl_intel.py): map built from the log at 0.05 m, the
+corrected poses as truth, synthetic drifting odometry, 1000 particles, 30 beams. Its long,
+self-similar corridors are where a random pose injected by augmented MCL can fit one scan better
+than the true one. Before injected hypotheses were put on probation (AmclParams
+recovery_probation_updates), one such pose took over the cloud at scan 451 with odometry seed 0
+and the likelihood field: the estimate jumped 22.6 m and was lost for 120 scans (max error
+33.5 m), while the same run without injection stayed within 0.41 m.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from conftest import shared_path
+from semantic_amcl.amcl import Amcl, AmclParams
+from semantic_amcl.sensors import Scan
+from semantic_amcl_helpers import noisy_odometry
+
+MAX_RANGE = 40.0
+ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
+
+
+@pytest.fixture(scope="module")
+def freiburg():
+    from bim_map_merge import carmen, mapping
+    log = carmen.read(str(shared_path("data", "logs", "freiburg-079-corrected.log.gz")))
+    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    scans = [Scan.from_ranges(r, log.angles, 0.0, MAX_RANGE) for r in log.ranges]
+    return grid, log.poses, scans
+
+
+def tracking_errors(freiburg, seed, **params):
+    grid, truth, scans = freiburg
+    odom = noisy_odometry(truth, np.random.default_rng(seed))
+    amcl = Amcl(AmclParams(max_particles=1000, laser_max_beams=30, laser_model_type="likelihood_field",
+                           laser_beam_combination="product", **ALPHAS, **params), grid, seed=seed + 1)
+    amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
+    out = []
+    for p, o, s in zip(truth, odom, scans):
+        amcl.update(o, s)
+        m = amcl.estimate.mean
+        out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_tracked_robot_is_never_lost(freiburg, seed):
+    """The whole log, augmented MCL on (0.001 / 0.1): never more than 0.5 m off. Measured with
+    probation: max 0.41 / 0.32 / 0.40 m, mean 0.079 m (and < 0.5 m over 10 seeds, every laser
+    model and beam combination, on this log and Intel's: bench/amcl_real.py)."""
+    e = tracking_errors(freiburg, seed)
+    assert len(e) == 4791  # scans; the filter updates on 1651 of them (every 0.2 m or 30 deg)
+    assert e.max() < 0.5 and e.mean() < 0.1
+
+
+def test_without_probation_an_injected_pose_takes_over(freiburg):
+    """The scenario above still reproduces with today's filter and probation off (what keeps the
+    test above meaningful): the estimate is lost by more than 5 m after scan 451."""
+    e = tracking_errors(freiburg, 0, recovery_probation_updates=0)
+    assert e[:440].max() < 0.5 and e[451:].max() > 5.0
