@@ -32,15 +32,12 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
-from bim_map_merge import carmen, mapping  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
-from semantic_amcl.sensors import Scan  # noqa: E402
-from semantic_amcl_helpers import noisy_odometry  # noqa: E402
+from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, REAL_LOGS, noisy_odometry, real_logs  # noqa: E402
 
 ANCHOR_VENV = os.path.join(ROOT, "build", "amcl-anchor-venv")
-LOGS = {"intel": "intel-corrected.log.gz", "freiburg": "freiburg-079-corrected.log.gz"}
 LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
-MAX_RANGE = 40.0
+
 UPDATE_MIN_D, UPDATE_MIN_A = 0.2, math.pi / 6  # amcl's defaults, as AmclParams'
 INSTALL = ("/usr/bin/python3 -m venv --system-site-packages build/amcl-anchor-venv && "
            "build/amcl-anchor-venv/bin/pip install --no-deps amcl==0.1.2")
@@ -74,7 +71,7 @@ def nav2_run(nav2, grid, truth, odom, log, particles, beams, alpha):
         if ref is None or math.hypot(o[0] - ref[0], o[1] - ref[1]) >= UPDATE_MIN_D or \
                 abs((o[2] - ref[2] + math.pi) % (2 * math.pi) - math.pi) >= UPDATE_MIN_A:
             scan = nav2.create_laser_scan_from_list(
-                np.column_stack([np.minimum(np.asarray(r, dtype=float), MAX_RANGE), log.angles]).tolist(), MAX_RANGE)
+                np.column_stack([np.minimum(np.asarray(r, dtype=float), REAL_LOG_MAX_RANGE), log.angles]).tolist(), REAL_LOG_MAX_RANGE)
             pose = nav2.Vector3D(*o)
             t0 = time.process_time()
             f.update(scan, pose)
@@ -103,7 +100,7 @@ def birs_run(grid, truth, odom, scans, particles, beams, alpha, combination, see
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(LOGS)}")
+    ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(REAL_LOGS)}")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--particles", type=int, default=1000, help="fixed count for both filters")
     ap.add_argument("--beams", type=int, default=30)
@@ -115,17 +112,8 @@ def main():
               f"only, without its dependencies:\n    {INSTALL}")
         return 0
     rows = []
-    for name in [n.strip() for n in args.logs.split(",") if n.strip()]:
-        if name not in LOGS:
-            raise SystemExit(f"amcl_anchor: unknown log {name!r} (known: {', '.join(LOGS)})")
-        path = os.path.join(LOG_DIR, LOGS[name])
-        if not os.path.exists(path):
-            print(f"amcl_anchor: {path} not found (needs ../shared beside the repo): skipping {name}")
-            continue
-        log = carmen.read(path)
-        grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    for name, log, grid, scans in real_logs(args.logs, LOG_DIR, "amcl_anchor"):
         truth = log.poses
-        scans = [Scan.from_ranges(r, log.angles, 0.0, MAX_RANGE) for r in log.ranges]
         results = {"Nav2 core, beam": [], "BIRS, beam cube_sum": [], "BIRS, beam product": []}
         for seed in range(args.seeds):
             odom = noisy_odometry(truth, np.random.default_rng(seed))

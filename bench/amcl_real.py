@@ -30,13 +30,10 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
-from bim_map_merge import carmen, mapping  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
-from semantic_amcl.sensors import Scan  # noqa: E402
 from semantic_amcl.transforms import compose, map_to_odom  # noqa: E402
-from semantic_amcl_helpers import noisy_odometry  # noqa: E402
+from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_logs  # noqa: E402
 
-LOGS = {"intel": "intel-corrected.log.gz", "freiburg": "freiburg-079-corrected.log.gz"}
 LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
 MODELS = ("beam:cube_sum", "beam:product", "likelihood_field:cube_sum", "likelihood_field:product")
 LOST = 0.5  #: m: a tracking run whose error ever reaches this lost the robot
@@ -69,7 +66,7 @@ def params(args, model, n):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(LOGS)}")
+    ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(REAL_LOGS)}")
     ap.add_argument("--models", default=",".join(MODELS), help="comma-separated laser_model:combination")
     ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (odometry noise and filter)")
     ap.add_argument("--particles", type=int, default=1000)
@@ -86,17 +83,8 @@ def main():
         except ValueError as exc:
             raise SystemExit(f"amcl_real: --models {m}: {exc}") from None
     rows, convergence = [], []
-    for name in [n.strip() for n in args.logs.split(",") if n.strip()]:
-        if name not in LOGS:
-            raise SystemExit(f"amcl_real: unknown log {name!r} (known: {', '.join(LOGS)})")
-        path = os.path.join(LOG_DIR, LOGS[name])
-        if not os.path.exists(path):
-            print(f"amcl_real: {path} not found (needs ../shared beside the repo): skipping {name}")
-            continue
-        log = carmen.read(path)
-        grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    for name, log, grid, scans in real_logs(args.logs, LOG_DIR, "amcl_real"):
         truth = log.poses
-        scans = [Scan.from_ranges(r, log.angles, 0.0, 40.0) for r in log.ranges]
         print(f"{name}: {log.summary()}; map {grid.width} x {grid.height} cells at 0.05 m", flush=True)
         for model in models:
             held_means, carried_means, p95s, maxes, ms, lost = [], [], [], [], [], 0

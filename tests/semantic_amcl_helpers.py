@@ -152,3 +152,40 @@ def bresenham_ranges(smap, x, y, angles, max_range):
                 err -= dx
         out[i] = r
     return out
+
+
+#: the real CARMEN logs of ../shared/data/logs the AMCL tests and benches run on
+REAL_LOGS = {"intel": "intel-corrected.log.gz", "freiburg": "freiburg-079-corrected.log.gz"}
+REAL_LOG_MAX_RANGE = 40.0  #: m; readings at or beyond (the SICK's 81.83 m "no return" too) are max readings
+
+
+def real_log(path):
+    """(log, grid, scans) of a CARMEN log: the log (bim_map_merge.carmen), the map built from it
+    (log-odds mapper, 0.05 m) and its scans as semantic_amcl Scans."""
+    from bim_map_merge import carmen, mapping
+    from semantic_amcl.sensors import Scan
+    log = carmen.read(str(path))
+    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    scans = [Scan.from_ranges(r, log.angles, 0.0, REAL_LOG_MAX_RANGE) for r in log.ranges]
+    return log, grid, scans
+
+
+def real_logs(names, log_dir, who):
+    """(name, log, grid, scans) of each log named (comma-separated, of REAL_LOGS) found in log_dir;
+    SystemExit on an unknown name, a line saying so for a missing file (``who``: the bench)."""
+    import os
+    wanted = [n.strip() for n in names.split(",") if n.strip()]
+    unknown = [n for n in wanted if n not in REAL_LOGS]
+    if unknown:  # before any work
+        raise SystemExit(f"{who}: unknown log {unknown[0]!r} (known: {', '.join(REAL_LOGS)})")
+    return _found_logs(wanted, log_dir, who)
+
+
+def _found_logs(wanted, log_dir, who):
+    import os
+    for name in wanted:
+        path = os.path.join(log_dir, REAL_LOGS[name])
+        if not os.path.exists(path):
+            print(f"{who}: {path} not found (needs ../shared beside the repo): skipping {name}")
+            continue
+        yield (name, *real_log(path))

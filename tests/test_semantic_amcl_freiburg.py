@@ -15,19 +15,14 @@ import pytest
 
 from conftest import shared_path
 from semantic_amcl.amcl import Amcl, AmclParams
-from semantic_amcl.sensors import Scan
-from semantic_amcl_helpers import noisy_odometry
+from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_log
 
-MAX_RANGE = 40.0
 ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
 
 
 @pytest.fixture(scope="module")
 def freiburg():
-    from bim_map_merge import carmen, mapping
-    log = carmen.read(str(shared_path("data", "logs", "freiburg-079-corrected.log.gz")))
-    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
-    scans = [Scan.from_ranges(r, log.angles, 0.0, MAX_RANGE) for r in log.ranges]
+    log, grid, scans = real_log(shared_path("data", "logs", REAL_LOGS["freiburg"]))
     return grid, log.poses, scans
 
 

@@ -15,21 +15,16 @@ import pytest
 
 from conftest import shared_path
 from semantic_amcl.amcl import Amcl, AmclParams
-from semantic_amcl.sensors import Scan
-from semantic_amcl_helpers import noisy_odometry
+from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_log
 
-MAX_RANGE = 40.0
 #: odometry noise the filter assumes: 2x the std dev of the synthetic noise (alpha3 = 0.0025 exact)
 ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
 
 
 @pytest.fixture(scope="module")
 def intel():
-    from bim_map_merge import carmen, mapping
-    log = carmen.read(str(shared_path("data", "logs", "intel-corrected.log.gz")))
-    grid = mapping.map_from_log(log, resolution=0.05).to_gridmap()
+    log, grid, scans = real_log(shared_path("data", "logs", REAL_LOGS["intel"]))
     odom = noisy_odometry(log.poses, np.random.default_rng(0))
-    scans = [Scan.from_ranges(r, log.angles, 0.0, MAX_RANGE) for r in log.ranges]
     return grid, log.poses, odom, scans
 
 
