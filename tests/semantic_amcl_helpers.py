@@ -173,7 +173,6 @@ def real_log(path):
 def real_logs(names, log_dir, who):
     """(name, log, grid, scans) of each log named (comma-separated, of REAL_LOGS) found in log_dir;
     SystemExit on an unknown name, a line saying so for a missing file (``who``: the bench)."""
-    import os
     wanted = [n.strip() for n in names.split(",") if n.strip()]
     unknown = [n for n in wanted if n not in REAL_LOGS]
     if unknown:  # before any work
