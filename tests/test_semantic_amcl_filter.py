@@ -98,6 +98,23 @@ def test_injected_particles_are_picked_by_the_scan(building, truth_caster):
     assert near["cube_sum", 20] < 0.2, near  # measured: 0.004
 
 
+def test_refinement_climbs_from_near_poses_to_the_robot(building, truth_caster):
+    """recovery_refine: the best candidates are moved uphill in likelihood; from poses 0.71 m and
+    10 deg off the robot they end, in the median, within 0.35 m of it and fit the scan far better
+    (measured: median 0.22 m, 110 nats)."""
+    truth = np.array([20.0, 4.0, 0.0])
+    scan = scans_along(truth_caster, [tuple(truth)], np.random.default_rng(15))[0]
+    amcl = Amcl(AmclParams(max_particles=500, laser_max_beams=40, laser_beam_combination="product"), building, seed=6)
+    rng = np.random.default_rng(7)
+    start = truth + np.column_stack([rng.choice([-0.5, 0.5], 40), rng.choice([-0.5, 0.5], 40),
+                                     rng.choice([-0.17, 0.17], 40)])
+    start_l = amcl.log_likelihood(start, scan)
+    poses, log_l = amcl._refine(start, start_l, scan)
+    assert np.all(log_l >= start_l) and np.allclose(amcl.log_likelihood(poses, scan), log_l)
+    d = np.hypot(poses[:, 0] - truth[0], poses[:, 1] - truth[1])
+    assert np.median(d) < 0.35 and np.median(log_l - start_l) > 10.0, (np.median(d), np.median(log_l - start_l))
+
+
 def test_kld_particle_count_shrinks_once_converged(building, truth_caster):
     rng = np.random.default_rng(12)
     truth = polyline_poses([(3, 11.5), (14, 11.5), (11.5, 11.5), (11.5, 6)], step=0.1)[::2]

@@ -89,6 +89,9 @@ class AmclParams:
     recovery_candidates: int = 1
     #: new: at most this many candidates per resampling (bounds the cost: 10 000 x 60 beams ~ 75 ms)
     recovery_max_candidates: int = 10000
+    #: new: the best this many candidates of a resampling are first refined by a short local search
+    #: (Amcl._refine) before the pick; 0 = off. Only with recovery_candidates > 1
+    recovery_refine: int = 0
     #: new: injected particles and their descendants are on probation for this many resamplings
     #: (filter updates, at resample_interval 1): together they hold at most ``recovery_probation_share`` of the resampled cloud,
     #: unless the established particles' share of the weight falls below
@@ -133,6 +136,8 @@ class AmclParams:
             raise ValueError(f"recovery_candidates must be >= 1, got {self.recovery_candidates}")
         if self.recovery_max_candidates < 1:
             raise ValueError(f"recovery_max_candidates must be >= 1, got {self.recovery_max_candidates}")
+        if self.recovery_refine < 0:
+            raise ValueError(f"recovery_refine must be >= 0, got {self.recovery_refine}")
         if self.recovery_probation_updates < 0:
             raise ValueError(f"recovery_probation_updates must be >= 0, got {self.recovery_probation_updates}")
         for name in ("recovery_probation_share", "recovery_collapse_share"):
@@ -396,7 +401,37 @@ class Amcl:
         log_l = self.log_likelihood(candidates, self._last_scan)
         if not np.isfinite(log_l).any():
             return candidates[:k]
+        if self.params.recovery_refine > 0:
+            best = np.argsort(log_l)[::-1][:self.params.recovery_refine]
+            candidates[best], log_l[best] = self._refine(candidates[best], log_l[best], self._last_scan)
         return candidates[low_variance_resample(normalize_log_weights(log_l), k, self.rng)]
+
+    #: (m, rad) steps of the local search, coarse to fine, and the tries per step
+    REFINE_STEPS = ((0.4, 0.2), (0.2, 0.1), (0.1, 0.05), (0.05, 0.02))
+    REFINE_TRIES = 8
+
+    def _refine(self, poses, log_l, scan):
+        """Poses moved uphill in likelihood for ``scan``: at each step of REFINE_STEPS, the best of
+        REFINE_TRIES Gaussian perturbations of each pose replaces it if it fits better.
+
+        Why: with a sharp beam model a uniform pose fits only within a few cm and degrees of the
+        robot, so in a large building (the 1 000 m2 sample) it almost never lands there: in corridor
+        E a kidnapped robot's own pose scored e^-3 per scan while no candidate in 30 s came within
+        0.5 m of it and the cloud kept a mirrored pose at e^-10 to e^-30. Climbing from the best
+        candidates widens that target to about a metre and 20 degrees. What is injected is still
+        only a proposal: it must then win, and it is on probation (confirmation_weights)."""
+        poses, log_l = poses.copy(), log_l.copy()
+        m = len(poses)
+        for step_xy, step_yaw in self.REFINE_STEPS:
+            trial = np.repeat(poses, self.REFINE_TRIES, axis=0)
+            trial[:, :2] += self.rng.normal(0.0, step_xy, (len(trial), 2))
+            trial[:, 2] = angle_diff(trial[:, 2] + self.rng.normal(0.0, step_yaw, len(trial)), 0.0)
+            trial_l = self.log_likelihood(trial, scan).reshape(m, self.REFINE_TRIES)
+            pick = np.argmax(trial_l, axis=1)
+            better = trial_l[np.arange(m), pick] > log_l
+            poses[better] = trial.reshape(m, self.REFINE_TRIES, 3)[np.arange(m), pick][better]
+            log_l[better] = trial_l[np.arange(m), pick][better]
+        return poses, log_l
 
     def _resample(self):
         p = self.params
