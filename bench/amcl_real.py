@@ -27,6 +27,7 @@ import sys
 import time
 
 import numpy as np
+import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
@@ -60,8 +61,12 @@ def run(amcl, truth, odom, scans):
 def params(args, model, n):
     laser_model, combination = model.split(":")
     a = args.alpha
-    return AmclParams(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
-                      laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
+    values = dict(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
+                  laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
+    for item in args.set:
+        name, _, value = item.partition("=")
+        values[name] = yaml.safe_load(value)
+    return AmclParams.from_dict(values)
 
 
 def main():
@@ -75,13 +80,15 @@ def main():
     ap.add_argument("--beams", type=int, default=30)
     ap.add_argument("--alpha", type=float, default=0.01, help="odom_alpha1..4")
     ap.add_argument("--no-global", action="store_true", help="tracking only")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="override an AmclParams field, e.g. recovery_candidates=10 (the launch configuration's)")
     args = ap.parse_args()
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     for m in models:  # a bad name fails here, before minutes of work
         try:
             params(args, m, args.particles)
-        except ValueError as exc:
-            raise SystemExit(f"amcl_real: --models {m}: {exc}") from None
+        except (ValueError, TypeError) as exc:
+            raise SystemExit(f"amcl_real: --models {m} --set {' '.join(args.set)}: {exc}") from None
     rows, convergence = [], []
     for name, log, grid, scans in real_logs(args.logs, LOG_DIR, "amcl_real"):
         truth = log.poses
@@ -115,8 +122,8 @@ def main():
                          np.mean(ms), lost))
             if converged:
                 convergence.append((name, model, sum(converged), len(converged)))
-    print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}, mean over {args.seeds} seeds "
-          f"(max: over all seeds)")
+    print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}"
+          f"{', ' + ' '.join(args.set) if args.set else ''}, mean over {args.seeds} seeds (max: over all seeds)")
     print(f"| log | model | held mean / p95 / max (m) | carried forward mean (m) | ms per update | runs lost (>= {LOST} m) |")
     print("|---|---|---|---|---|---|")
     for name, model, mean, p95, mx, carried, ms, lost in rows:

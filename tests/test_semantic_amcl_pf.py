@@ -84,6 +84,13 @@ def test_augmented_mcl_injection():
     assert 0.5 < p < 1.0
     rec.update(math.log(30.0))  # a hypothesis fits again: injection stops at once
     assert rec.injection_probability == 0.0
+    for _ in range(10):
+        rec.update(math.log(2.0))
+    assert rec.injection_probability > 0.5
+    rec.after_injection()  # the fast average restarts from the slow one: no injection at once ...
+    assert rec.injection_probability == 0.0
+    rec.update(math.log(2.0))  # ... but the long-run fit is remembered: a lasting bad fit injects again
+    assert 0.0 < rec.injection_probability < 0.2
     off = AugmentedMcl(RecoveryParams(0.0, 0.0))
     off.update(0.0)
     off.update(-10.0)

@@ -21,7 +21,7 @@ Differences from ROS amcl, all documented where they live: the update thresholds
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); resampling after every update
 (amcl: every 2nd); the beam model by default (amcl: likelihood_field); augmented MCL (on, at
 amcl's node's 0.001 / 0.1) averages the likelihood of the *best* particle of the belief (``recovery_fit``;
-amcl: the mean), and is not reset after each injection (see pf.recovery); it can inject
+amcl: the mean), and only its fast average is reset after an injection (see pf.recovery); it can inject
 likelihood-picked poses instead of uniform ones (``recovery_candidates``,
 :meth:`Amcl._injected_poses`) and keeps injected ones on probation; the beam model expects a
 wall half a cell into its first blocking cell (:func:`.sensors.beam_model.expected_ranges`);
@@ -91,7 +91,7 @@ class AmclParams:
     recovery_max_candidates: int = 10000
     #: new: the best this many candidates of a resampling are first refined by a short local search
     #: (Amcl._refine) before the pick; 0 = off. Only with recovery_candidates > 1
-    recovery_refine: int = 0
+    recovery_refine: int = 20
     #: new: injected particles and their descendants are on probation for this many resamplings
     #: (filter updates, at resample_interval 1): together they hold at most ``recovery_probation_share`` of the resampled cloud,
     #: unless the established particles' share of the weight falls below
@@ -452,6 +452,7 @@ class Amcl:
             if k:
                 new[swap] = self._injected_poses(k)
                 age[swap] = 0
+                self.recovery.after_injection()
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
                               p.min_particles, p.max_particles)
         self.particles = new[:n].copy()

@@ -23,8 +23,13 @@ of different content stay comparable). ``recovery_alpha_slow`` 0.001 and
 ROS amcl also resets both averages after every resampling that injected anything. Since the
 fast average drifts below the slow one gradually, that reset fires at the first, tiny
 injection after a kidnapping and then takes the bad fit as the new normal: the robot is never
-recovered (seen in the kidnapped-robot test). We follow Probabilistic Robotics: the averages
-are only reset by a new initial pose or a global localisation. What the reset prevented, the
+recovered (seen in the kidnapped-robot test). We reset only the fast average, to the slow one
+(:meth:`AugmentedMcl.after_injection`): the long-run fit is remembered, so a robot that is
+really lost gets injections again after a few updates, in pulses, while the injections of good
+tracking shrink by an order of magnitude. Without any reset (Probabilistic Robotics), the best
+particle's dips below its long-run fit on real logs kept 5-10 % of the particles injected during
+good tracking: with the likelihood-picked candidates of the launch configuration, 1 of 5
+tracking runs on the Freiburg 079 log was lost (beam product), 0 of 5 with this reset. What the reset prevented, the
 random particles dragging w_avg down and so causing more of them ("spiraling off into
 complete randomness"), is prevented instead by averaging over the particles resampled from
 the belief only, not over the last injection's random guesses (the filter does that), and by
@@ -83,6 +88,12 @@ class AugmentedMcl:
         if alpha >= 1.0:
             return log_new
         return float(np.logaddexp(math.log1p(-alpha) + log_old, math.log(alpha) + log_new)) if alpha > 0 else log_old
+
+    def after_injection(self):
+        """A resampling injected particles: the fast average restarts from the slow one, so the
+        next injection waits until the fit has fallen short of the long-run one again."""
+        if self.log_w_slow is not None:
+            self.log_w_fast = self.log_w_slow
 
     def update(self, log_w_avg):
         """Feed ``log(w_avg)`` of one measurement update."""
