@@ -4,7 +4,8 @@ Set up as the Intel test (test_semantic_amcl_intel.py): map built from the log a
 corrected poses as truth, synthetic drifting odometry, 1000 particles, 30 beams. Its long,
 self-similar corridors are where a random pose injected by augmented MCL can fit one scan better
 than the true one. Before injected hypotheses were put on probation (AmclParams
-recovery_probation_updates), one such pose took over the cloud at scan 451 with odometry seed 0
+recovery_probation_updates) and the fast average reset after each injection
+(recovery_reset), one such pose took over the cloud at scan 451 with odometry seed 0
 and the likelihood field: the estimate jumped 22.6 m and was lost for 120 scans (max error
 33.5 m), while the same run without injection stayed within 0.41 m.
 """
@@ -50,8 +51,9 @@ def test_a_tracked_robot_is_never_lost(freiburg, seed):
     assert e.max() < 0.5 and e.mean() < 0.1
 
 
-def test_without_probation_an_injected_pose_takes_over(freiburg):
-    """The scenario above still reproduces with today's filter and probation off (what keeps the
-    test above meaningful): the estimate is lost by more than 5 m after scan 451."""
-    e = tracking_errors(freiburg, 0, recovery_probation_updates=0)
+def test_without_probation_and_reset_an_injected_pose_takes_over(freiburg):
+    """The scenario above still reproduces with the filter as it was, no probation and no reset of
+    the averages after an injection (what keeps the test above meaningful): the estimate is lost
+    by more than 5 m after scan 451."""
+    e = tracking_errors(freiburg, 0, recovery_probation_updates=0, recovery_reset="none")
     assert e[:440].max() < 0.5 and e[451:].max() > 5.0

@@ -13,6 +13,7 @@ update_min_a: 0.5236          # pi / 6
 resample_interval: 1          # amcl: 2
 recovery_alpha_slow: 0.001    # as amcl_node.cpp (its wiki says 0, off)
 recovery_alpha_fast: 0.1      # as amcl_node.cpp (its wiki says 0, off)
+recovery_reset: fast          # new: an injection restarts the fast average from the slow one (amcl: both reset)
 recovery_fit: best            # new: best particle (default) or mean (amcl), see semantic_amcl.pf.recovery
 recovery_candidates: 10       # new: an injected particle is the likelihood-weighted pick of 10 uniform poses (amcl: 1)
 recovery_max_candidates: 10000  # new: at most this many candidates per resampling (~75 ms of ray casting)

@@ -79,6 +79,9 @@ class AmclParams:
     resample_interval: int = 1  #: filter updates per resampling (amcl: 2)
     recovery_alpha_slow: float = 0.001  #: augmented MCL slow average rate (0 = off; amcl's node: 0.001)
     recovery_alpha_fast: float = 0.1  #: augmented MCL fast average rate (0 = off; amcl's node: 0.1)
+    #: new: what an injection resets: fast (default, see pf.recovery), none (Probabilistic Robotics)
+    #: or both averages (amcl)
+    recovery_reset: str = "fast"
     estimate_from: str = "best_cluster"  #: best_cluster (amcl) or all
     #: what augmented MCL averages: the likelihood of the best particle of the belief (best) or
     #: the prior-weighted mean likelihood (mean, Probabilistic Robotics / amcl), see pf.recovery
@@ -198,7 +201,7 @@ class AmclParams:
 
     @property
     def recovery(self):
-        return RecoveryParams(self.recovery_alpha_slow, self.recovery_alpha_fast)
+        return RecoveryParams(self.recovery_alpha_slow, self.recovery_alpha_fast, self.recovery_reset)
 
     def scan_limits(self, range_min, range_max):
         """(range_min, range_max) to use for a scan reporting these limits (amcl's overrides)."""

@@ -53,16 +53,24 @@ import math
 import numpy as np
 
 
+RESETS = ("fast", "none", "both")
+
+
 @dataclass(frozen=True)
 class RecoveryParams:
     alpha_slow: float = 0.001  #: ``recovery_alpha_slow``: rate of the long-run average (0 = off)
     alpha_fast: float = 0.1  #: ``recovery_alpha_fast``: rate of the short-run average (0 = off)
+    #: ``recovery_reset``: after an injection, restart the fast average from the slow one (fast),
+    #: keep both (none: Probabilistic Robotics) or forget both (both: ROS amcl)
+    reset: str = "fast"
 
     def __post_init__(self):
         for name in ("alpha_slow", "alpha_fast"):
             v = getattr(self, name)
             if not (0.0 <= v <= 1.0):
                 raise ValueError(f"recovery_{name} must be in [0, 1], got {v}")
+        if self.reset not in RESETS:
+            raise ValueError(f"recovery_reset must be one of {', '.join(RESETS)}, got {self.reset!r}")
 
     @property
     def enabled(self):
@@ -90,9 +98,12 @@ class AugmentedMcl:
         return float(np.logaddexp(math.log1p(-alpha) + log_old, math.log(alpha) + log_new)) if alpha > 0 else log_old
 
     def after_injection(self):
-        """A resampling injected particles: the fast average restarts from the slow one, so the
-        next injection waits until the fit has fallen short of the long-run one again."""
-        if self.log_w_slow is not None:
+        """A resampling injected particles. ``reset`` fast (default): the fast average restarts
+        from the slow one, so the next injection waits until the fit has fallen short of the
+        long-run one again; both: amcl's reset; none: nothing."""
+        if self.params.reset == "both":
+            self.reset()
+        elif self.params.reset == "fast" and self.log_w_slow is not None:
             self.log_w_fast = self.log_w_slow
 
     def update(self, log_w_avg):
