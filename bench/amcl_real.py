@@ -16,7 +16,11 @@ update composed with the odometry now: what a tf user sees between updates). Glo
 converges when the held estimate is within 0.5 m from some scan on, up to the last of
 ``--global-scans``.
 
+Augmented MCL runs as the launch configuration has it (``--recovery config``: the ``recovery_*``
+parameters of config/amcl.yaml) or as amcl (``--recovery amcl``: uniform injection).
+
     python3 bench/amcl_real.py [--seeds 3] [--logs intel,freiburg] [--models beam:product,...]
+                               [--recovery config|amcl] [--set NAME=VALUE ...]
                                [--particles 1000] [--global-particles 5000] [--beams 30]
                                [--alpha 0.01] [--global-scans 600] [--no-global]
 """
@@ -38,6 +42,7 @@ from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_logs  # noqa: 
 LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
 MODELS = ("beam:cube_sum", "beam:product", "likelihood_field:cube_sum", "likelihood_field:product")
 LOST = 0.5  #: m: a tracking run whose error ever reaches this lost the robot
+CONFIG = os.path.join(ROOT, "src", "semantic_amcl", "config", "amcl.yaml")
 
 
 def run(amcl, truth, odom, scans):
@@ -63,6 +68,11 @@ def params(args, model, n):
     a = args.alpha
     values = dict(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
                   laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
+    if args.recovery == "config":
+        with open(CONFIG) as f:
+            values.update({k: v for k, v in (yaml.safe_load(f) or {}).items() if k.startswith("recovery_")})
+    else:
+        values.update(recovery_candidates=1)
     for item in args.set:
         name, _, value = item.partition("=")
         values[name] = yaml.safe_load(value)
@@ -80,6 +90,9 @@ def main():
     ap.add_argument("--beams", type=int, default=30)
     ap.add_argument("--alpha", type=float, default=0.01, help="odom_alpha1..4")
     ap.add_argument("--no-global", action="store_true", help="tracking only")
+    ap.add_argument("--recovery", choices=("config", "amcl"), default="config",
+                    help="augmented MCL as the launch configuration has it (config/amcl.yaml's recovery_*: "
+                         "likelihood-picked, refined candidates) or as amcl (uniform injection)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override an AmclParams field, e.g. recovery_candidates=10 (the launch configuration's)")
     args = ap.parse_args()
@@ -123,7 +136,7 @@ def main():
             if converged:
                 convergence.append((name, model, sum(converged), len(converged)))
     print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}"
-          f"{', ' + ' '.join(args.set) if args.set else ''}, mean over {args.seeds} seeds (max: over all seeds)")
+          f", recovery as {args.recovery}{', ' + ' '.join(args.set) if args.set else ''}, mean over {args.seeds} seeds (max: over all seeds)")
     print(f"| log | model | held mean / p95 / max (m) | carried forward mean (m) | ms per update | runs lost (>= {LOST} m) |")
     print("|---|---|---|---|---|---|")
     for name, model, mean, p95, mx, carried, ms, lost in rows:
