@@ -188,3 +188,14 @@ def _found_logs(wanted, log_dir, who):
             print(f"{who}: {path} not found (needs ../shared beside the repo): skipping {name}")
             continue
         yield (name, *real_log(path))
+
+
+def position_errors(amcl, truth, odom, scans):
+    """Feed every scan with its odometry to ``amcl``; the distance (m) of its estimate from the
+    true pose after each one."""
+    out = []
+    for p, o, s in zip(truth, odom, scans):
+        amcl.update(o, s)
+        m = amcl.estimate.mean
+        out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
+    return np.array(out)

@@ -9,14 +9,12 @@ recovery_probation_updates) and the fast average reset after each injection
 and the likelihood field: the estimate jumped 22.6 m and was lost for 120 scans (max error
 33.5 m), while the same run without injection stayed within 0.41 m.
 """
-import math
-
 import numpy as np
 import pytest
 
 from conftest import shared_path
 from semantic_amcl.amcl import Amcl, AmclParams
-from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_log
+from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, position_errors, real_log
 
 ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
 
@@ -33,12 +31,7 @@ def tracking_errors(freiburg, seed, **params):
     amcl = Amcl(AmclParams(max_particles=1000, laser_max_beams=30, laser_model_type="likelihood_field",
                            laser_beam_combination="product", **ALPHAS, **params), grid, seed=seed + 1)
     amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
-    out = []
-    for p, o, s in zip(truth, odom, scans):
-        amcl.update(o, s)
-        m = amcl.estimate.mean
-        out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
-    return np.array(out)
+    return position_errors(amcl, truth, odom, scans)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -8,14 +8,12 @@ semantic_amcl_helpers.noisy_odometry). Readings >= 40 m (the SICK's 81.83 m "no 
 included) are max readings. The map has no classes: this is the class-blind filter, i.e. what
 ROS amcl would do, on real data.
 """
-import math
-
 import numpy as np
 import pytest
 
 from conftest import shared_path
 from semantic_amcl.amcl import Amcl, AmclParams
-from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, real_log
+from semantic_amcl_helpers import REAL_LOGS, noisy_odometry, position_errors, real_log
 
 #: odometry noise the filter assumes: 2x the std dev of the synthetic noise (alpha3 = 0.0025 exact)
 ALPHAS = dict(odom_alpha1=0.01, odom_alpha2=0.01, odom_alpha3=0.01, odom_alpha4=0.01)
@@ -28,21 +26,12 @@ def intel():
     return grid, log.poses, odom, scans
 
 
-def errors(amcl, truth, odom, scans):
-    out = []
-    for p, o, s in zip(truth, odom, scans):
-        amcl.update(o, s)
-        m = amcl.estimate.mean
-        out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
-    return np.array(out)
-
-
 def test_tracks_the_whole_log(intel):
     grid, truth, odom, scans = intel
     assert len(scans) == 910 and len(scans[0]) == 180
     amcl = Amcl(AmclParams(max_particles=1000, laser_max_beams=30, **ALPHAS), grid, seed=1)
     amcl.initialize(truth[0], np.diag([0.5 ** 2, 0.5 ** 2, 0.3 ** 2]))  # 0.5 m / 0.3 rad spread
-    e = errors(amcl, truth, odom, scans)
+    e = position_errors(amcl, truth, odom, scans)
     # measured: mean 0.064, median 0.052, p95 0.16, max 0.35 m; odometry alone drifts by metres
     assert e.mean() < 0.15 and np.percentile(e, 95) < 0.4 and e.max() < 1.0
     drift = np.hypot(*(odom[:, :2] - truth[:, :2] - (odom[0, :2] - truth[0, :2])).T)
@@ -54,6 +43,6 @@ def test_global_localization_converges(intel):
     amcl = Amcl(AmclParams(max_particles=5000, laser_max_beams=30, **ALPHAS), grid, seed=2)
     amcl.global_localization()
     assert amcl.estimate.n_clusters > 100
-    e = errors(amcl, truth[:90], odom[:90], scans[:90])
+    e = position_errors(amcl, truth[:90], odom[:90], scans[:90])
     # measured: first below 0.3 m after 30 scans, then within 0.15 m
     assert e[:5].min() > 1.0 and e[-20:].max() < 0.3
