@@ -63,20 +63,26 @@ def run(amcl, truth, odom, scans):
     return np.array(held), np.array(carried), np.array(times)
 
 
-def params(args, model, n):
-    laser_model, combination = model.split(":")
-    a = args.alpha
-    values = dict(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
-                  laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a, odom_alpha4=a)
+def overrides(args):
+    """The AmclParams fields every run gets besides its model: the recovery (from the launch
+    configuration, read once, or amcl's) and the --set values."""
     if args.recovery == "config":
         with open(CONFIG) as f:
-            values.update({k: v for k, v in (yaml.safe_load(f) or {}).items() if k.startswith("recovery_")})
+            values = {k: v for k, v in (yaml.safe_load(f) or {}).items() if k.startswith("recovery_")}
     else:
-        values.update(recovery_candidates=1)
+        values = dict(recovery_candidates=1)
     for item in args.set:
         name, _, value = item.partition("=")
         values[name] = yaml.safe_load(value)
-    return AmclParams.from_dict(values)
+    return values
+
+
+def params(args, fixed, model, n):
+    laser_model, combination = model.split(":")
+    a = args.alpha
+    return AmclParams.from_dict(dict(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
+                                     laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a,
+                                     odom_alpha3=a, odom_alpha4=a, **fixed))
 
 
 def main():
@@ -97,9 +103,10 @@ def main():
                     help="override an AmclParams field, e.g. recovery_candidates=10 (the launch configuration's)")
     args = ap.parse_args()
     models = [m.strip() for m in args.models.split(",") if m.strip()]
+    fixed = overrides(args)
     for m in models:  # a bad name fails here, before minutes of work
         try:
-            params(args, m, args.particles)
+            params(args, fixed, m, args.particles)
         except (ValueError, TypeError) as exc:
             raise SystemExit(f"amcl_real: --models {m} --set {' '.join(args.set)}: {exc}") from None
     rows, convergence = [], []
@@ -111,7 +118,7 @@ def main():
             converged = []
             for seed in range(args.seeds):
                 odom = noisy_odometry(truth, np.random.default_rng(seed))
-                amcl = Amcl(params(args, model, args.particles), grid, seed=seed + 1)
+                amcl = Amcl(params(args, fixed, model, args.particles), grid, seed=seed + 1)
                 amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
                 held, carried, t = run(amcl, truth, odom, scans)
                 held_means.append(held.mean())
@@ -122,7 +129,7 @@ def main():
                 lost += bool(held.max() >= LOST)
                 if not args.no_global:
                     k = min(args.global_scans, len(truth))
-                    amcl = Amcl(params(args, model, args.global_particles), grid, seed=seed + 1)
+                    amcl = Amcl(params(args, fixed, model, args.global_particles), grid, seed=seed + 1)
                     amcl.global_localization()
                     e, _, _ = run(amcl, truth[:k], odom[:k], scans[:k])
                     bad = np.flatnonzero(e >= LOST)

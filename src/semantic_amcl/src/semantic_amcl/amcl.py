@@ -249,7 +249,7 @@ class Amcl:
         self._odom_ref = None  # odometry pose at the last filter update
         self._force_update = False
         self._injected = None  # which particles the last resampling drew at random
-        self._age = None  # filter updates each particle's line has survived since its injection
+        self._age = None  # resamplings each particle's line has survived since its injection (capped)
         self._last_scan = None  # the scan of the last measurement update (scores injection candidates)
         self._updates = 0
         if grid is not None:
@@ -431,9 +431,10 @@ class Amcl:
             trial[:, 2] = angle_diff(trial[:, 2] + self.rng.normal(0.0, step_yaw, len(trial)), 0.0)
             trial_l = self.log_likelihood(trial, scan).reshape(m, self.REFINE_TRIES)
             pick = np.argmax(trial_l, axis=1)
-            better = trial_l[np.arange(m), pick] > log_l
+            best_l = trial_l[np.arange(m), pick]
+            better = best_l > log_l
             poses[better] = trial.reshape(m, self.REFINE_TRIES, 3)[np.arange(m), pick][better]
-            log_l[better] = trial_l[np.arange(m), pick][better]
+            log_l[better] = best_l[better]
         return poses, log_l
 
     def _resample(self):

@@ -15,7 +15,7 @@ import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import check_table_size, table_shape
+from .raycast_march import check_table_size
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -57,7 +57,6 @@ class NativeCaster:
         self.smap = smap
         self._lib = kernel()
         self.table = native_tables(smap.blocking, self._lib)
-        assert self.table.shape == table_shape(smap)
         # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)
         self.last_fallbacks = 0  #: rays of the last cast that needed the plain walk
