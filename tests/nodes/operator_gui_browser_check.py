@@ -4,9 +4,13 @@
 See the one storey of the sample building (selected, the map drawn, the robot's room looked up
 on it), choose a room and see its attributes, plan, raise a weight and see the route change, have
 bad weights refused by the page and the server, meet the hazard confirmation (it blocks until
-Confirm), press Move Robot and see the pose move, Cancel and see it stop. Screenshots go to
-out/gui/*.png in the repository.
+Confirm), press Move Robot and see the pose move, Cancel and see it stop. Then access control:
+a second GUI bound to 0.0.0.0 answers 401 without its token and works after the ?token= link, and
+a page served from another origin cannot make either GUI send a goal (403; no goal message, the
+robot does not move). Screenshots go to out/gui/*.png in the repository.
 """
+import http.server
+import threading
 import json
 import math
 import os
@@ -18,6 +22,7 @@ import urllib.request
 
 import rospy
 import rostest
+from birs_msgs.msg import NavigateToRoomActionGoal
 from selenium import webdriver
 from selenium.common.exceptions import ElementClickInterceptedException, StaleElementReferenceException
 from selenium.webdriver.chrome.service import Service
@@ -46,6 +51,9 @@ class OperatorGuiBrowser(unittest.TestCase):
         for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                     "--window-size=1280,1000"):
             options.add_argument(arg)
+        options.set_capability("goog:loggingPrefs", {"performance": "ALL"})  # HTTP statuses the page got
+        cls.goals_sent = []
+        rospy.Subscriber("navigate_to_room/goal", NavigateToRoomActionGoal, cls.goals_sent.append)
         cls.driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
         cls.driver.get(cls.url)
 
@@ -54,10 +62,10 @@ class OperatorGuiBrowser(unittest.TestCase):
         cls.driver.quit()
 
     @classmethod
-    def api(cls, method, path, body=None):
+    def api(cls, method, path, body=None, base=None, headers=None):
         data = json.dumps(body).encode() if body is not None else None
-        req = urllib.request.Request(cls.url.rstrip("/") + path, data=data, method=method,
-                                     headers={"Content-Type": "application/json"})
+        req = urllib.request.Request((base or cls.url).rstrip("/") + path, data=data, method=method,
+                                     headers={"Content-Type": "application/json", **(headers or {})})
         try:
             with urllib.request.urlopen(req, timeout=10) as resp:
                 return resp.status, json.loads(resp.read())
@@ -303,6 +311,120 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertLess(moved, 0.1, f"the robot kept moving {moved:.2f} m after Cancel")
         self.assertFalse(self.el("cancel").is_enabled())
         self.shot("08_cancelled.png")
+
+    # -- access control ---------------------------------------------------------------------------------
+    def robot_pose(self):
+        pose = self.api("GET", "/api/status")[1]["pose"]
+        return pose["x"], pose["y"]
+
+    def assert_robot_stays(self, start, goals_before, what):
+        time.sleep(3.0)  # a goal that got through would have the robot moving by now
+        self.assertEqual(len(self.goals_sent), goals_before, f"{what}: a navigation goal was sent")
+        x, y = self.robot_pose()
+        self.assertLess(math.hypot(x - start[0], y - start[1]), 0.05, f"{what}: the robot moved")
+
+    def navigate_statuses(self):
+        """HTTP statuses of the browser's requests to .../api/navigate since the last call."""
+        statuses = []
+        for entry in self.driver.get_log("performance"):
+            message = json.loads(entry["message"])["message"]
+            if message["method"] == "Network.responseReceived":
+                response = message["params"]["response"]
+                if response["url"].endswith("/api/navigate"):
+                    statuses.append(response["status"])
+        return statuses
+
+    def test_7_lan_binding_needs_the_token(self):
+        lan_url = rospy.get_param("/operator_gui_lan/url")
+        with open(rospy.get_param("/operator_gui_lan/token_file")) as f:
+            token = f.read().strip()
+        start, goals = self.robot_pose(), len(self.goals_sent)
+        code, reply = self.api("GET", "/api/status", base=lan_url)
+        self.assertEqual(code, 401, reply)
+        self.assertIn("token", reply["error"])
+        code, reply = self.api("POST", "/api/navigate", {"room": "E"}, base=lan_url)
+        self.assertEqual(code, 401, reply)
+        code, _ = self.api("POST", "/api/navigate", {"room": "E"}, base=lan_url,
+                           headers={"Authorization": "Bearer " + token[::-1]})
+        self.assertEqual(code, 401, "a wrong token")
+        self.assert_robot_stays(start, goals, "requests without the token")
+
+        self.driver.get(lan_url)  # no cookie yet: the page says what is missing
+        self.wait_text("stack-state", "unauthorized")
+        self.assertEqual(len(Select(self.el("destination")).options), 0)
+        self.shot("09_lan_without_token.png")
+        self.driver.get(lan_url + "?token=" + token)
+        self.wait(lambda: "token" not in self.driver.current_url, 10, "the token stayed in the address bar")
+        self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30, "rooms never appeared with the token")
+        self.wait_text("stack-state", "stack running")
+        cookie = self.driver.get_cookie("birs_token")
+        self.assertTrue(cookie and cookie["httpOnly"] and cookie["sameSite"] == "Strict", cookie)
+        code, _ = self.api("GET", "/api/status", base=lan_url, headers={"Authorization": "Bearer " + token})
+        self.assertEqual(code, 200)
+        self.shot("10_lan_with_token.png")
+
+    def test_8_cross_origin_page_cannot_drive_the_robot(self):
+        targets = [self.url, rospy.get_param("/operator_gui_lan/url")]
+        page = ATTACK_PAGE.replace("TARGETS", json.dumps(targets)).encode()
+
+        class AttackPage(http.server.BaseHTTPRequestHandler):
+            def do_GET(self):
+                self.send_response(200)
+                self.send_header("Content-Type", "text/html")
+                self.end_headers()
+                self.wfile.write(page)
+
+            def log_message(self, *_args):
+                pass
+
+        attacker = http.server.HTTPServer(("127.0.0.1", 0), AttackPage)  # another origin than localhost:PORT
+        threading.Thread(target=attacker.serve_forever, daemon=True).start()
+        try:
+            self.driver.get(self.url)  # the supervisor's own page is open in the same browser (cookie too)
+            self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30)
+            self.navigate_statuses()
+            start, goals = self.robot_pose(), len(self.goals_sent)
+            self.driver.get(f"http://127.0.0.1:{attacker.server_address[1]}/")
+            self.wait(lambda: self.driver.execute_script("return window.attackDone === true"), 20,
+                      "the attack page never finished")
+            results = self.driver.execute_script("return window.results")
+            time.sleep(1.0)  # the form posts land
+            statuses = self.navigate_statuses()
+        finally:
+            attacker.shutdown()
+        for target in targets:
+            self.assertEqual(results[target + " cors"], "blocked", "a CORS preflight must never be granted")
+        self.assertGreaterEqual(len(statuses), 4, f"the browser's requests were not seen: {statuses}")
+        self.assertEqual(set(statuses), {403}, statuses)
+        self.assert_robot_stays(start, goals, "cross-origin requests")
+
+
+#: Served from another origin: what a malicious page in the supervisor's browser could try.
+ATTACK_PAGE = """<!doctype html><html><body>
+<script>
+window.results = {};
+async function attack(target) {
+  const body = JSON.stringify({room: "E"});
+  try {  // a 'simple' request: no preflight, the response is opaque
+    await fetch(target + "api/navigate", {method: "POST", mode: "no-cors", headers: {"Content-Type": "text/plain"},
+                                          body, credentials: "include"});
+    results[target + " simple"] = "sent";
+  } catch (e) { results[target + " simple"] = "blocked"; }
+  try {  // JSON needs a preflight
+    const r = await fetch(target + "api/navigate", {method: "POST", headers: {"Content-Type": "application/json"},
+                                                     body, credentials: "include"});
+    results[target + " cors"] = "status " + r.status;
+  } catch (e) { results[target + " cors"] = "blocked"; }
+  const form = document.createElement("form");  // a plain form post into a hidden frame
+  form.method = "POST"; form.action = target + "api/navigate"; form.enctype = "text/plain";
+  form.target = "sink" + Object.keys(results).length;
+  const frame = document.createElement("iframe"); frame.name = form.target; document.body.appendChild(frame);
+  const field = document.createElement("input"); field.name = '{"room": "E", "x": "'; field.value = '"}';
+  form.appendChild(field); document.body.appendChild(form); form.submit();
+}
+(async () => { for (const t of TARGETS) await attack(t); setTimeout(() => { window.attackDone = true; }, 1500); })();
+</script></body></html>
+"""
 
 
 if __name__ == "__main__":

@@ -6,7 +6,10 @@ The server validates every request body strictly and answers:
 * 200 with a JSON object on success;
 * 400 ``{"error": ...}`` for bad input (the message names the field and the problem);
 * 503 ``{"error": "stack not running: <what> unavailable"}`` when the backend cannot reach ROS;
-* 404 / 405 for unknown paths and methods; 500 (logged, no traceback sent) for bugs.
+* 404 / 405 for unknown paths and methods; 500 (logged, no traceback sent) for bugs;
+* 401 / 403 / 415 / 429 for requests refused by the access policy (birs_planner.web_access):
+  no or wrong token on a non-loopback binding, cross-origin or non-JSON POSTs, a Host that is not
+  loopback on a loopback binding, too many wrong tokens. A refused request changes nothing.
 
 API::
 
@@ -34,7 +37,7 @@ import zlib
 
 import numpy as np
 
-from . import bim, hypergraph
+from . import bim, hypergraph, web_access
 from .weights import Weights
 
 DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
@@ -66,6 +69,8 @@ class GuiParams:
     global_frame: str = "map"
     base_frame: str = "base_link"
     service_timeout: float = 2.0  #: seconds to wait for a service before answering 503
+    token: str = ""  #: API token; "" = the stored one or a new one when host is not loopback (none on loopback)
+    token_file: str = ""  #: where the token is kept (mode 0600); "" = $ROS_HOME/<node name>.token
     now: str = ""  #: fixed ISO date for scan ages (as the planner server's ~now); "" = wall clock
     web_root: str = ""  #: directory of index.html, app.js, style.css; "" = the package's web/
 
@@ -78,6 +83,8 @@ class GuiParams:
             raise ValueError(f"service_timeout must be a number > 0, got {self.service_timeout!r}")
         if self.now:
             bim.parse_time(self.now, "now")
+        if self.token:
+            web_access.check_token_text(self.token, "token")
         if self.web_root and not os.path.isfile(os.path.join(self.web_root, "index.html")):
             raise ValueError(f"web_root {self.web_root!r} has no index.html")
 
@@ -224,11 +231,13 @@ class OperatorGuiServer:
     """Serves the page from ``web_root`` and the API backed by ``backend``.
 
     ``start()`` runs it on a daemon thread; ``serve_forever()`` in the caller's thread.
-    ``log(text)`` receives one line per error (default: print to stderr).
+    ``log(text)`` receives one line per error (default: print to stderr). ``token``: the API
+    token (None = no token needed); see web_access for who may do what.
     """
 
-    def __init__(self, backend, host="127.0.0.1", port=8080, web_root="", log=None):
+    def __init__(self, backend, host="127.0.0.1", port=8080, web_root="", log=None, token=None):
         self.backend = backend
+        self.access = web_access.AccessPolicy(host, token)
         self.web_root = os.path.realpath(web_root or DEFAULT_WEB_ROOT)
         if not os.path.isfile(os.path.join(self.web_root, "index.html")):
             raise ValueError(f"web root {self.web_root} has no index.html")
@@ -245,8 +254,14 @@ class OperatorGuiServer:
 
     @property
     def url(self):
+        """The page's address, without the token."""
         host = self.httpd.server_address[0]
         return f"http://{'localhost' if host in ('127.0.0.1', '0.0.0.0', '') else host}:{self.port}/"
+
+    def login_url(self, host=None):
+        """The address to open once on a tablet: with ``?token=`` when a token is needed."""
+        base = self.url if host is None else f"http://{host}:{self.port}/"
+        return base + (f"?token={self.access.token}" if self.access.token_required else "")
 
     def start(self):
         self._thread = threading.Thread(target=self.httpd.serve_forever, name="operator_gui_http", daemon=True)
@@ -319,12 +334,21 @@ class OperatorGuiServer:
             def log_message(self, fmt, *args):  # quiet: one line per request would flood the ROS log
                 pass
 
-            def send_json(self, status, payload):
+            def end_headers(self):
+                # no framing by other sites (a hidden "Move Robot" click), no type sniffing
+                self.send_header("X-Frame-Options", "DENY")
+                self.send_header("Content-Security-Policy", "frame-ancestors 'none'")
+                self.send_header("X-Content-Type-Options", "nosniff")
+                super().end_headers()
+
+            def send_json(self, status, payload, headers=()):
                 data = json.dumps(json_safe(payload), allow_nan=False).encode()
                 self.send_response(status)
                 self.send_header("Content-Type", "application/json; charset=utf-8")
                 self.send_header("Content-Length", str(len(data)))
                 self.send_header("Cache-Control", "no-store")
+                for name, value in dict(headers).items():
+                    self.send_header(name, value)
                 self.end_headers()
                 self.wfile.write(data)
 
@@ -335,6 +359,39 @@ class OperatorGuiServer:
                 self.send_header("Cache-Control", "no-cache")
                 self.end_headers()
                 self.wfile.write(data)
+
+            def refused(self, refusal):
+                if refusal.status != 401:
+                    server.log(f"refused {self.command} {self.path} from {self.client_address[0]}: {refusal}")
+                self.send_json(refusal.status, {"error": str(refusal)}, refusal.headers)
+
+            def admitted(self, api):
+                """False (after answering) when the access policy refuses this request."""
+                try:
+                    server.access.check_host(self.headers)
+                    if api:
+                        server.access.check_same_origin(self.command, self.headers)
+                        server.access.check_token(self.client_address[0], self.headers)
+                    return True
+                except web_access.Refusal as refusal:
+                    self.refused(refusal)
+                    return False
+
+            def login(self, url):
+                """``/?token=...``: check it, set the cookie and drop the token from the address."""
+                token = (urllib.parse.parse_qs(url.query).get("token") or [""])[0]
+                try:
+                    server.access.check_token(self.client_address[0], self.headers, query_token=token)
+                except web_access.Refusal as refusal:
+                    return self.refused(refusal)
+                self.send_response(303)
+                self.send_header("Location", url.path or "/")
+                self.send_header("Set-Cookie", server.access.cookie_header(token))
+                self.send_header("Content-Length", "0")
+                self.end_headers()
+
+            def do_OPTIONS(self):  # a CORS preflight: never granted
+                self.send_json(403, {"error": "refused: cross-origin requests are not allowed"})
 
             def answer(self, call):
                 try:
@@ -363,7 +420,12 @@ class OperatorGuiServer:
                     raise RequestError(f"request body is not valid JSON: {exc}") from None
 
             def do_GET(self):
-                path = urllib.parse.urlsplit(self.path).path
+                url = urllib.parse.urlsplit(self.path)
+                path = url.path
+                if not self.admitted(api=path.startswith("/api/")):
+                    return
+                if "token" in urllib.parse.parse_qs(url.query) and server.access.token_required:
+                    return self.login(url)
                 if path in get_routes:
                     return self.answer(get_routes[path])
                 if path == "/api/map.png":
@@ -378,6 +440,8 @@ class OperatorGuiServer:
 
             def do_POST(self):
                 path = urllib.parse.urlsplit(self.path).path
+                if not self.admitted(api=True):
+                    return
                 if path not in post_routes:
                     status = 405 if path in get_routes else 404
                     return self.send_json(status, {"error": f"no such API endpoint: POST {path}"})
