@@ -24,7 +24,7 @@
   <arg name="survey_lane_spacing" default="2.0" doc="UWB survey: metres between lanes"/>
   <arg name="gui" default="false" doc="operator web GUI on http://localhost:gui_port/"/>
   <arg name="gui_port" default="8080"/>
-  <arg name="gui_host" default="127.0.0.1" doc="0.0.0.0 to serve a tablet on the robot's network"/>
+  <arg name="gui_host" default="127.0.0.1" doc="0.0.0.0 to serve a tablet on the robot's network (the API then needs the token the node prints)"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
 
