@@ -5,6 +5,7 @@ import pytest
 
 from birs_planner import bim
 from birs_planner.bim import xml as bxml
+from birs_planner.store import BuildingStore
 
 
 def test_ifc_to_xml_to_model_round_trip(tmp_path, sample_building):
@@ -145,6 +146,14 @@ bim.save(b, {str(path)!r})
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == -signal.SIGKILL, proc.stderr
     assert path.read_bytes() == before
+    # the killed write's temp file is left; the store (the database's one writer) removes it on open
+    (tmp_path / "db.birs.xml.bak").write_text("not a temp file of ours")
+    leftovers = bxml.stale_temp_files(path)
+    assert len(leftovers) == 1 and leftovers[0].endswith(".tmp")
+    store = BuildingStore.open(str(path), str(path))
+    assert bxml.stale_temp_files(path) == [] and (tmp_path / "db.birs.xml.bak").exists()
+    assert any("removed 1 unfinished write(s)" in note for note in store.notes), store.notes
+    assert store.building.rooms[0].hazard_level == "none"
 
 
 def test_new_database_file_is_readable_by_others(tmp_path, building):

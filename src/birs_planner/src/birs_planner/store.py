@@ -5,6 +5,7 @@ database. Every mutation is validated first, then applied and written atomically
 write fails the in-memory model is put back, so memory and disk never disagree. It is
 thread-safe (ROS services run concurrently). The ROS node is a thin layer over it.
 """
+import contextlib
 import copy
 import math
 import os
@@ -59,6 +60,13 @@ class BuildingStore:
         imported from (when ``building_path`` is that IFC), keeping what the robot learned."""
         database_path = database_path or default_database_path(building_path)
         notes = []
+        stale = bim.xml.stale_temp_files(database_path)
+        for tmp in stale:  # the store is the database's one writer: these are from a killed one
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        if stale:
+            notes.append(f"{database_path}: removed {len(stale)} unfinished write(s) left by a killed process "
+                         "(the database holds every acknowledged write)")
         if os.path.exists(database_path) and not reset:
             building = bim.read(database_path)
             if building.passage_params is None and bim.is_database(building_path):

@@ -125,6 +125,7 @@ def write(building, path):
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+        _fsync_directory(directory)  # the rename itself survives a power cut, not only a crash
     except BaseException:
         try:
             os.unlink(tmp)
@@ -132,6 +133,25 @@ def write(building, path):
             pass
         raise
     return path
+
+
+def _fsync_directory(directory):
+    fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def stale_temp_files(path):
+    """Temp files ``write`` left beside ``path`` when its process was killed mid-write."""
+    directory, name = os.path.split(os.path.abspath(path))
+    try:
+        entries = os.listdir(directory)
+    except OSError:
+        return []
+    return sorted(os.path.join(directory, e) for e in entries
+                  if e.startswith(name + ".") and e.endswith(".tmp") and len(e) > len(name) + 5)
 
 
 def _target_mode(path):
