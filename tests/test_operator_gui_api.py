@@ -344,7 +344,7 @@ def test_path_traversal_is_refused(tmp_path):
     server = start_server(FakeBackend(), web_root=str(web))
     try:
         for path in ("/../secret.txt", "/%2e%2e/secret.txt", "/..%2fsecret.txt", "/link.txt", "/%2e%2e%2fsecret.txt",
-                     "//etc/passwd", "/%2fetc%2fpasswd"):
+                     "//etc/passwd", "/%2fetc%2fpasswd", "/%00", "/index.html%00.png"):
             # http.client would normalise nothing, so send the path exactly as given
             with socket.create_connection(("127.0.0.1", server.port), timeout=5) as s:
                 s.sendall(f"GET {path} HTTP/1.0\r\n\r\n".encode())
@@ -635,3 +635,19 @@ def test_page_shows_one_storey_at_a_time():
         driver.quit()
         server.shutdown()
     assert backend.calls == [("plan", "", "s1-id"), ("plan", "", "b1-id")]
+
+
+def test_json_nested_beyond_the_parser_is_a_bad_request(fake):
+    """Found by the GUI fuzz: json.loads raises RecursionError, not ValueError, on deep nesting."""
+    backend, server = fake
+    status, body, _ = request(server, "POST", "/api/plan", raw=b"[" * 30000 + b"]" * 30000)
+    assert (status, body["error"]) == (400, "request body is nested too deeply")
+    assert backend.calls == []
+
+
+@pytest.mark.parametrize("method", ["PUT", "DELETE", "PATCH"])
+def test_other_methods_are_not_allowed(fake, method):
+    backend, server = fake
+    status, body, _ = request(server, method, "/api/weights", {"weights": {}})
+    assert status == 405 and "not allowed" in body["error"]
+    assert backend.calls == []

@@ -1,9 +1,13 @@
 #!/usr/bin/env python3
 """rostest: unknown room, goal in a wall, NaN /initialpose, empty scan -> specific logged errors,
-and every node of the stack is still running and answering afterwards."""
+and every node of the stack is still running and answering afterwards. Then a fuzz of the
+services and the operator GUI's JSON API (fuzz_requests.py, fixed seed): every request is
+answered, no node dies, the database still loads."""
 import math
+import os
 import sys
 import threading
+import time
 import unittest
 
 import actionlib
@@ -18,9 +22,13 @@ from sensor_msgs.msg import LaserScan
 
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
 from birs_msgs.srv import PlanSemanticPath
-from birs_planner import ros_convert as rc
+from birs_planner import bim, ros_convert as rc
 
-NODES = ("/map_server", "/planner_server", "/waypoint_follower", "/amcl", "/merger", "/locator", "/simulator")
+import fuzz_requests
+
+NODES = ("/map_server", "/planner_server", "/waypoint_follower", "/amcl", "/merger", "/locator", "/simulator",
+         "/operator_gui")
+FUZZ_SECONDS = 25.0  # each, services and GUI
 
 
 class RuntimeBadInput(unittest.TestCase):
@@ -112,6 +120,46 @@ class RuntimeBadInput(unittest.TestCase):
                         "the merger logged nothing about the empty scan")
         self.assertTrue(self.logged("/amcl", "unusable scan"),
                         "amcl logged nothing about the empty scan")
+        self.assert_stack_alive()
+
+    def test_5_fuzzed_service_requests(self):
+        proxies, answered, refused, failures = {}, 0, 0, []
+        deadline = time.monotonic() + FUZZ_SECONDS
+        for name, srv, request in fuzz_requests.service_cases(fuzz_requests.rng_for(5)):
+            if time.monotonic() > deadline:
+                break
+            proxy = proxies.get(name) or proxies.setdefault(name, rospy.ServiceProxy(name, srv, persistent=False))
+            try:
+                response = proxy(**request)
+                answered += 1
+                refused += not response.success
+                self.assertTrue(response.success or response.message, f"{name}: refused without saying why")
+            except rospy.ServiceException as exc:  # the handler raised: a traceback in the node
+                failures.append(f"{name}({str(request)[:200]}): {exc}")
+        print(f"service fuzz: {answered} requests answered ({refused} refused with a message), "
+              f"{len(failures)} handler failures", flush=True)
+        self.assertEqual(failures, [])
+        self.assertGreater(answered, 50)
+        bim.read(os.path.join(os.environ["ROS_HOME"], "rostest_robustness.birs.xml"))  # still loads, finite
+        self.assert_stack_alive()
+
+    def test_6_fuzzed_gui_api(self):
+        url = rospy.get_param("/operator_gui/url")
+        port = int(url.rstrip("/").rsplit(":", 1)[1])
+        statuses, failures = {}, []
+        deadline = time.monotonic() + FUZZ_SECONDS
+        for method, path, body, headers in fuzz_requests.gui_cases(fuzz_requests.rng_for(6), port):
+            if time.monotonic() > deadline:
+                break
+            status = fuzz_requests.send_http(port, method, path, body, headers)
+            statuses[status] = statuses.get(status, 0) + 1
+            if not isinstance(status, int) or status >= 500 and status != 503:
+                failures.append(f"{method} {path[:80]} {(body or b'')[:80]!r}: {status}")
+        print(f"GUI fuzz: {sum(statuses.values())} requests, statuses {sorted(statuses.items(), key=str)}",
+              flush=True)
+        self.assertEqual(failures[:10], [])
+        self.assertGreater(sum(statuses.values()), 100)
+        self.assertEqual(fuzz_requests.send_http(port, "GET", "/api/status", None, {"Host": f"127.0.0.1:{port}"}), 200)
         self.assert_stack_alive()
 
 

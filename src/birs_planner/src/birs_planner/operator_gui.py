@@ -390,6 +390,17 @@ class OperatorGuiServer:
                 self.send_header("Content-Length", "0")
                 self.end_headers()
 
+            def method_not_allowed(self):
+                self.send_json(405, {"error": f"method {self.command} not allowed: GET or POST"}, {"Allow": "GET, POST"})
+
+            do_PUT = do_DELETE = do_PATCH = method_not_allowed
+
+            def do_HEAD(self):  # no body may follow
+                self.send_response(405)
+                self.send_header("Allow", "GET, POST")
+                self.send_header("Content-Length", "0")
+                self.end_headers()
+
             def do_OPTIONS(self):  # a CORS preflight: never granted
                 self.send_json(403, {"error": "refused: cross-origin requests are not allowed"})
 
@@ -418,6 +429,8 @@ class OperatorGuiServer:
                     return json.loads(raw.decode("utf-8"))
                 except (UnicodeDecodeError, ValueError) as exc:
                     raise RequestError(f"request body is not valid JSON: {exc}") from None
+                except RecursionError:
+                    raise RequestError("request body is nested too deeply") from None
 
             def do_GET(self):
                 url = urllib.parse.urlsplit(self.path)
@@ -453,6 +466,8 @@ class OperatorGuiServer:
 
             def serve_static(self, path):
                 rel = urllib.parse.unquote(path).lstrip("/") or "index.html"
+                if "\x00" in rel:  # no file name holds one; os.path would raise
+                    return self.send_json(404, {"error": "not found: the path holds a NUL byte"})
                 full = os.path.realpath(os.path.join(server.web_root, rel))
                 # realpath + commonpath refuse "..", encoded "%2e%2e" and symlinks out of the root
                 if os.path.commonpath([full, server.web_root]) != server.web_root or not os.path.isfile(full):

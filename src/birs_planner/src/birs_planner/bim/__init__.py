@@ -58,12 +58,15 @@ def read(path, progress=None, passage_params=None, cache_dir=None):
 
 
 def _import_ifc(path, progress, passage_params, cache_dir=None):
-    from . import ifc  # ifcopenshell is only needed for IFC input
+    """The IFC import, in a child process (bim.isolated): a file that crashes ifcopenshell's
+    native code gives a BuildingError here, not a dead node."""
+    from . import ifc, isolated  # ifcopenshell is only needed for IFC input
     try:
-        return ifc.read(path, progress=progress, passage_params=passage_params, cache_dir=cache_dir)
+        import ifcopenshell.geom  # noqa: F401  (here, so the child starts with it loaded)
     except ImportError as exc:
         raise BuildingError(f"{path}: reading IFC needs ifcopenshell ({exc}); run 'make setup' and use "
                             "the project venv (.venv/bin on PATH)") from None
+    return isolated.run(path, ifc.read, progress=progress, passage_params=passage_params, cache_dir=cache_dir)
 
 
 def save(building, path):

@@ -32,10 +32,11 @@ Site knowledge from ``Pset_BIRS`` on IfcSpace: ``LastScanDate`` (ISO date), ``Ha
 import multiprocessing
 import os
 import re
+import threading
 
 import numpy as np
 
-from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey, on_storey,
+from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey, check_model, on_storey,
                     parse_time, polygon_area, unit)
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X1", "IFC4X2", "IFC4X3")
@@ -345,14 +346,69 @@ def _space_area(space, area_scale):
 
 
 # -- the reader ----------------------------------------------------------------------------------
+#: The entity being read, for the message when a malformed one breaks the reader.
+_CURRENT = threading.local()
+
+
+def _reading(entities):
+    """``entities``, each noted as the one being read while the loop body runs."""
+    for entity in entities:
+        _CURRENT.entity = entity
+        yield entity
+
+
+def _entity_line(path, entity_id):
+    """Line number of ``#id=`` in the file (only computed for an error message)."""
+    pattern = re.compile(rb"^\s*#%d\s*=" % entity_id)
+    try:
+        with open(path, "rb") as f:
+            for number, line in enumerate(f, 1):
+                if pattern.match(line):
+                    return number
+    except OSError:
+        pass
+    return None
+
+
+def _describe_current(path):
+    entity = getattr(_CURRENT, "entity", None)
+    if entity is None:
+        return "the model"
+    try:
+        entity_id, ifc_class = entity.id(), entity.is_a()
+    except Exception:
+        return "an entity"
+    line = _entity_line(path, entity_id)
+    return (f"line {line}: " if line else "") + f"#{entity_id} {ifc_class} (or an entity it references)"
+
+
 def read(path, threads=None, progress=None, passage_params=None, cache_dir=None):
     """IFC file -> :class:`Building`. Raises BuildingError with a one-line message.
 
     ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how door-less
     passages are found; default: a Jackal's width plus clearance, the lidar at 0.3 m.
-    ``cache_dir``: where the grids rasterised to find them are kept (see ``grid.rasterize``)."""
-    import ifcopenshell.util.unit as uu
+    ``cache_dir``: where the grids rasterised to find them are kept (see ``grid.rasterize``).
+
+    ifcopenshell parses attribute values as the file writes them, not as the schema types
+    them, so a malformed entity (a text where a reference belongs, a reference to the wrong
+    class) breaks whatever reads it; that becomes a BuildingError naming the entity."""
     path = str(path)
+    _CURRENT.entity = None
+    try:
+        building = _read(path, threads, progress, passage_params, cache_dir)
+    except BuildingError:
+        raise
+    except Exception as exc:
+        raise BuildingError(f"{path}: {_describe_current(path)}: not as the IFC schema defines it "
+                            f"({type(exc).__name__}: {str(exc)[:200]})") from None
+    finally:
+        _CURRENT.entity = None
+    check_model(building, path)
+    return building
+
+
+def _read(path, threads, progress, passage_params, cache_dir):
+    import ifcopenshell.util.unit as uu
     model, warnings = open_ifc(path)
     spaces = model.by_type("IfcSpace")
     if not spaces:
@@ -370,7 +426,7 @@ def read(path, threads=None, progress=None, passage_params=None, cache_dir=None)
     building.warnings.extend(warnings)
 
     storey_cache = {}
-    for s in model.by_type("IfcBuildingStorey"):
+    for s in _reading(model.by_type("IfcBuildingStorey")):
         building.storeys.append(Storey(id=s.GlobalId, name=s.Name or s.LongName or s.GlobalId,
                                        elevation=float(s.Elevation or 0.0) * scale))
     storey_name = {s.id: s.name for s in building.storeys}
@@ -395,6 +451,7 @@ def read(path, threads=None, progress=None, passage_params=None, cache_dir=None)
     # Elements ------------------------------------------------------------------------------
     import ifcopenshell.util.element as ue
     for product, category in element_products:
+        _CURRENT.entity = product
         materials = _materials(product)
         parent = ue.get_aggregate(product)
         parent_id = parent.GlobalId if parent is not None and parent.is_a("IfcElement") else ""
@@ -409,7 +466,7 @@ def read(path, threads=None, progress=None, passage_params=None, cache_dir=None)
 
     # Rooms -----------------------------------------------------------------------------------
     room_shapes = {}
-    for space in spaces:
+    for space in _reading(spaces):
         label = f"IfcSpace #{space.id()} {space.Name or space.LongName or ''}".rstrip()
         mesh = meshes.get(space.GlobalId)
         poly = _largest_polygon(_footprint(mesh)) if mesh is not None else None
@@ -453,7 +510,7 @@ def read(path, threads=None, progress=None, passage_params=None, cache_dir=None)
 def _space_boundaries(model, room_ids):
     """element GlobalId -> set of room ids, and room id -> set of element ids, from IfcRelSpaceBoundary."""
     by_element, by_room = {}, {}
-    for rel in model.by_type("IfcRelSpaceBoundary"):
+    for rel in _reading(model.by_type("IfcRelSpaceBoundary")):
         space, element = rel.RelatingSpace, rel.RelatedBuildingElement
         if space is None or element is None or not space.is_a("IfcSpace") or space.GlobalId not in room_ids:
             continue
@@ -522,7 +579,7 @@ class _RoomFinder:
 def _read_doors(building, model, scale, meshes, boundaries, finder, storey_of):
     by_element, _ = boundaries
     rooms = finder.rooms
-    for door in model.by_type("IfcDoor"):
+    for door in _reading(model.by_type("IfcDoor")):
         mesh = meshes.get(door.GlobalId)
         placement = _placement_matrix(door, scale)
         if mesh is not None:
@@ -606,7 +663,7 @@ def _opening_stretches(model, building, finder, storey_of, step):
     settings.set("use-world-coords", True)
     walls = {e.id: e for e in building.elements if e.category in ("wall", "curtain_wall") and e.mesh is not None}
     stretches = []
-    for opening in model.by_type("IfcOpeningElement"):
+    for opening in _reading(model.by_type("IfcOpeningElement")):
         voids = opening.VoidsElements
         if opening.HasFillings or not voids or not voids[0].RelatingBuildingElement.is_a("IfcWall"):
             continue
@@ -683,7 +740,7 @@ def _virtual_stretches(model, building, finder, params, scale):
     rooms = finder.rooms
     found, unreadable = [], 0
     spaces_of = {}
-    for rel in model.by_type("IfcRelSpaceBoundary"):
+    for rel in _reading(model.by_type("IfcRelSpaceBoundary")):
         element = rel.RelatedBuildingElement
         if rel.PhysicalOrVirtualBoundary != "VIRTUAL" and not (element is not None
                                                                 and element.is_a("IfcVirtualElement")):

@@ -471,3 +471,71 @@ def unit(vx, vy):
     if n < 1e-12:
         raise ValueError("zero-length direction")
     return vx / n, vy / n
+
+
+# -- validation shared by both readers --------------------------------------------------------------
+#: Building list attribute -> what its items are called in messages.
+_ITEM_KINDS = (("storeys", "storey"), ("rooms", "room"), ("doors", "door"), ("passages", "passage"),
+               ("elements", "element"), ("equipment", "equipment"), ("changes", "map change"))
+
+
+def _is_number(v):
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _problem(value, hint):
+    """What is wrong with ``value`` for a field annotated ``hint`` (None when nothing is)."""
+    origin = getattr(hint, "__origin__", None)
+    args = getattr(hint, "__args__", ())
+    if hint is str:
+        return None if isinstance(value, str) else "text"
+    if hint in (float, int):
+        return None if _is_number(value) else "a finite number"
+    if origin is tuple:
+        ok = isinstance(value, (tuple, list)) and len(value) == len(args) and all(_is_number(v) for v in value)
+        return None if ok else f"{len(args)} finite numbers"
+    if origin is list and args == (str,):
+        return None if isinstance(value, list) and all(isinstance(v, str) for v in value) else "a list of text"
+    if origin is list and getattr(args[0], "__origin__", None) is tuple:  # a polygon
+        ok = isinstance(value, list) and all(_problem(p, args[0]) is None for p in value)
+        return None if ok else "a list of finite (x, y) points"
+    if hint == Optional[Mesh]:
+        if value is None:
+            return None
+        ok = (isinstance(value, Mesh) and np.isfinite(value.vertices).all()
+              and (value.faces.size == 0 or (0 <= value.faces.min() and value.faces.max() < len(value.vertices))))
+        return None if ok else "a mesh of finite vertices and faces indexing them"
+    if hint == Optional[_dt.datetime]:
+        return None if value is None or (isinstance(value, _dt.datetime) and value.tzinfo) else "a UTC date"
+    return None  # not checked here (e.g. nested dicts, validated where they are parsed)
+
+
+def _field_hints(cls, cache={}):
+    if cls not in cache:
+        from dataclasses import fields
+        from typing import get_type_hints
+        hints = get_type_hints(cls)
+        cache[cls] = [(f.name, hints[f.name]) for f in fields(cls)]
+    return cache[cls]
+
+
+def check_model(building, path):
+    """Raise BuildingError when any field of any item has the wrong type or a non-finite value.
+
+    A reader that trusts its file can still be handed a damaged one (a wrong-typed IFC attribute,
+    ``NaN`` or ``1e999`` in the database): what leaves a reader is finite and typed, so every
+    consumer (planner, rasterizer, writer) can rely on it. The message names the file, the item
+    and the field."""
+    if not isinstance(building.name, str):
+        raise BuildingError(f"{path}: the building name must be text, got {building.name!r:.60}")
+    for attribute, kind in _ITEM_KINDS:
+        for item in getattr(building, attribute):
+            for name, hint in _field_hints(type(item)):
+                value = getattr(item, name)
+                problem = _problem(value, hint)
+                if problem:
+                    raise BuildingError(f"{path}: {kind} {getattr(item, 'id', '?')!r:.60}: {name} must be {problem}, "
+                                        f"got {value!r:.60}")
+            if attribute == "rooms" and len(item.footprint) < 3:
+                raise BuildingError(f"{path}: room {item.id!r}: its footprint has {len(item.footprint)} "
+                                    "point(s), expected a polygon of at least 3")

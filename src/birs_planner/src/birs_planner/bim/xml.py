@@ -13,7 +13,7 @@ import numpy as np
 
 from ..weights import Weights
 from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey,
-                    format_time, parse_time)
+                    check_model, format_time, parse_time)
 
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
 FORMAT_VERSION = "1"
@@ -187,6 +187,7 @@ def read(path):
         raise BuildingError(f"{path}: {exc}") from None
     building.source = building.source or os.path.abspath(path)
     _check_references(building, path)
+    check_model(building, path)
     return building
 
 

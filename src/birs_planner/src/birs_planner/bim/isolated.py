@@ -1,0 +1,102 @@
+"""Run an IFC import in a forked child, so a crash in native code cannot take the caller down.
+
+ifcopenshell's geometry kernels are C++. Some malformed files crash them outright: for example
+an ``IfcBooleanClippingResult`` that clips itself recurses until the stack overflows (SIGSEGV,
+found by ``tests/fuzz_building.py``). In a ROS node that would be a dead node with no message.
+Here the child dies instead, and the caller gets a :class:`BuildingError` naming the file.
+
+The child only runs the import: its progress lines and its result come back through a pipe
+(pickled), it never logs or touches ROS itself, so the threads a node had when it forked do not
+matter. A fork costs milliseconds, and the result of a large model pickles in milliseconds too.
+"""
+import os
+import pickle
+import signal
+import struct
+import threading
+import traceback
+
+from .model import BuildingError
+
+_HEADER = struct.Struct("!Q")
+
+
+def _send(fd, message):
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(_HEADER.pack(len(data)) + data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _receive(fd):
+    """Messages from the child until it closes the pipe (a partial message at a crash is dropped)."""
+    buffer = b""
+    while True:
+        chunk = os.read(fd, 1 << 20)
+        if not chunk:
+            return
+        buffer += chunk
+        while len(buffer) >= _HEADER.size:
+            (size,) = _HEADER.unpack_from(buffer)
+            if len(buffer) < _HEADER.size + size:
+                break
+            yield pickle.loads(buffer[_HEADER.size:_HEADER.size + size])
+            buffer = buffer[_HEADER.size + size:]
+
+
+def _signal_name(number):
+    try:
+        return signal.Signals(number).name
+    except ValueError:
+        return f"signal {number}"
+
+
+_fork_lock = threading.Lock()  # one import child at a time per process: forks stay simple
+
+
+def run(path, function, progress=None, **kwargs):
+    """``function(path, progress=..., **kwargs)`` in a child process; its result, or the
+    BuildingError it raised, here. A child killed by a signal becomes a BuildingError naming
+    ``path``; any other exception in the child is re-raised here as RuntimeError with its
+    traceback (a bug, not bad input)."""
+    with _fork_lock:
+        read_fd, write_fd = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: import, report, and leave without running the parent's cleanup
+            status = 0
+            try:
+                os.close(read_fd)
+                result = function(path, progress=lambda text: _send(write_fd, ("progress", text)), **kwargs)
+                _send(write_fd, ("result", result))
+            except BuildingError as exc:
+                _send(write_fd, ("error", str(exc)))
+            except BaseException:
+                try:
+                    _send(write_fd, ("bug", traceback.format_exc()))
+                except BaseException:
+                    status = 3
+            finally:
+                os._exit(status)
+        os.close(write_fd)
+        outcome = None
+        try:
+            with os.fdopen(read_fd, "rb", buffering=0, closefd=True) as pipe:
+                for kind, payload in _receive(pipe.fileno()):
+                    if kind == "progress":
+                        if progress:
+                            progress(payload)
+                    else:
+                        outcome = (kind, payload)
+        finally:
+            _, status = os.waitpid(pid, 0)
+    if outcome is not None and outcome[0] == "result":
+        return outcome[1]
+    if outcome is not None and outcome[0] == "error":
+        raise BuildingError(outcome[1])
+    if outcome is not None and outcome[0] == "bug":
+        raise RuntimeError(f"{path}: the IFC reader failed:\n{outcome[1]}")
+    if os.WIFSIGNALED(status):
+        raise BuildingError(f"{path}: the IFC reader crashed ({_signal_name(os.WTERMSIG(status))}) on this file: "
+                            "it is malformed in a way the geometry kernel cannot handle (check it with an IFC "
+                            "validator, e.g. ifcopenshell.validate)")
+    raise BuildingError(f"{path}: the IFC reader ended without a result (exit status {os.WEXITSTATUS(status)})")
