@@ -16,7 +16,7 @@
   <arg name="detect_period" default="2.0"/>
   <arg name="params" default=""/>
 
-  <node pkg="bim_map_merge" type="merger" name="merger" output="screen">
+  <node pkg="bim_map_merge" type="merger" name="merger" output="screen" respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find bim_map_merge)/config/merger.yaml"/>
     <rosparam if="$(eval params != '')" command="load" file="$(arg params)"/>
     <param name="database" value="$(arg database)"/>

@@ -15,18 +15,18 @@
   <!-- shared by every BIRS node (map server, planner, follower, simulator, AMCL's map, merger, locator, GUI) -->
   <param name="storey" value="$(arg storey)"/>
 
-  <node pkg="birs_planner" type="map_server" name="map_server" required="true">
+  <node pkg="birs_planner" type="map_server" name="map_server" respawn="true" respawn_delay="1">
     <param name="building" value="$(arg building)"/>
     <param name="resolution" value="$(arg resolution)"/>
     <param name="lidar_height" value="$(arg lidar_height)"/>
   </node>
-  <node pkg="birs_planner" type="planner_server" name="planner_server" required="true">
+  <node pkg="birs_planner" type="planner_server" name="planner_server" respawn="true" respawn_delay="1">
     <param name="building" value="$(arg building)"/>
     <param name="database" value="$(arg database)"/>
     <param name="reset_database" value="$(arg reset_database)"/>
     <param name="now" value="$(arg now)"/>
   </node>
-  <node pkg="birs_planner" type="waypoint_follower" name="waypoint_follower">
+  <node pkg="birs_planner" type="waypoint_follower" name="waypoint_follower" respawn="true" respawn_delay="1">
     <param name="use_merged_map" value="$(arg use_merged_map)"/>
     <param name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
   </node>

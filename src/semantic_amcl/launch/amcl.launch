@@ -17,7 +17,7 @@
   <arg name="node_name" default="amcl"/>
   <arg name="seed" default="-1"/>
 
-  <node pkg="semantic_amcl" type="amcl" name="$(arg node_name)" output="screen">
+  <node pkg="semantic_amcl" type="amcl" name="$(arg node_name)" output="screen" respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find semantic_amcl)/config/amcl.yaml"/>
     <param name="initial_pose_x" value="$(arg initial_pose_x)"/>
     <param name="initial_pose_y" value="$(arg initial_pose_y)"/>

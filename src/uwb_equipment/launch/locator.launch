@@ -9,7 +9,7 @@
   <arg name="loss" default="soft_l1"/>
   <arg name="survey_lane_spacing" default="2.0" doc="metres between the lanes of a survey path"/>
 
-  <node pkg="uwb_equipment" type="locator" name="locator" output="screen">
+  <node pkg="uwb_equipment" type="locator" name="locator" output="screen" respawn="true" respawn_delay="1">
     <param name="anchors" value="$(arg anchors)"/>
     <param name="default_anchor_z" value="$(arg default_anchor_z)"/>
     <param name="min_positions" value="$(arg min_positions)"/>

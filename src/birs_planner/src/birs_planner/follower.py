@@ -36,6 +36,10 @@ class FollowerParams:
     #: gives the localizer a fresh update (move_base's recovery behaviours do the like)
     recovery_backup_distance: float = 0.3
     recovery_backup_speed: float = 0.2  #: m/s
+    #: s; a map -> base pose older than this means the localizer is dead, restarting or starved of
+    #: CPU (it refreshes map -> odom at every scan): the robot stops and waits for a fresh one
+    max_pose_age: float = 1.0
+    pose_timeout: float = 30.0  #: s of stale pose after which the goal is aborted
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
