@@ -3,6 +3,12 @@
 Nodes pass ``get = lambda name, default: rospy.get_param("~" + name, default)``.
 """
 import dataclasses
+import os
+
+
+def ros_home():
+    """``$ROS_HOME``, or ROS's own default ``~/.ros`` when it is unset or empty."""
+    return os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
 
 
 def dataclass_from_params(cls, get, none_if_zero=()):

@@ -14,15 +14,15 @@ import threading
 from . import bim
 from .planner import Planner, mark_visited
 from .hypergraph import resolve_now
+from .params import ros_home
 
 
 def default_database_path(building_path):
     """A BIRS database is its own database; an IFC gets ``$ROS_HOME/birs/<name>.birs.xml``."""
     if bim.is_database(building_path):
         return os.path.abspath(building_path)
-    ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
     stem = os.path.splitext(os.path.basename(building_path))[0]
-    return os.path.join(ros_home, "birs", stem + ".birs.xml")
+    return os.path.join(ros_home(), "birs", stem + ".birs.xml")
 
 
 def _add_passages(building, imported, database_path):

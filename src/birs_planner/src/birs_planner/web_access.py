@@ -96,8 +96,9 @@ class TokenStore:
 
     def token(self, configured=""):
         """``configured`` (validated) if given, else the stored token, else a new one; saved either way."""
-        token = check_token_text(configured, "~token") if configured else (self.load() or new_token())
-        if self.load() != token:
+        stored = self.load()
+        token = check_token_text(configured, "~token") if configured else (stored or new_token())
+        if stored != token:
             self.save(token)
         return token
 

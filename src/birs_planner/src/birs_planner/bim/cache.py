@@ -15,6 +15,7 @@ import fcntl
 import hashlib
 import os
 
+from ..params import ros_home
 from .model import BuildingError
 
 #: Source files whose content is part of the key (relative to this package).
@@ -24,8 +25,7 @@ _reader_digest = None
 
 def default_cache_dir():
     """``$ROS_HOME/birs/cache`` (ROS's own default for ROS_HOME: ~/.ros)."""
-    ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
-    return os.path.join(ros_home, "birs", "cache")
+    return os.path.join(ros_home(), "birs", "cache")
 
 
 def reader_digest():
