@@ -7,6 +7,7 @@ it as markers, persist it in the BIRS database and save the merged map; bad scan
 import math
 import os
 import shutil
+import signal
 import tempfile
 import unittest
 
@@ -21,6 +22,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from birs_msgs.srv import GetBuilding, GetMapChanges, SaveMap
 from birs_planner import bim, gridmap
+
+from node_control import node_pid, wait_for_new_pid
 
 
 def proxy(name, srv, node="/merger/"):
@@ -75,6 +78,33 @@ class MergerWithSim(unittest.TestCase):
         self.assertEqual(len(cubes), 1)
         self.assertAlmostEqual(cubes[0].pose.position.x, c.center.x, delta=1e-6)
         type(self).change = c
+
+    def test_02b_a_killed_merger_keeps_its_map_and_its_change(self):
+        """kill -9 before the commit: the respawned merger continues from its snapshot, so the
+        pallet is still the one change of the same id (a fresh start would report nothing until
+        the robot drives past again, then give it a new first_seen)."""
+        rospy.sleep(1.5)  # one snapshot period after the last scans
+        old = node_pid("/merger")
+        os.kill(old, signal.SIGKILL)
+        wait_for_new_pid("/merger", old)
+        get_changes = proxy("get_changes", GetMapChanges)
+        deadline = rospy.Time.now() + rospy.Duration(30)
+        while rospy.Time.now() < deadline:
+            try:
+                r = get_changes()  # answered only once the prior is in: it runs a detection
+                if r.changes or not r.success:
+                    break
+            except rospy.ServiceException:  # the new node's service may not be up yet
+                pass
+            rospy.sleep(0.3)
+        self.assertTrue(r.success, r.message)
+        self.assertEqual([(c.id, c.first_seen) for c in r.changes], [(self.change.id, self.change.first_seen)])
+        grid = rospy.wait_for_message("/merged_map", OccupancyGrid, timeout=30)
+        col = int((self.pallet["x"] - grid.info.origin.position.x) / grid.info.resolution)
+        row = int((self.pallet["y"] - self.pallet["size_y"] / 2 - 0.01 - grid.info.origin.position.y)
+                  / grid.info.resolution)
+        near = [grid.data[(row + dr) * grid.info.width + col] for dr in (-1, 0, 1)]
+        self.assertEqual(max(near), 100, "the respawned merger lost the pallet's face")
 
     def test_03_commit_writes_the_database(self):
         r = self.commit()

@@ -15,10 +15,8 @@ import sys
 import threading
 import time
 import unittest
-import xmlrpc.client
 
 import actionlib
-import rosgraph
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
@@ -27,28 +25,10 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
 from birs_planner import ros_convert as rc
 
+from node_control import node_pid, wait_for_new_pid
+
 TRACKING_WITHIN_S = 5.0
 TRACKING_ERROR_M = 0.3
-
-
-def node_pid(name):
-    uri = rosgraph.Master("/respawn_check").lookupNode(name)
-    code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/respawn_check")
-    assert code == 1, f"{name} did not give its pid"
-    return pid
-
-
-def wait_for_new_pid(name, old_pid, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            pid = node_pid(name)
-            if pid != old_pid:
-                return pid
-        except Exception:  # not registered yet, or the dead one's URI
-            pass
-        time.sleep(0.2)
-    raise AssertionError(f"{name} was not respawned within {timeout:.0f} s")
 
 
 class Respawn(unittest.TestCase):

@@ -133,6 +133,18 @@ class ChangeTracker:
                 result.cleared.append(c)
         return result
 
+    def restore(self, changes, cleared_ids):
+        """Continue from a snapshot of an earlier run of this tracker: its ``changes`` (pending or
+        committed) replace the known ones of the same id, its ``cleared_ids`` are dropped again, so
+        a commit after a restart neither repeats nor resurrects a change."""
+        for c in changes:
+            if c.kind not in bim.CHANGE_KINDS:
+                raise ValueError(f"change {c.id!r}: unknown kind {c.kind!r} (expected one of {bim.CHANGE_KINDS})")
+            self._changes[c.id] = replace(c)
+        for cleared in cleared_ids:
+            self._changes.pop(cleared, None)
+            self.cleared_ids.add(cleared)
+
     def merge_into(self, building):
         """Replace ``building.changes`` by the tracker's, keeping changes recorded there by others.
 

@@ -108,6 +108,27 @@ class MergedMap:
         return GridMap(occ, self.resolution, self.origin, classes, list(self.prior.class_names),
                        self.prior.origin_yaw)
 
+    def state(self):
+        """A copy of what the scans added (for a snapshot): log_odds, hits, misses, scans, touched."""
+        return {"log_odds": self.log_odds.copy(), "hits": self.hits.copy(), "misses": self.misses.copy(),
+                "scans": self.scans, "touched": self.touched}
+
+    def restore(self, state):
+        """Continue from :meth:`state` of a map over the same prior. ValueError if it does not fit."""
+        for name in ("log_odds", "hits", "misses"):
+            value = np.asarray(state[name])
+            mine = getattr(self, name)
+            if value.shape != mine.shape or value.dtype != mine.dtype:
+                raise ValueError(f"snapshot {name} is {value.dtype} {value.shape}, the map {mine.dtype} {mine.shape}")
+        if not np.isfinite(state["log_odds"]).all():
+            raise ValueError("snapshot log-odds are not all finite")
+        self.log_odds[...] = np.clip(state["log_odds"], self._l_min, self._l_max)
+        self.hits[...] = state["hits"]
+        self.misses[...] = state["misses"]
+        self.scans = int(state["scans"])
+        touched = state["touched"]
+        self.touched = None if touched is None else tuple(int(v) for v in touched)
+
     def reset(self):
         """Back to the BIM prior (forget every scan)."""
         self.log_odds[...] = self.prior_log_odds

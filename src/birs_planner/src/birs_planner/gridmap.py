@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from .bim import MATERIAL_CLASSES
+from .atomic_file import write_bytes
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 
@@ -196,21 +197,6 @@ def load_classes_yaml(path, grid):
     return grid
 
 
-def _atomic_write_bytes(path, data):
-    import tempfile
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_map(grid, directory, basename="map", with_classes=True):
     """Write ``basename.pgm`` + ``basename.yaml`` (map_saver format) and classes.png/.yaml."""
     import io
@@ -222,18 +208,18 @@ def save_map(grid, directory, basename="map", with_classes=True):
     pixels[occ >= 65] = 0
     pgm = b"P5\n# CREATOR: birs_planner gridmap %.3f m/pix\n%d %d\n255\n" % (
         grid.resolution, grid.width, grid.height) + pixels.tobytes()
-    _atomic_write_bytes(os.path.join(directory, basename + ".pgm"), pgm)
+    write_bytes(os.path.join(directory, basename + ".pgm"), pgm)
     meta = {"image": basename + ".pgm", "resolution": float(grid.resolution),
             "origin": [float(grid.origin[0]), float(grid.origin[1]), float(grid.origin_yaw)],
             "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}
-    _atomic_write_bytes(os.path.join(directory, basename + ".yaml"),
-                        yaml.safe_dump(meta, default_flow_style=None, sort_keys=False).encode())
+    write_bytes(os.path.join(directory, basename + ".yaml"),
+                yaml.safe_dump(meta, default_flow_style=None, sort_keys=False).encode())
     if with_classes:
         buf = io.BytesIO()
         Image.fromarray(np.ascontiguousarray(grid.classes[::-1]), mode="L").save(buf, format="PNG")
-        _atomic_write_bytes(os.path.join(directory, "classes.png"), buf.getvalue())
+        write_bytes(os.path.join(directory, "classes.png"), buf.getvalue())
         cmeta = {"image": "classes.png", "resolution": float(grid.resolution),
                  "origin": meta["origin"], "class_names": list(grid.class_names)}
-        _atomic_write_bytes(os.path.join(directory, "classes.yaml"),
-                            yaml.safe_dump(cmeta, default_flow_style=None, sort_keys=False).encode())
+        write_bytes(os.path.join(directory, "classes.yaml"),
+                    yaml.safe_dump(cmeta, default_flow_style=None, sort_keys=False).encode())
     return os.path.join(directory, basename + ".yaml")

@@ -1,0 +1,105 @@
+"""The merger's state on disk, so a respawned merger keeps its merged map and pending changes.
+
+    snap = snapshot.take(merged, tracker, map_digest, session)   # under the merger's lock: copies
+    snapshot.write(snap, path)                                     # outside it: compress, atomic write
+    why_not = snapshot.restore(path, merged, tracker, map_digest, session)
+
+A snapshot holds the merged map's log-odds and hit/miss counts (numpy, compressed) and the
+tracker's changes and cleared ids (JSON). It is restored only into a map over the same prior
+(``map_digest``) and only within the same ``session``: the node keeps its session id on the
+parameter server, which outlives a respawned node but not the ROS master, as ROS amcl keeps its
+saved pose. A new launch therefore starts from the BIM prior and the database, not from the
+previous day's scans.
+"""
+from dataclasses import dataclass
+import io
+import json
+
+import numpy as np
+
+from birs_planner import bim
+from birs_planner.atomic_file import write_bytes
+
+FORMAT = 1
+_CHANGE_TIMES = ("first_seen", "last_seen")
+
+
+@dataclass
+class Snapshot:
+    state: dict  #: MergedMap.state()
+    changes: list  #: bim.MapChange
+    cleared_ids: list
+    map_digest: str
+    session: str
+
+
+def take(merged, tracker, map_digest, session):
+    """Copy what must survive a restart (cheap: call it with the merger's lock held)."""
+    return Snapshot(merged.state(), tracker.changes, sorted(tracker.cleared_ids), str(map_digest), str(session))
+
+
+def _change_to_json(c):
+    return {"id": c.id, "kind": c.kind, "center": list(c.center), "size": list(c.size), "room_id": c.room_id,
+            "cells": c.cells, **{k: bim.format_time(getattr(c, k)) for k in _CHANGE_TIMES}}
+
+
+def _change_from_json(d):
+    times = {k: bim.parse_time(d[k], k) if d.get(k) else None for k in _CHANGE_TIMES}
+    return bim.MapChange(id=str(d["id"]), kind=str(d["kind"]), center=tuple(float(v) for v in d["center"]),
+                         size=tuple(float(v) for v in d["size"]), room_id=str(d["room_id"]), cells=int(d["cells"]),
+                         **times)
+
+
+def write(snap, path):
+    """Compress and write atomically (a kill mid-write leaves the previous snapshot)."""
+    meta = {"format": FORMAT, "map_digest": snap.map_digest, "session": snap.session,
+            "scans": int(snap.state["scans"]), "touched": snap.state["touched"],
+            "changes": [_change_to_json(c) for c in snap.changes], "cleared_ids": list(snap.cleared_ids)}
+    buf = io.BytesIO()
+    np.savez_compressed(buf, log_odds=snap.state["log_odds"], hits=snap.state["hits"], misses=snap.state["misses"],
+                        meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+    write_bytes(path, buf.getvalue(), mode=0o600)
+
+
+def read(path):
+    """The Snapshot at ``path``; ValueError (saying what is wrong) for anything unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(bytes(z["meta"]).decode())
+            state = {"log_odds": z["log_odds"], "hits": z["hits"], "misses": z["misses"]}
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # OSError, KeyError, zipfile.BadZipFile, EOFError...: a damaged file
+        raise ValueError(f"{path}: damaged merger snapshot ({exc.__class__.__name__}: {exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ValueError(f"{path}: merger snapshot format {meta.get('format') if isinstance(meta, dict) else '?'}, "
+                         f"expected {FORMAT}")
+    try:
+        state["scans"] = int(meta["scans"])
+        state["touched"] = meta["touched"]
+        changes = [_change_from_json(d) for d in meta["changes"]]
+        cleared = [str(i) for i in meta["cleared_ids"]]
+        return Snapshot(state, changes, cleared, str(meta["map_digest"]), str(meta["session"]))
+    except (KeyError, TypeError, ValueError, bim.BuildingError) as exc:
+        raise ValueError(f"{path}: damaged merger snapshot ({exc!r})") from None
+
+
+def restore(path, merged, tracker, map_digest, session):
+    """Load the snapshot at ``path`` into ``merged`` and ``tracker``. Returns None when restored,
+    else why not (no file, another session, another prior, damaged): then nothing is changed."""
+    try:
+        snap = read(path)
+    except FileNotFoundError:
+        return f"no snapshot at {path}"
+    except ValueError as exc:
+        return str(exc)
+    if snap.session != str(session):
+        return f"{path} is from an earlier launch (session {snap.session}), not this one"
+    if snap.map_digest != str(map_digest):
+        return f"{path} was merged over another prior map (digest {snap.map_digest[:12]}…)"
+    try:
+        merged.restore(snap.state)
+    except ValueError as exc:
+        return f"{path}: {exc}"
+    tracker.restore(snap.changes, snap.cleared_ids)
+    return None

@@ -1,0 +1,86 @@
+"""The merger's snapshot: a restarted merger continues the same map with the same change ids, and
+refuses a snapshot of another launch, another prior or a damaged file (changing nothing)."""
+import datetime as dt
+import math
+
+import numpy as np
+import pytest
+
+from bim_map_merge import change_detection as cd
+from bim_map_merge import change_tracker as ct
+from bim_map_merge import snapshot, synthetic
+from bim_map_merge.merged_map import MergedMap
+
+ANGLES = np.linspace(-math.pi, math.pi, 360, endpoint=False)
+T0 = dt.datetime(2026, 12, 2, 10, 0, tzinfo=dt.timezone.utc)
+
+
+@pytest.fixture(scope="module")
+def world():
+    return synthetic.floor(width=12.0, height=8.0)
+
+
+@pytest.fixture(scope="module")
+def session_before_kill(world):
+    """A merger that saw a box and a cleared change, then was killed: (merged, tracker)."""
+    truth = synthetic.with_box(world, (3.0, 5.5), (0.6, 0.4))
+    merged, rng = MergedMap(world), np.random.default_rng(0)
+    for pose in synthetic.drive(truth, step=0.75):
+        merged.integrate_scan(pose, ANGLES, synthetic.scan(truth, pose, ANGLES, 10.0, 0.02, rng), 10.0)
+    tracker = ct.ChangeTracker()
+    result = tracker.update(merged, cd.detect(merged), now=T0)
+    assert len(result.added) == 1
+    tracker.cleared_ids.add("chg7")  # cleared this session, not committed yet
+    return merged, tracker
+
+
+def restarted(world, tmp_path, merged, tracker, session="s1", digest=None, reload_session="s1", reload_digest=None):
+    path = str(tmp_path / "merger.snapshot.npz")
+    snapshot.write(snapshot.take(merged, tracker, digest or world.digest(), session), path)
+    fresh_map, fresh_tracker = MergedMap(world), ct.ChangeTracker()
+    why_not = snapshot.restore(path, fresh_map, fresh_tracker, reload_digest or world.digest(), reload_session)
+    return why_not, fresh_map, fresh_tracker
+
+
+def test_a_restarted_merger_continues_the_map_and_keeps_change_ids(world, tmp_path, session_before_kill):
+    merged, tracker = session_before_kill
+    why_not, again, again_tracker = restarted(world, tmp_path, merged, tracker)
+    assert why_not is None
+    np.testing.assert_array_equal(again.log_odds, merged.log_odds)
+    np.testing.assert_array_equal(again.hits, merged.hits)
+    assert again.scans == merged.scans and again.touched == merged.touched
+    assert [(c.id, c.first_seen) for c in again_tracker.changes] == [(c.id, c.first_seen) for c in tracker.changes]
+    assert again_tracker.cleared_ids == {"chg7"}
+    # the next round matches the box with the change it already has: no second id
+    result = again_tracker.update(again, cd.detect(again), now=T0 + dt.timedelta(minutes=1))
+    assert not result.added and [c.id for c in again_tracker.changes] == [tracker.changes[0].id]
+    assert again_tracker.changes[0].first_seen == T0
+
+
+def test_a_restarted_tracker_without_the_snapshot_would_start_over(world, session_before_kill):
+    """Why the snapshot is needed: from the prior alone the box is unknown after a restart."""
+    assert cd.detect(MergedMap(world)) == []
+
+
+@pytest.mark.parametrize("kwargs, reason", [
+    ({"reload_session": "s2"}, "earlier launch"),
+    ({"reload_digest": "0" * 40}, "another prior"),
+])
+def test_a_snapshot_of_another_launch_or_prior_is_not_restored(world, tmp_path, session_before_kill, kwargs, reason):
+    why_not, again, again_tracker = restarted(world, tmp_path, *session_before_kill, **kwargs)
+    assert reason in why_not
+    assert again.scans == 0 and again_tracker.changes == [] and not again_tracker.cleared_ids
+
+
+def test_a_missing_or_damaged_snapshot_changes_nothing(world, tmp_path, session_before_kill):
+    merged, tracker = session_before_kill
+    fresh, fresh_tracker = MergedMap(world), ct.ChangeTracker()
+    assert "no snapshot" in snapshot.restore(str(tmp_path / "none.npz"), fresh, fresh_tracker, world.digest(), "s1")
+    path = tmp_path / "merger.snapshot.npz"
+    snapshot.write(snapshot.take(merged, tracker, world.digest(), "s1"), str(path))
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])  # a kill mid-copy by hand, a full disk...
+    why_not = snapshot.restore(str(path), fresh, fresh_tracker, world.digest(), "s1")
+    assert "snapshot" in why_not and str(path) in why_not
+    assert fresh.scans == 0 and fresh_tracker.changes == []
+    assert list(tmp_path.glob("*.tmp")) == []
