@@ -9,7 +9,7 @@
   <arg name="storey" default="" doc="the storey the robot is on (name or GlobalId); '' = the one with the most rooms"/>
   <arg name="database" default="" doc="BIRS database (default $ROS_HOME/birs/NAME.birs.xml)"/>
   <arg name="reset_database" default="false"/>
-  <arg name="now" default="" doc="fixed ISO date for scan ages (default: wall clock)"/>
+  <arg name="now" default="" doc="fixed ISO scenario date: the base of scan ages and of every date written to the database (default: wall clock)"/>
   <arg name="x" default="2.0"/>
   <arg name="y" default="15.0"/>
   <arg name="yaw" default="0.0"/>
@@ -27,6 +27,8 @@
   <arg name="gui_host" default="127.0.0.1" doc="0.0.0.0 to serve a tablet on the robot's network (the API then needs the token the node prints)"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
+  <!-- the base of every date a node writes (birs_planner.clock); each node may override it with ~now -->
+  <param name="now" value="$(arg now)"/>
 
   <include file="$(find birs_planner)/launch/planner.launch">
     <arg name="building" value="$(arg building)"/>

@@ -487,7 +487,7 @@ def test_page_draws_equipment_changes_and_pose():
             b = super().building()
             b["rooms"][0]["equipment_ids"] = ["id34"]
             b["equipment"] = [{"id": "id34", "name": "drill", "room_id": "w-id", "position": [2.0, 20.0],
-                               "source": "uwb", "n_ranges": 70}]
+                               "source": "uwb", "n_ranges": 70, "quality": "good", "sd_m": 0.04}]
             return b
 
         def status(self):
@@ -515,7 +515,7 @@ def test_page_draws_equipment_changes_and_pose():
         marker = driver.find_element(By.ID, "robot-marker").get_attribute("transform")
         assert marker.startswith("translate(2 ") and "rotate(-90)" in marker  # north is up on the page
         Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR OUEST (W)")
-        assert driver.find_element(By.ID, "attr-equipment").text == "id34 (drill)"
+        assert driver.find_element(By.ID, "attr-equipment").text == "id34 (drill, good ±0.04 m, 70 ranges)"
         assert driver.find_element(By.ID, "attr-last-scan").text == "2026-11-28 (3 days ago)"
         Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR SUD 1 (S1)")
         assert driver.find_element(By.ID, "attr-last-scan").text == "never scanned"

@@ -5,7 +5,9 @@
   must publish a pose within 0.3 m of the truth within 5 s of the kill, and the goal still arrives
   (the follower stops while the pose is stale, then drives on);
 * the waypoint follower, mid-goal: the robot stops, the respawned follower aborts the orphan goal
-  with a reason, and the same goal sent again arrives.
+  with a reason, and the same goal sent again arrives;
+* the UWB locator, mid-survey: the survey call fails, and the respawned locator reports that
+  survey as aborted on ~survey_status.
 """
 import collections
 import math
@@ -21,8 +23,10 @@ import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from std_msgs.msg import String
 
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
+from birs_msgs.srv import StartSurvey
 from birs_planner import ros_convert as rc
 
 from node_control import node_pid, wait_for_new_pid
@@ -118,6 +122,33 @@ class Respawn(unittest.TestCase):
         self.nav.send_goal(NavigateToRoomGoal(room="W"))
         self.assertTrue(self.nav.wait_for_result(rospy.Duration(240)), "the re-sent goal never finished")
         self.assertEqual(self.nav.get_state(), GoalStatus.SUCCEEDED, self.nav.get_goal_status_text())
+
+    def test_3_kill_locator_mid_survey(self):
+        rospy.wait_for_service("/locator/start_survey", timeout=60)
+        survey = rospy.ServiceProxy("/locator/start_survey", StartSurvey)
+        outcome = {}
+
+        def call():
+            try:
+                outcome["response"] = survey(room="W", positions=70)
+            except rospy.ServiceException as exc:
+                outcome["error"] = exc
+        caller = threading.Thread(target=call, daemon=True)
+        caller.start()
+        deadline = time.monotonic() + 30
+        while not rospy.has_param("/locator/survey_in_progress") and time.monotonic() < deadline:
+            time.sleep(0.2)
+        self.assertTrue(rospy.has_param("/locator/survey_in_progress"), "the survey never started")
+        time.sleep(2.0)
+        old = node_pid("/locator")
+        os.kill(old, signal.SIGKILL)
+        caller.join(30)
+        self.assertIn("error", outcome, f"the survey call did not fail with its locator: {outcome}")
+        wait_for_new_pid("/locator", old)
+        status = rospy.wait_for_message("/locator/survey_status", String, timeout=30)
+        self.assertTrue(status.data.startswith("aborted: survey of W"), status.data)
+        self.assertEqual(rospy.get_param("/locator/last_survey")["outcome"], "aborted")
+        self.assertFalse(rospy.has_param("/locator/survey_in_progress"))
 
 
 if __name__ == "__main__":

@@ -226,10 +226,17 @@ function scanClass(room) {
 }
 
 function liveEquipment() {
+  // the database's estimate wins: a live fit the planner server did not take is not better
   const items = {};
-  for (const q of (state.building && state.building.equipment) || []) items[q.id] = q;
   for (const q of (state.status && state.status.equipment) || []) items[q.id] = q;
+  for (const q of (state.building && state.building.equipment) || []) items[q.id] = q;
   return Object.values(items);
+}
+
+function equipmentText(q) {
+  const quality = q.quality ? `, ${q.quality}${q.sd_m != null ? ` ±${fmt(q.sd_m, 2)} m` : ""}` : "";
+  const ranges = q.n_ranges ? `, ${q.n_ranges} ranges` : "";
+  return `${q.id} (${q.name || "unnamed"}${quality}${ranges})`;
 }
 
 function liveChanges() {
@@ -257,7 +264,7 @@ function showAttributes() {
   const equipment = new Map(room.equipment_ids.map((id) => [id, id]));  // id -> what to show
   const known = Object.fromEntries(liveEquipment().map((q) => [q.id, q]));
   for (const q of Object.values(known)) if (q.room_id === room.id) equipment.set(q.id, q.id);
-  for (const id of equipment.keys()) if (known[id] && known[id].name) equipment.set(id, `${id} (${known[id].name})`);
+  for (const id of equipment.keys()) if (known[id]) equipment.set(id, equipmentText(known[id]));
   set("attr-equipment", equipment.size ? [...equipment.values()].join(", ") : "none");
 }
 
@@ -369,6 +376,7 @@ function drawExtras() {
     svg("rect", { x: X(q.position[0]) - 0.3, y: Y(q.position[1]) - 0.3, width: 0.6, height: 0.6, class: "equipment-mark" }, g);
     const t = svg("text", { x: X(q.position[0]) + 0.45, y: Y(q.position[1]) + 0.25, class: "equipment-label" }, g);
     t.textContent = q.name || q.id;
+    svg("title", {}, g).textContent = equipmentText(q);
   }
 }
 

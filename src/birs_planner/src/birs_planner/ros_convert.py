@@ -171,13 +171,18 @@ def building_from_get_building(response):
 
 def equipment_to_msg(item):
     msg = EquipmentMsg(id=item.id, name=item.name, room_id=item.room_id, position=Point(*item.position),
-                       covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source)
+                       covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source,
+                       quality=item.quality)
     _set_time(msg.stamp, item.stamp)
     return msg
 
 
-def equipment_from_msg(msg):
+def equipment_from_msg(msg, date_of_stamp=None):
+    """``date_of_stamp``: ROS time (s) -> database date (a clock.DateClock's ``date``); default:
+    the stamp is already one (seconds since 1970)."""
     stamp = _time_from_msg(msg.stamp)
+    if stamp is not None and date_of_stamp is not None:
+        stamp = date_of_stamp(msg.stamp.secs + msg.stamp.nsecs * 1e-9)
     values = (msg.position.x, msg.position.y, msg.position.z, *msg.covariance_xy)
     if not all(math.isfinite(v) for v in values):
         raise ValueError(f"equipment {msg.id!r}: position and covariance must be finite numbers")

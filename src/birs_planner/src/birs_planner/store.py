@@ -11,8 +11,9 @@ import math
 import os
 import threading
 
-from . import bim
+from . import bim, equipment
 from .planner import Planner, mark_visited
+from .clock import DateClock
 from .hypergraph import resolve_now
 from .params import ros_home
 
@@ -38,12 +39,13 @@ def _add_passages(building, imported, database_path):
 
 class BuildingStore:
     """``storey`` is the active storey (a name or GlobalId; "" = the one with the most rooms):
-    the room of registered equipment is looked up on it."""
+    the room of registered equipment is looked up on it. ``clock`` (a clock.DateClock) dates
+    what is written and is the "now" of scan ages; default: ``now`` fixed, else the wall clock."""
 
-    def __init__(self, building, database_path, now=None, storey=""):
+    def __init__(self, building, database_path, now=None, storey="", clock=None):
         self.building = building
         self.database_path = os.path.abspath(database_path)
-        self.default_now = now or None
+        self.clock = clock or (DateClock.fixed(now) if now else DateClock.wall())
         self.storey = building.storey_name(storey)  # ValueError naming the known storeys
         self.planner = Planner(building)
         self.lock = threading.RLock()
@@ -51,7 +53,7 @@ class BuildingStore:
 
     @classmethod
     def open(cls, building_path, database_path=None, reset=False, now=None, progress=None, storey="",
-             cache_dir=None):
+             cache_dir=None, clock=None):
         """Load the database when it exists (it holds what the robot learned), else import the
         building and create the database. ``reset`` re-imports and overwrites it. ``cache_dir``:
         the model cache for an IFC (see ``bim.read``).
@@ -77,12 +79,13 @@ class BuildingStore:
         else:
             building = bim.read(building_path, progress=progress, cache_dir=cache_dir)
             bim.save(building, database_path)
-        store = cls(building, database_path, now=now, storey=storey)
+        store = cls(building, database_path, now=now, storey=storey, clock=clock)
         store.notes += notes
         return store
 
     def now(self, when=None):
-        return resolve_now(when or self.default_now)
+        """``when`` (ISO text or datetime) if given, else the clock's date now."""
+        return resolve_now(when) if when else self.clock.now()
 
     def _commit(self, undo):
         """Persist; on failure run ``undo`` so memory matches the file, then re-raise."""
@@ -157,9 +160,14 @@ class BuildingStore:
 
     def register_equipment(self, item):
         """Add or update (same id) an equipment item; its room is the one of the active storey
-        containing it."""
+        containing it. An item already stored is replaced only by a better estimate (see
+        birs_planner.equipment.replaces). Returns (the item's room, replaced, why)."""
         with self.lock:
             b = self.building
+            stored = next((q for q in b.equipment if q.id == item.id), None)
+            replace_it, why = equipment.replaces(item, stored)
+            if not replace_it:
+                return next((r for r in b.rooms if r.id == stored.room_id), None), False, why
             room = b.room_at(item.position[0], item.position[1], self.storey)
             item.room_id = room.id if room is not None else ""
             old_equipment = list(b.equipment)
@@ -179,7 +187,7 @@ class BuildingStore:
                 for r, ids in old_rooms:
                     r.equipment_ids = ids
             self._commit(undo)
-            return room
+            return room, True, why
 
     def set_map_changes(self, changes):
         with self.lock:

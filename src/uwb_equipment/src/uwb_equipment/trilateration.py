@@ -53,6 +53,13 @@ class GeometryLimits:
     #: Largest ratio of the spread along the principal axis to the spread across it; bounds
     #: the condition number of the linear system ``A``.
     max_aspect: float = 50.0
+    #: Largest condition number of the fit's information matrix ``J^T W J`` (the ratio of its
+    #: eigenvalues; the square of the ratio of the error ellipse's axes). Positions spread in two
+    #: dimensions can still all lie nearly in line *with the beacon* (a corridor driven through
+    #: the tag): every range then measures the same direction and the other is a guess. Measured
+    #: with 0.1 m ranging noise: a winding survey around the beacon gives 1-2, the paper's
+    #: anchors beside its path up to 30, a corridor driven through the tag (0.3 m wobble) 110-165.
+    max_condition: float = 100.0
 
 
 @dataclass(frozen=True)
@@ -63,6 +70,7 @@ class BeaconFit:
     covariance: np.ndarray  #: (2, 2) covariance of ``xy``, m^2
     rms: float  #: root mean square of the 3-D range residuals at ``xy``, m
     n: int  #: number of ranges used
+    condition: float  #: condition number of the information matrix (see GeometryLimits.max_condition)
     loss: str  #: loss function of the refinement
     linear_xy: np.ndarray  #: (2,) the linear least-squares estimate the refinement started from
 
@@ -195,7 +203,8 @@ def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *,
     is the residual beyond which the robust losses treat a range as an outlier (about 3 times
     the ranging noise). Returns a :class:`BeaconFit`. Raises ValueError, saying what is wrong,
     for mismatched lengths, fewer than ``limits.min_positions`` positions, non-finite or
-    negative ranges, or (nearly) colinear positions.
+    negative ranges, (nearly) colinear positions, or positions nearly in line with the beacon
+    (``limits.max_condition``).
     """
     if loss not in LOSSES:
         raise ValueError(f"loss must be one of {', '.join(LOSSES)}; got {loss!r}")
@@ -223,9 +232,16 @@ def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *,
     # Weighted residual variance, corrected for the 2 estimated unknowns.
     n = len(r)
     sigma2 = float(np.sum(weights * res ** 2) / np.sum(weights) * n / (n - 2))
-    covariance = sigma2 * np.linalg.pinv(J.T @ (weights[:, None] * J))
+    information = J.T @ (weights[:, None] * J)
+    eig = np.linalg.eigvalsh(information)
+    condition = float(eig[1] / eig[0]) if eig[0] > 0 else math.inf
+    if not condition <= limits.max_condition:
+        raise ValueError(f"degenerate geometry: the positions see the beacon from too few directions (condition "
+                         f"number {condition:.0f} > {limits.max_condition:g}; they lie nearly in line with it, the "
+                         f"estimate near ({xy[0]:.2f}, {xy[1]:.2f})); drive around it")
+    covariance = sigma2 * np.linalg.pinv(information)
     return BeaconFit(xy=np.asarray(xy, dtype=float), covariance=covariance,
-                     rms=float(np.sqrt(np.mean(res ** 2))), n=n, loss=loss, linear_xy=start)
+                     rms=float(np.sqrt(np.mean(res ** 2))), n=n, condition=condition, loss=loss, linear_xy=start)
 
 
 def locate_beacon(positions, ranges, anchor_z, loss="linear", *, tag_z=None, f_scale=0.3,

@@ -11,6 +11,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
+from ..equipment import quality as _position_quality
 from ..weights import Weights
 
 #: What to tell people about a building whose ``passage_params`` is None.
@@ -235,6 +236,11 @@ class Equipment:
     n_ranges: int = 0
     source: str = "manual"
     stamp: Optional[_dt.datetime] = None
+
+    @property
+    def quality(self):
+        """'good' / 'fair' / 'poor' from the covariance ('' when not measured): birs_planner.equipment."""
+        return _position_quality(self.covariance_xy)
 
 
 CHANGE_KINDS = ("new_obstacle", "missing_element")

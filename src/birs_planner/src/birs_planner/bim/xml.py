@@ -93,7 +93,7 @@ def to_element_tree(building):
         etree.SubElement(equipment, "item", id=q.id, name=q.name, x=repr(float(q.position[0])),
                          y=repr(float(q.position[1])), z=repr(float(q.position[2])), room_id=q.room_id,
                          covariance_xy=_floats(q.covariance_xy), n_ranges=str(int(q.n_ranges)),
-                         source=q.source, stamp=format_time(q.stamp))
+                         source=q.source, quality=q.quality, stamp=format_time(q.stamp))
     changes = etree.SubElement(root, "changes")
     for c in building.changes:
         etree.SubElement(changes, "change", id=c.id, kind=c.kind, x=repr(float(c.center[0])),

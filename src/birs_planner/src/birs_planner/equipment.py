@@ -1,0 +1,88 @@
+"""How good a located equipment position is, and whether a new estimate may replace a stored one.
+
+The database keeps one position per item. A new fit replaces it only when it is better, so a
+poor fit (ranges collected on a straight drive past the tag, say) never overwrites a good
+survey:
+
+* the uncertainty of an estimate is its largest standard deviation, the square root of the
+  largest eigenvalue of its 2x2 covariance (the semi-major axis of the 1-sigma ellipse);
+* a new estimate replaces the stored one when its uncertainty is smaller, or when the stored one
+  has none (a position from the model or typed in by hand), or when the item has *moved*: the new
+  estimate is ``good`` and the two positions differ by more than their combined uncertainties
+  allow (squared Mahalanobis distance over the chi-square 99.9 % quantile of 2 degrees of freedom).
+
+Quality, for people reading the database: ``good`` up to 0.10 m uncertainty (the UWB ranging
+noise), ``fair`` up to 0.30 m (the room of the item is still right), ``poor`` beyond.
+"""
+import math
+
+import numpy as np
+
+GOOD_SD_M = 0.10
+FAIR_SD_M = 0.30
+QUALITIES = ("good", "fair", "poor")
+#: chi-square 99.9 % quantile, 2 degrees of freedom: -2 ln(0.001).
+MOVED_MAHALANOBIS2 = -2.0 * math.log(0.001)
+
+
+def _matrix(covariance_xy):
+    c = np.asarray(covariance_xy, dtype=float).reshape(2, 2)
+    return (c + c.T) / 2.0
+
+
+def has_covariance(covariance_xy):
+    """False for the all-zero covariance of a position that was not measured."""
+    return bool(np.any(np.asarray(covariance_xy, dtype=float) != 0.0))
+
+
+def uncertainty_m(covariance_xy):
+    """Largest standard deviation (m) of a 2x2 row-major covariance; inf when it is not a valid one."""
+    c = _matrix(covariance_xy)
+    if not np.isfinite(c).all():
+        return math.inf
+    eig = np.linalg.eigvalsh(c)
+    if eig[0] < -1e-12:  # not positive semi-definite: not an uncertainty at all
+        return math.inf
+    return float(math.sqrt(max(eig[1], 0.0)))
+
+
+def quality(covariance_xy):
+    """'good', 'fair' or 'poor' (see the module docstring); '' for an unmeasured position."""
+    if not has_covariance(covariance_xy):
+        return ""
+    sd = uncertainty_m(covariance_xy)
+    return "good" if sd <= GOOD_SD_M else "fair" if sd <= FAIR_SD_M else "poor"
+
+
+def describe(item):
+    """'(x, y), sd 0.04 m, good, 70 ranges' for logs and service messages."""
+    text = f"({item.position[0]:.3f}, {item.position[1]:.3f})"
+    if has_covariance(item.covariance_xy):
+        text += f", sd {uncertainty_m(item.covariance_xy):.3f} m, {quality(item.covariance_xy)}"
+    return text + (f", {item.n_ranges} ranges" if item.n_ranges else "")
+
+
+def replaces(new, stored):
+    """(True/False, why): whether estimate ``new`` should replace ``stored`` (bim.Equipment; stored
+    may be None)."""
+    if stored is None:
+        return True, "first estimate"
+    if not has_covariance(new.covariance_xy):
+        return True, "a position without uncertainty (given by hand) always replaces"
+    if not has_covariance(stored.covariance_xy):
+        return True, "the stored position was not measured"
+    new_sd, old_sd = uncertainty_m(new.covariance_xy), uncertainty_m(stored.covariance_xy)
+    if not math.isfinite(new_sd):
+        return False, "the new covariance is not a valid one"
+    if new_sd < old_sd:
+        return True, f"better: sd {new_sd:.3f} m < stored {old_sd:.3f} m"
+    d = np.asarray(new.position[:2], dtype=float) - np.asarray(stored.position[:2], dtype=float)
+    combined = _matrix(new.covariance_xy) + _matrix(stored.covariance_xy)
+    try:
+        m2 = float(d @ np.linalg.solve(combined, d))
+    except np.linalg.LinAlgError:
+        m2 = math.inf
+    if quality(new.covariance_xy) == "good" and m2 > MOVED_MAHALANOBIS2:
+        return True, (f"moved: {math.hypot(*d):.2f} m from the stored position, beyond both uncertainties "
+                      f"(Mahalanobis {math.sqrt(m2):.1f})")
+    return False, f"not better: sd {new_sd:.3f} m >= stored {old_sd:.3f} m"
