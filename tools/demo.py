@@ -57,7 +57,7 @@ def run(args, database, launch):
     from actionlib_msgs.msg import GoalStatus
 
     from birs_planner import bim
-    from scenario import GOAL_ROOM, START_ROOM, StackClient, scenario_truth
+    from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenario_truth
 
     t_start = time.time()
     progress(1, "starting the stack (map server, planner, follower, semantic AMCL, merger, UWB locator, simulator)")
@@ -130,6 +130,7 @@ def run(args, database, launch):
         return entry
 
     obstacles, anchors = scenario_truth()
+    initial = bim.read(database)
     progress(2, "planning west -> east with the hazard in CORRIDOR SUD 1")
     outbound = drive(3, START_ROOM, GOAL_ROOM)
 
@@ -169,10 +170,16 @@ def run(args, database, launch):
         e["room"] = names.get(e["room_id"], "")
         expected = building.room_at(*e["truth"], building.storey_name()) if e["truth"] else None
         e["expected_room"] = expected.label if expected else ""
-        stored = next((q for q in building.equipment if q.id == e["id"]), None)
-        e["in_database"] = stored is not None and stored.room_id == e["room_id"]
     for c in report["changes"]:
         c["room"] = names.get(c["room_id"], "")
+    items, problems = check_database(database, initial, anchors, stack.span(),
+                                     {e["id"]: e["estimate"] for e in report["equipment"]})
+    report["database"] = {"equipment": items, "problems": problems}
+    for text in problems:
+        progress(7, f"database check: {text}")
+    if not problems:
+        progress(7, "database check: every item within 0.3 m in its room, every date in the scenario, "
+                    "no other storey touched")
     report["changes_in_database"] = len(building.changes)
     report["localization"] = dict(stack.localization_stats(samples), source=args.localization)
     report["return_differs"] = outbound["rooms"][1:-1] != back["rooms"][1:-1][::-1]
@@ -181,6 +188,10 @@ def run(args, database, launch):
     write_plot(args.out, building, samples, report)
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
+    if problems:
+        print(f"demo: the final database is wrong ({len(problems)} problem(s), see {args.out}/report.md)",
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -247,11 +258,23 @@ def write_markdown(out, report):
         else:
             lines.append(f"- {c['kind']} at {c['center']} ({c['size'][0]} × {c['size'][1]} m) in {c['room'] or '-'}: "
                          f"{c['error_m']} m from the true {c['nearest_true_obstacle']}")
-    lines += ["", "## Equipment (UWB)", "", "| id | name | estimate | truth | error (m) | room | expected room | in database |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += ["", "## Equipment (UWB)", "", "The survey's estimates:", "",
+              "| id | name | estimate | truth | error (m) | room | expected room |", "|---|---|---|---|---|---|---|"]
     for e in report["equipment"]:
         lines.append(f"| {e['id']} | {e['name']} | {e['estimate']} | {e['truth']} | {e['error_m']} | {e['room']} | "
-                     f"{e['expected_room']} | {e['in_database']} |")
+                     f"{e['expected_room']} |")
+    db = report["database"]
+    lines += ["", "The database at the end of the demo (re-read from the file):", "",
+              "| id | name | position | error (m) | quality | sd (m) | ranges | room | expected room | stamp | is |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for e in db["equipment"]:
+        lines.append(f"| {e['id']} | {e['name']} | {e.get('position', '-')} | {e.get('error_m', '-')} | "
+                     f"{e.get('quality') or '-'} | {e.get('sd_m', '-')} | {e.get('n_ranges', '-')} | {e.get('room', '-')} | "
+                     f"{e.get('expected_room', '-')} | {e.get('stamp', '-')} | {e['in_database']} |")
+    lines += ["", "Database check: " + ("**passed** (every item within 0.3 m of the truth and in its room, every "
+                                        "date written within the scenario, no room of another storey touched)."
+                                        if not db["problems"] else "**failed**:"), ""]
+    lines += [f"- {text}" for text in db["problems"]]
     lines += ["", "## Pictures", "", "![plot](plot.png)", ""] + [
         f"![{name}](rviz_{name}.png)" for name in report["screenshots"]]
     with open(os.path.join(out, "report.md"), "w") as f:

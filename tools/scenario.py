@@ -70,6 +70,9 @@ class StackClient:
         self.truth = None
         self.samples = []  # (t, true x, y, yaw, estimated x, y, yaw)
         self.recording = False
+        self.clock = scenario_clock()
+        #: the scenario's first date: the simulation's start (sim time 0), else now
+        self.started = self.clock.date(0.0) if rospy.get_param("/use_sim_time", False) else self.clock.now()
         rospy.Subscriber("/ground_truth/pose", PoseStamped, self._on_truth, queue_size=5)
         rospy.Timer(rospy.Duration(0.2), self._sample)
 
@@ -143,6 +146,95 @@ class StackClient:
                 raise RuntimeError(f"committing map changes failed: {r.message}")
         return found
 
+    def span(self):
+        """(first, last) date of the scenario so far, by the stack's clock."""
+        return self.started, self.clock.now()
+
     def survey(self, room, positions=70):
         from birs_msgs.srv import StartSurvey
         return self.rospy.ServiceProxy("/locator/start_survey", StartSurvey)(room=room, positions=positions)
+
+
+# -- the final database against the truth -------------------------------------------------------------
+EQUIPMENT_TOLERANCE_M = 0.3
+DATE_SLACK_S = 5.0  # stamps are taken a little before they are written
+
+
+def scenario_clock():
+    """The clock the stack dates the database with (same parameters, see birs_planner.clock)."""
+    import rospy
+    from birs_planner.clock import ros_date_clock
+    return ros_date_clock(rospy.get_param, rospy.get_time)
+
+
+def check_database(path, before, anchors, span, surveyed=None, storey=None):
+    """Re-read the database file at ``path`` after the scenario and compare it with the truth.
+
+    ``before`` is the Building read at the scenario's start, ``anchors`` the true equipment
+    ({id: {x, y, name}}), ``span`` the (start, end) dates of the scenario by the stack's clock,
+    ``surveyed`` {id: (x, y)} the survey's estimates, ``storey`` the active one (default: the
+    building's). Returns (items, problems): one dict per
+    anchor (the database's position, error, quality, room, whether it is the survey's estimate)
+    and a list of sentences, empty when everything is right:
+
+    * each item registered within EQUIPMENT_TOLERANCE_M of the truth, in the room the truth is in;
+    * every date written during the scenario inside ``span``;
+    * no room of another storey than the active one touched.
+    """
+    from birs_planner import bim, equipment
+    after = bim.read(path)
+    storey = after.storey_name(storey or "")
+    problems, items = [], []
+    stored = {q.id: q for q in after.equipment}
+    for aid, truth in sorted(anchors.items()):
+        q = stored.get(aid)
+        expected = after.room_at(truth["x"], truth["y"], storey)
+        if q is None:
+            problems.append(f"{aid}: not in the database")
+            items.append({"id": aid, "name": truth.get("name", ""), "in_database": "missing"})
+            continue
+        error = math.hypot(q.position[0] - truth["x"], q.position[1] - truth["y"])
+        sd = equipment.uncertainty_m(q.covariance_xy) if equipment.has_covariance(q.covariance_xy) else None
+        room = next((r for r in after.rooms if r.id == q.room_id), None)
+        survey_xy = (surveyed or {}).get(aid)
+        same = survey_xy is not None and math.hypot(q.position[0] - survey_xy[0], q.position[1] - survey_xy[1]) < 1e-3
+        items.append({"id": aid, "name": q.name, "position": [round(q.position[0], 3), round(q.position[1], 3)],
+                      "error_m": round(error, 3), "quality": q.quality, "sd_m": None if sd is None else round(sd, 3),
+                      "n_ranges": q.n_ranges, "room": room.label if room else "",
+                      "expected_room": expected.label if expected else "", "stamp": bim.format_time(q.stamp),
+                      "in_database": "the survey's estimate" if same else "another estimate"})
+        if error > EQUIPMENT_TOLERANCE_M:
+            problems.append(f"{aid}: registered at ({q.position[0]:.3f}, {q.position[1]:.3f}), {error:.2f} m from "
+                            f"the truth (more than {EQUIPMENT_TOLERANCE_M} m)")
+        if expected is None or q.room_id != expected.id:
+            problems.append(f"{aid}: registered in {room.label if room else 'no room'}, it is in "
+                            f"{expected.label if expected else 'no room'}")
+    problems += _dates_outside(before, after, span)
+    problems += _other_storeys_touched(before, after, storey)
+    return items, problems
+
+
+def _dates_outside(before, after, span):
+    import datetime as dt
+    start, end = span[0] - dt.timedelta(seconds=DATE_SLACK_S), span[1] + dt.timedelta(seconds=DATE_SLACK_S)
+    old_scans = {r.id: r.last_scan for r in before.rooms}
+    written = [(f"room {r.label} last_scan", r.last_scan) for r in after.rooms
+               if r.last_scan is not None and r.last_scan != old_scans.get(r.id)]
+    old_stamps = {q.id: q.stamp for q in before.equipment}
+    written += [(f"equipment {q.id} stamp", q.stamp) for q in after.equipment
+                if q.stamp is not None and q.stamp != old_stamps.get(q.id)]
+    old_changes = {c.id: c for c in before.changes}
+    for c in after.changes:
+        written += [(f"map change {c.id} {k}", getattr(c, k)) for k in ("first_seen", "last_seen")
+                    if getattr(c, k) is not None and getattr(c, k) != getattr(old_changes.get(c.id), k, None)]
+    from birs_planner import bim
+    return [f"{what} is {bim.format_time(when)}, outside the scenario ({bim.format_time(span[0])} .. "
+            f"{bim.format_time(span[1])})" for what, when in written if not start <= when <= end]
+
+
+def _other_storeys_touched(before, after, storey):
+    def state(r):
+        return (r.last_scan, r.hazard_level, r.construction_activity, sorted(r.equipment_ids))
+    old = {r.id: state(r) for r in before.rooms}
+    return [f"room {r.label} of storey {r.storey} (not the active {storey}) was changed"
+            for r in after.rooms if r.storey != storey and state(r) != old.get(r.id)]

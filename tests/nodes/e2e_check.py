@@ -11,7 +11,7 @@ from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
-from scenario import GOAL_ROOM, START_ROOM, StackClient, scenario_truth  # noqa: E402
+from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenario_truth  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import bim, ros_convert as rc  # noqa: E402
@@ -80,6 +80,14 @@ class PaperScenario(unittest.TestCase):
             self.assertEqual(bim.format_time(r.last_scan), served_scans[r.id], r.name)
         for rid in out_ids + back_ids:
             self.assertIsNotNone(stored.room_by_id(rid).last_scan, "a crossed room was not marked visited")
+
+        # the database's content, not only its ids: positions, rooms, dates, other storeys untouched
+        items, problems = check_database(database, building, anchors, stack.span(),
+                                         {aid: (e.position.x, e.position.y) for aid, e in found.items()},
+                                         served.active_storey)
+        for e in items:
+            rospy.loginfo("e2e: database %s", e)
+        self.assertEqual(problems, [], "the final database is wrong")
 
 
 if __name__ == "__main__":
