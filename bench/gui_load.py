@@ -116,22 +116,26 @@ def run(args, launch, work):
     rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped,
                      lambda m: updates.append((time.monotonic(), rospy.get_time())), queue_size=100)
     poller = Poller(args.port, args.clients, args.rate)
-    goals = [GOAL_ROOM, START_ROOM]
+    goals = [START_ROOM, GOAL_ROOM]
+    driving = threading.Event()
+    driving.set()
 
     def keep_driving():
+        """Back and forth W <-> E for as long as the bench runs: AMCL updates only while moving."""
         from actionlib_msgs.msg import GoalStatus
-        if stack.nav.get_state() not in (GoalStatus.PENDING, GoalStatus.ACTIVE):
-            goals.reverse()
-            stack.nav.send_goal(NavigateToRoomGoal(room=goals[1]))
+        while driving.is_set():
+            if stack.nav.get_state() not in (GoalStatus.PENDING, GoalStatus.ACTIVE):
+                goals.reverse()
+                stack.nav.send_goal(NavigateToRoomGoal(room=goals[1]))
+            time.sleep(0.2)
 
-    stack.nav.send_goal(NavigateToRoomGoal(room=GOAL_ROOM))
+    threading.Thread(target=keep_driving, daemon=True).start()
     time.sleep(5.0)  # planned and moving
     rows = []
     print(f"gui_load: {args.clients} clients x {args.rate:g} Hz on /api/status, phases of {args.phase:g} s, "
           f"{args.rounds} rounds", flush=True)
     for k in range(2 * args.rounds):
         loaded = k % 2 == 1
-        keep_driving()
         poller.take()
         if loaded:
             poller.running.set()
@@ -149,6 +153,7 @@ def run(args, launch, work):
               + (f", {len(lat)} requests, p50 {1e3 * percentile(lat, 50):.1f} ms, p99 {1e3 * percentile(lat, 99):.1f} ms, "
                  f"{len(fail)} failed" if loaded else ""), flush=True)
     poller.stop.set()
+    driving.clear()
     stack.nav.cancel_all_goals()
 
     idle = [r for r in rows if not r["load"]]

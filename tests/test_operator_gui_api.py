@@ -349,7 +349,7 @@ def test_path_traversal_is_refused(tmp_path):
             with socket.create_connection(("127.0.0.1", server.port), timeout=5) as s:
                 s.sendall(f"GET {path} HTTP/1.0\r\n\r\n".encode())
                 reply = b"".join(iter(lambda: s.recv(4096), b""))
-            assert reply.startswith(b"HTTP/1.0 404"), (path, reply[:40])
+            assert reply.startswith(b"HTTP/1.1 404"), (path, reply[:40])
             assert b"TOP-SECRET-CONTENT" not in reply and b"root:" not in reply, path
         assert request(server, "GET", "/")[0] == 200
     finally:
@@ -651,3 +651,24 @@ def test_other_methods_are_not_allowed(fake, method):
     status, body, _ = request(server, method, "/api/weights", {"weights": {}})
     assert status == 405 and "not allowed" in body["error"]
     assert backend.calls == []
+
+
+def test_polling_reuses_one_connection_and_a_post_closes_its_own(fake):
+    import http.client
+    _, server = fake
+    conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=5)
+    for _ in range(3):
+        conn.request("GET", "/api/status")
+        response = conn.getresponse()
+        assert response.status == 200 and json.loads(response.read())["navigation"]["state"] == "idle"
+        assert response.getheader("Connection") is None  # kept alive
+    port_in_use = conn.sock.getsockname()
+    conn.request("GET", "/api/status")
+    conn.getresponse().read()
+    assert conn.sock.getsockname() == port_in_use  # the same TCP connection answered all four
+    # a POST refused before its body is read must not leave that body to be parsed as a request
+    conn.request("POST", "/api/navigate", body=b"room=W", headers={"Content-Type": "text/plain"})
+    response = conn.getresponse()
+    response.read()
+    assert response.status == 415 and response.getheader("Connection") == "close"
+    conn.close()
