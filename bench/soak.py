@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""Soak: a long simulated patrol over 10 rooms of the sample building, watching for leaks.
+
+Starts the full stack (with the operator GUI, polled once a second as a supervisor's tablet
+would) on the bundled building with the simulator at ``--rtf`` times real time, then sends the
+robot from room to room of PATROL, round and round, until ``--sim-hours`` of simulated time
+have passed. Every ``--sample`` wall seconds it records each node's resident memory (VmRSS of
+its process, found through the node's XML-RPC getPid), the real-time factor reached, AMCL's
+error against the simulator's ground truth and the database size; it counts failed goals,
+ERROR messages on /rosout and node restarts (a changed pid).
+
+Target (issue 17): each node's memory grows < 10 % after warm-up (the first ``--warmup``
+fraction of the run), no node restarts, no failed goal.
+
+    bash tools/with_ros.sh python3 bench/soak.py [--sim-hours 2] [--rtf 4] [--sample 30] [--out out/soak]
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path[:0] = [os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests", "nodes")]
+from scenario import NOW, StackClient, launch_stack, master_online, stop_stack  # noqa: E402
+
+#: ten rooms in an order that crosses the whole floor (W, N, the offices, E, S2, the stores)
+PATROL = ("CORRIDOR OUEST", "SALLE DE REUNION", "BUREAU", "CORRIDOR NORD", "SALLE POLYVALENTE",
+          "CORRIDOR EST", "ATELIER", "CORRIDOR SUD 2", "ENTREPOT 2", "LABORATOIRE")
+NODES = ("/map_server", "/planner_server", "/waypoint_follower", "/amcl", "/merger", "/locator", "/simulator",
+         "/operator_gui")
+
+
+def rss_mib(pid):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--sim-hours", type=float, default=2.0)
+    p.add_argument("--rtf", type=float, default=4.0, help="simulator real-time factor asked for")
+    p.add_argument("--sample", type=float, default=30.0, help="wall seconds between samples")
+    p.add_argument("--warmup", type=float, default=0.1, help="fraction of the run before the memory baseline")
+    p.add_argument("--port", type=int, default=8098)
+    p.add_argument("--out", default=os.path.join(ROOT, "out", "soak"))
+    args = p.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    work = tempfile.mkdtemp(prefix="soak_")
+    os.environ["ROS_HOME"] = work
+    log = open(os.path.join(args.out, "roslaunch.log"), "w")
+    database = os.path.join(work, "site.birs.xml")
+    launch = launch_stack([f"database:={database}", "reset_database:=true", f"now:={NOW}", "gui:=true",
+                           f"gui_port:={args.port}", f"real_time_factor:={args.rtf}"], log)
+    try:
+        return run(args, launch, database)
+    finally:
+        stop_stack(launch)
+
+
+def run(args, launch, database):
+    import rospy
+    from actionlib_msgs.msg import GoalStatus
+    from rosgraph_msgs.msg import Log
+    from birs_msgs.msg import NavigateToRoomGoal
+    from node_control import node_pid
+
+    deadline = time.time() + 120
+    while not master_online():
+        if launch.poll() is not None or time.time() > deadline:
+            raise SystemExit(f"soak: roslaunch did not start; see {args.out}/roslaunch.log")
+        time.sleep(0.5)
+    rospy.init_node("soak_bench", disable_signals=True)
+    stack = StackClient()
+    stack.wait_ready(180)
+    errors = []
+    rospy.Subscriber("/rosout_agg", Log, lambda m: errors.append((m.name, m.msg[:200])) if m.level >= Log.ERROR else None,
+                     queue_size=100)
+    pids = {n: node_pid(n) for n in NODES}
+    restarts = {n: 0 for n in NODES}
+    goals = {"sent": 0, "succeeded": 0, "failed": []}
+    stop = threading.Event()
+    status_failures = []
+
+    def poll_gui():
+        while not stop.is_set():
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{args.port}/api/status", timeout=5) as r:
+                    r.read()
+            except OSError as exc:
+                status_failures.append(repr(exc))
+            time.sleep(1.0)
+
+    def patrol():
+        k = 0
+        stack.recording = True
+        while not stop.is_set():
+            room = PATROL[k % len(PATROL)]
+            k += 1
+            goals["sent"] += 1
+            stack.nav.send_goal(NavigateToRoomGoal(room=room, confirm_hazard=True))
+            while not stop.is_set() and not stack.nav.wait_for_result(rospy.Duration(1.0)):
+                pass
+            if stop.is_set():
+                stack.nav.cancel_all_goals()
+                break
+            if stack.nav.get_state() == GoalStatus.SUCCEEDED:
+                goals["succeeded"] += 1
+            else:
+                goals["failed"].append((room, stack.nav.get_goal_status_text()))
+
+    threading.Thread(target=poll_gui, daemon=True).start()
+    threading.Thread(target=patrol, daemon=True).start()
+    end_sim = rospy.get_time() + 3600.0 * args.sim_hours
+    samples = []
+    t_wall0, t_sim0 = time.monotonic(), rospy.get_time()
+    print(f"soak: {args.sim_hours:g} h of simulated patrol over {len(PATROL)} rooms at rtf {args.rtf:g}", flush=True)
+    while rospy.get_time() < end_sim:
+        time.sleep(args.sample)
+        row = {"wall_s": round(time.monotonic() - t_wall0, 1), "sim_s": round(rospy.get_time() - t_sim0, 1),
+               "rss_mib": {}, "db_bytes": os.path.getsize(database) if os.path.exists(database) else 0}
+        for n in NODES:
+            try:
+                pid = node_pid(n)
+            except Exception:  # dead at this instant: a restart is counted once it is back
+                row["rss_mib"][n] = None
+                continue
+            if pid != pids[n]:
+                restarts[n] += 1
+                pids[n] = pid
+            row["rss_mib"][n] = rss_mib(pid)
+        recent = [s for s in stack.samples if s[0] > rospy.get_time() - 60.0]
+        row["amcl_error_m"] = StackClient.localization_stats(recent).get("mean_error_m")
+        samples.append(row)
+        print(f"  sim {row['sim_s'] / 60:6.1f} min (wall {row['wall_s'] / 60:5.1f}): goals {goals['succeeded']}/"
+              f"{goals['sent']}, amcl {row['amcl_error_m']} m, db {row['db_bytes'] / 1024:.0f} KiB, rss "
+              + " ".join(f"{n.strip('/')} {v:.0f}" for n, v in row["rss_mib"].items() if v is not None), flush=True)
+    stop.set()
+    time.sleep(1.5)
+    wall, sim = time.monotonic() - t_wall0, rospy.get_time() - t_sim0
+    stats = StackClient.localization_stats(stack.samples)
+    base = samples[min(len(samples) - 1, int(math.ceil(args.warmup * len(samples))))]
+    last = samples[-1]
+    print()
+    print(f"soak: {sim / 3600:.2f} h simulated in {wall / 60:.1f} min wall (real-time factor {sim / wall:.2f}); "
+          f"goals {goals['succeeded']} succeeded of {goals['sent']} sent, {len(goals['failed'])} failed; "
+          f"{len(errors)} ERROR log messages; GUI polls failed {len(status_failures)}")
+    print(f"AMCL vs ground truth over the run: mean {stats.get('mean_error_m')} m, max {stats.get('max_error_m')} m "
+          f"({stats.get('samples')} samples); database {samples[0]['db_bytes'] / 1024:.0f} KiB -> "
+          f"{last['db_bytes'] / 1024:.0f} KiB")
+    print()
+    print(f"| node | RSS after warm-up (MiB, sim {base['sim_s'] / 60:.0f} min) | RSS at the end (MiB) | growth | restarts |")
+    print("|---|---|---|---|---|")
+    worst = 0.0
+    for n in NODES:
+        a, b = base["rss_mib"].get(n), last["rss_mib"].get(n)
+        growth = (b - a) / a if a and b else float("nan")
+        worst = max(worst, growth) if math.isfinite(growth) else worst
+        print(f"| {n.strip('/')} | {a if a is None else round(a)} | {b if b is None else round(b)} | "
+              f"{100 * growth:+.1f} % | {restarts[n]} |")
+    for name, text in errors[:10]:
+        print(f"ERROR from {name}: {text}")
+    for room, text in goals["failed"][:10]:
+        print(f"goal {room} failed: {text}")
+    with open(os.path.join(args.out, "soak.json"), "w") as f:
+        json.dump({"samples": samples, "goals": goals, "errors": errors, "restarts": restarts,
+                   "localization": stats, "real_time_factor": sim / wall}, f, indent=1)
+    ok = worst < 0.10 and not goals["failed"] and not any(restarts.values())
+    print(f"\ntarget (< 10 % growth after warm-up, no restart, no failed goal): {'met' if ok else 'NOT met'}; "
+          f"samples in {args.out}/soak.json")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
