@@ -24,7 +24,7 @@ import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from scenario import GOAL_ROOM, NOW, START_ROOM, StackClient, launch_stack, master_online, stop_stack  # noqa: E402
+from scenario import GOAL_ROOM, START_ROOM, bench_stack  # noqa: E402
 
 
 class Poller:
@@ -88,30 +88,16 @@ def main():
     p.add_argument("--port", type=int, default=8097)
     args = p.parse_args()
 
-    work = tempfile.mkdtemp(prefix="gui_load_")
-    os.environ["ROS_HOME"] = work
-    log = open(os.path.join(work, "roslaunch.log"), "w")
-    launch = launch_stack([f"database:={work}/site.birs.xml", "reset_database:=true", f"now:={NOW}",
-                           "gui:=true", f"gui_port:={args.port}"], log)
-    try:
-        return run(args, launch, work)
-    finally:
-        stop_stack(launch)
+    with bench_stack("gui_load", ["gui:=true", f"gui_port:={args.port}"], tempfile.mkdtemp(prefix="gui_load_")) as (
+            stack, _):
+        return run(args, stack)
 
 
-def run(args, launch, work):
+def run(args, stack):
     import rospy
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from birs_msgs.msg import NavigateToRoomGoal
 
-    deadline = time.time() + 120
-    while not master_online():
-        if launch.poll() is not None or time.time() > deadline:
-            raise SystemExit(f"gui_load: roslaunch did not start; see {work}/roslaunch.log")
-        time.sleep(0.5)
-    rospy.init_node("gui_load_bench", disable_signals=True)
-    stack = StackClient()
-    stack.wait_ready(180)
     updates = []  # (wall, sim) arrival of each /amcl_pose
     rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped,
                      lambda m: updates.append((time.monotonic(), rospy.get_time())), queue_size=100)

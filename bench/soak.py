@@ -19,14 +19,13 @@ import json
 import math
 import os
 import sys
-import tempfile
 import threading
 import time
 import urllib.request
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path[:0] = [os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests", "nodes")]
-from scenario import NOW, StackClient, launch_stack, master_online, stop_stack  # noqa: E402
+from scenario import StackClient, bench_stack  # noqa: E402
 
 #: ten rooms in an order that crosses the whole floor (W, N, the offices, E, S2, the stores)
 PATROL = ("CORRIDOR OUEST", "SALLE DE REUNION", "BUREAU", "CORRIDOR NORD", "SALLE POLYVALENTE",
@@ -56,33 +55,18 @@ def main():
     p.add_argument("--out", default=os.path.join(ROOT, "out", "soak"))
     args = p.parse_args()
     os.makedirs(args.out, exist_ok=True)
-    work = tempfile.mkdtemp(prefix="soak_")
-    os.environ["ROS_HOME"] = work
-    log = open(os.path.join(args.out, "roslaunch.log"), "w")
-    database = os.path.join(work, "site.birs.xml")
-    launch = launch_stack([f"database:={database}", "reset_database:=true", f"now:={NOW}", "gui:=true",
-                           f"gui_port:={args.port}", f"real_time_factor:={args.rtf}"], log)
-    try:
-        return run(args, launch, database)
-    finally:
-        stop_stack(launch)
+    with bench_stack("soak", ["gui:=true", f"gui_port:={args.port}", f"real_time_factor:={args.rtf}"], args.out) as (
+            stack, database):
+        return run(args, stack, database)
 
 
-def run(args, launch, database):
+def run(args, stack, database):
     import rospy
     from actionlib_msgs.msg import GoalStatus
     from rosgraph_msgs.msg import Log
     from birs_msgs.msg import NavigateToRoomGoal
     from node_control import node_pid
 
-    deadline = time.time() + 120
-    while not master_online():
-        if launch.poll() is not None or time.time() > deadline:
-            raise SystemExit(f"soak: roslaunch did not start; see {args.out}/roslaunch.log")
-        time.sleep(0.5)
-    rospy.init_node("soak_bench", disable_signals=True)
-    stack = StackClient()
-    stack.wait_ready(180)
     errors = []
     rospy.Subscriber("/rosout_agg", Log, lambda m: errors.append((m.name, m.msg[:200])) if m.level >= Log.ERROR else None,
                      queue_size=100)

@@ -210,3 +210,20 @@ def test_backup_is_clear_only_when_the_way_behind_is_free():
     assert backup_is_clear(cm, (3.0, 1.0, 0.0), 0.3, 0.215)  # facing east mid-corridor
     assert not backup_is_clear(cm, (3.0, 1.0, math.pi / 2), 0.8, 0.215)  # backing south into the wall
     assert not backup_is_clear(cm, (0.2, 1.0, 0.0), 0.3, 0.215)  # would leave the map
+
+
+def test_a_room_whose_centre_holds_a_table_is_reached_at_its_nearest_free_point(sample_building):
+    """SALLE POLYVALENTE's centre (45, 21) is under TABLE04 (found by bench/soak.py: the goal
+    "is occupied" and the patrol failed there)."""
+    from birs_planner.grid import rasterize
+    planner = AStar(Costmap(rasterize(sample_building, resolution=0.05)))
+    room = sample_building.room("M106")
+    centre = (45.0, 21.0)
+    with pytest.raises(PathError, match="occupied"):
+        planner.plan((40.0, 18.0), centre)
+    in_room = lambda x, y: room.contains(x, y)  # noqa: E731
+    x, y = planner.free_point_near(centre, 3.0, in_room)
+    assert room.contains(x, y) and 0.3 < math.hypot(x - 45.0, y - 21.0) < 1.5
+    assert planner.plan((40.0, 18.0), (x, y)).cost > 0
+    assert planner.free_point_near((40.0, 18.0), 3.0, in_room) == (40.0, 18.0)  # a free point is itself
+    assert planner.free_point_near(centre, 3.0, lambda x, y: False) is None

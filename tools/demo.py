@@ -24,7 +24,7 @@ import time
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")
-from scenario import NOW, SCENARIO_DIR, launch_stack, master_online, stop_stack  # noqa: E402  (tools/ is not a package)
+from scenario import NOW, SCENARIO_DIR, launch_stack, stop_stack, wait_for_launch  # noqa: E402  (tools/ is not a package)
 
 
 def progress(phase, text):
@@ -61,11 +61,7 @@ def run(args, database, launch):
 
     t_start = time.time()
     progress(1, "starting the stack (map server, planner, follower, semantic AMCL, merger, UWB locator, simulator)")
-    deadline = time.time() + 120
-    while not master_online():
-        if launch.poll() is not None or time.time() > deadline:
-            raise SystemExit(f"demo: roslaunch did not start; see {args.out}/roslaunch.log")
-        time.sleep(0.5)
+    wait_for_launch(launch, "demo", f"{args.out}/roslaunch.log")
     rospy.init_node("birs_demo", disable_signals=True)
     stack = StackClient()
     try:

@@ -3,6 +3,7 @@ end-to-end rostest (tests/nodes/e2e_check.py): wait for the stack, plan, drive w
 NavigateToRoom while recording AMCL against ground truth, read the map changes, survey for
 UWB equipment. rospy must be initialised by the caller.
 """
+import contextlib
 import math
 import os
 import signal
@@ -46,6 +47,38 @@ def stop_stack(launch):
             launch.wait(timeout=30)
         except subprocess.TimeoutExpired:
             os.killpg(launch.pid, signal.SIGKILL)
+
+
+def wait_for_launch(launch, who, log_path, timeout=120.0):
+    """Block until the master of ``launch`` (from :func:`launch_stack`) answers; SystemExit naming
+    ``log_path`` when roslaunch exits or ``timeout`` s pass first."""
+    deadline = time.time() + timeout
+    while not master_online():
+        if launch.poll() is not None or time.time() > deadline:
+            raise SystemExit(f"{who}: roslaunch did not start; see {log_path}")
+        time.sleep(0.5)
+
+
+@contextlib.contextmanager
+def bench_stack(who, launch_args, log_dir):
+    """For benches: the full stack on its own master with a fresh ROS_HOME and database (a temp
+    directory), rospy initialised as node ``who``; yields (StackClient ready to drive, database)."""
+    import tempfile
+    import rospy
+    work = tempfile.mkdtemp(prefix=who + "_")
+    os.environ["ROS_HOME"] = work
+    database = os.path.join(work, "site.birs.xml")
+    log_path = os.path.join(log_dir, "roslaunch.log")
+    with open(log_path, "w") as log:
+        launch = launch_stack([f"database:={database}", "reset_database:=true", f"now:={NOW}", *launch_args], log)
+        try:
+            wait_for_launch(launch, who, log_path)
+            rospy.init_node(who, disable_signals=True)
+            stack = StackClient()
+            stack.wait_ready(180)
+            yield stack, database
+        finally:
+            stop_stack(launch)
 
 
 def master_online():

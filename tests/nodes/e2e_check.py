@@ -3,6 +3,7 @@
 import math
 import os
 import sys
+import time
 import unittest
 
 import rospy
@@ -23,6 +24,8 @@ class PaperScenario(unittest.TestCase):
         database = rospy.get_param("~database")
         stack = StackClient()
         stack.wait_ready(180)
+        if rospy.get_param("~cpu_hog", False):
+            self.assert_cpu_hog_burns_a_core()
         obstacles, anchors = scenario_truth()
         building = bim.read(database)
         hazard = building.room("S1")
@@ -51,6 +54,9 @@ class PaperScenario(unittest.TestCase):
         near = [c for c in changes if c.kind == c.NEW_OBSTACLE
                 and math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 0.3]
         self.assertEqual(len(near), 1, f"pallet not found within 0.3 m: {[(c.center.x, c.center.y) for c in changes]}")
+        around = [c for c in changes if math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 1.5]
+        self.assertEqual(len(around), 1, "the pallet is not exactly one obstacle: "
+                         f"{[(c.kind, round(c.center.x, 2), round(c.center.y, 2)) for c in around]}")
 
         survey = stack.survey(GOAL_ROOM)
         self.assertTrue(survey.success, survey.message)
@@ -65,8 +71,11 @@ class PaperScenario(unittest.TestCase):
         self.assertTrue(back.success, back.message)
         back_ids = [s.id for s in back.semantic_path if s.kind == s.ROOM]
         self.assertNotEqual(back_ids[1:-1], out_ids[1:-1][::-1], "the return trip repeats the outbound rooms")
-        state, result, _ = stack.drive(START_ROOM, 600)
+        state, result, back_samples = stack.drive(START_ROOM, 600)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        whole = stack.localization_stats(stack.samples)
+        rospy.loginfo("e2e: localization over the whole scenario %s", whole)
+        self.assertLess(whole["max_error_m"], 0.5, f"AMCL strayed: {whole}")
 
         # nothing written to the database is lost: reload it and compare with the server's view
         served = rospy.ServiceProxy("/birs/get_building", GetBuilding)()
@@ -88,6 +97,17 @@ class PaperScenario(unittest.TestCase):
         for e in items:
             rospy.loginfo("e2e: database %s", e)
         self.assertEqual(problems, [], "the final database is wrong")
+
+    def assert_cpu_hog_burns_a_core(self):
+        pid = rospy.get_param("/cpu_hog/pid")
+
+        def cpu_seconds():
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        before = cpu_seconds()
+        time.sleep(2.0)
+        self.assertGreater(cpu_seconds() - before, 1.5, "the CPU hog is not busy")
 
 
 if __name__ == "__main__":

@@ -154,8 +154,9 @@ class AStar:
         dist[~np.isfinite(dist)] = np.nan
         return dist
 
-    def nearest_free(self, cell, radius_m):
-        """The non-lethal cell nearest to ``cell`` within ``radius_m`` (or None)."""
+    def nearest_free(self, cell, radius_m, accept=None):
+        """The non-lethal cell nearest to ``cell`` within ``radius_m`` (or None); with ``accept``
+        (world x, y -> bool), the nearest such cell it accepts."""
         col, row = cell
         r = int(math.ceil(radius_m / self.res))
         h, w = self.shape
@@ -165,10 +166,24 @@ class AStar:
             return None
         rr, cc = np.nonzero(window)
         d2 = (rr + r0 - row) ** 2 + (cc + c0 - col) ** 2
-        k = int(np.argmin(d2))
-        if d2[k] > r * r:
+        for k in np.argsort(d2, kind="stable") if accept is not None else [int(np.argmin(d2))]:
+            if d2[k] > r * r:
+                return None
+            found = int(cc[k] + c0), int(rr[k] + r0)
+            if accept is None or accept(*self.costmap.grid.cell_to_world(*found)):
+                return found
+        return None
+
+    def free_point_near(self, xy, radius_m, accept=None):
+        """World (x, y) of the free cell nearest to ``xy`` (``xy`` itself when free) within
+        ``radius_m`` that ``accept`` takes, or None: a room's goal when furniture stands on its centre."""
+        cell = tuple(int(v) for v in self.costmap.grid.world_to_cell(*xy))
+        if not self.costmap.grid.inside(*cell):
             return None
-        return int(cc[k] + c0), int(rr[k] + r0)
+        if not self.costmap.lethal[cell[1], cell[0]]:
+            return tuple(xy)
+        found = self.nearest_free(cell, radius_m, accept)
+        return None if found is None else tuple(self.costmap.grid.cell_to_world(*found))
 
     def plan(self, start, goal, start_escape_m=1.0, goal_tolerance_m=0.0):
         """Lowest-cost path from world (x, y) ``start`` to ``goal``.

@@ -40,6 +40,15 @@ class FollowerParams:
     #: CPU (it refreshes map -> odom at every scan): the robot stops and waits for a fresh one
     max_pose_age: float = 1.0
     pose_timeout: float = 30.0  #: s of stale pose after which the goal is aborted
+    #: m; above this position standard deviation of the localizer (its LocalizationStatus) the
+    #: robot slows down, in proportion, to 30 % of its speed at stop_pose_std
+    slow_pose_std: float = 0.15
+    #: m; at or above this the robot stops until the estimate is sure again (the localizer is
+    #: asked for updates in place)
+    stop_pose_std: float = 0.35
+    #: m driven since the localizer's last update after which the robot stops and waits for one:
+    #: it updates every 0.2 m, so a metre without one means it is starved of CPU or hung
+    max_unlocalized_travel: float = 1.0
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
@@ -47,6 +56,30 @@ class FollowerParams:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if self.cruise_vel_x > self.max_vel_x:
             raise ValueError(f"cruise_vel_x ({self.cruise_vel_x}) exceeds max_vel_x ({self.max_vel_x})")
+        if self.slow_pose_std >= self.stop_pose_std:
+            raise ValueError(f"slow_pose_std ({self.slow_pose_std}) must be below stop_pose_std ({self.stop_pose_std})")
+
+
+#: Speed share at stop_pose_std, just before stopping.
+SLOWEST_SHARE = 0.3
+
+
+def localization_speed_scale(params, position_std, travelled_since_update):
+    """(share of the commanded speed in [0, 1], why it is below 1 or "").
+
+    ``position_std`` is the localizer's latest position standard deviation (m; None when it
+    reports none), ``travelled_since_update`` the distance driven since its last update (m)."""
+    if travelled_since_update >= params.max_unlocalized_travel:
+        return 0.0, (f"driven {travelled_since_update:.1f} m since the localizer's last update "
+                     f"(max_unlocalized_travel {params.max_unlocalized_travel:g} m): it is starved or hung")
+    if position_std is None or position_std <= params.slow_pose_std:
+        return 1.0, ""
+    if position_std >= params.stop_pose_std:
+        return 0.0, (f"the localization is uncertain: position sd {position_std:.2f} m "
+                     f"(stop_pose_std {params.stop_pose_std:g} m)")
+    share = 1.0 - (1.0 - SLOWEST_SHARE) * (position_std - params.slow_pose_std) / (
+        params.stop_pose_std - params.slow_pose_std)
+    return share, f"slowed to {100 * share:.0f} %: position sd {position_std:.2f} m"
 
 
 class PurePursuit:

@@ -252,6 +252,7 @@ class Amcl:
         self._age = None  # resamplings each particle's line has survived since its injection (capped)
         self._last_scan = None  # the scan of the last measurement update (scores injection candidates)
         self._updates = 0
+        self._beams = None  # beams of the current update (the budget's), for injection candidates too
         if grid is not None:
             self.set_map(grid)
 
@@ -325,8 +326,14 @@ class Amcl:
         self._force_update = True
 
     # -- the update -----------------------------------------------------------------------------
-    def update(self, odom_pose, scan):
-        """One scan with the odometry pose (x, y, yaw in the odom frame) at its time: UpdateResult."""
+    def update(self, odom_pose, scan, max_beams=None, max_particles=None):
+        """One scan with the odometry pose (x, y, yaw in the odom frame) at its time: UpdateResult.
+
+        ``max_beams`` / ``max_particles`` lower laser_max_beams / max_particles for this update
+        (a time budget, see semantic_amcl.budget); None: the parameters'."""
+        beams = min(int(max_beams or self.params.laser_max_beams), self.params.laser_max_beams)
+        cap = max(self.params.min_particles, min(int(max_particles or self.params.max_particles),
+                                                 self.params.max_particles))
         if not self.has_map:
             raise AmclError("no map yet")
         if not self.initialized:
@@ -348,6 +355,7 @@ class Amcl:
             self.particles = sample_odometry(self.particles, ref, odom, self.params.motion, self.rng)
         self._odom_ref = odom
         # 2. measurement
+        self._beams = beams
         log_l = self.log_likelihood(self.particles, scan)
         self._last_scan = scan
         belief = ~self._injected  # the fit of the belief, not of last resampling's random guesses
@@ -356,7 +364,7 @@ class Amcl:
         log_w_avg = float(np.max(log_l[belief])) if self.params.recovery_fit == "best" else \
             log_mean_likelihood(self.weights[belief], log_l[belief])
         if self.params.laser_beam_combination == "product":  # per beam, see pf.recovery
-            log_w_avg /= max(min(len(scan), self.params.laser_max_beams), 1)
+            log_w_avg /= max(min(len(scan), beams), 1)
         self.recovery.update(log_w_avg)
         with np.errstate(divide="ignore"):
             self.weights = normalize_log_weights(np.log(self.weights) + log_l)
@@ -364,21 +372,22 @@ class Amcl:
         self._updates += 1
         resampled, p_inject = False, 0.0
         if self._updates % self.params.resample_interval == 0:
-            p_inject = self._resample()
+            p_inject = self._resample(cap)
             resampled = True
         # 4. estimate
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
                                       self.params.kld_bin_xy, self.params.kld_bin_yaw)
         return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate)
 
-    def log_likelihood(self, particles, scan):
-        """Log measurement likelihood (N,) of each pose for a Scan (subsampled to laser_max_beams).
+    def log_likelihood(self, particles, scan, max_beams=None):
+        """Log measurement likelihood (N,) of each pose for a Scan (subsampled to ``max_beams``,
+        default the current update's, else laser_max_beams).
 
         A pose outside the map's free space (in a wall, in unknown space, off the map) has
         likelihood 0: ROS amcl gets the same from its ray casting, which reads 0 from such cells;
         without it a cloud can drift off the map, where a scan of mostly max readings fits as
         well as the truth under the cube-sum combination."""
-        scan = scan.subsample(self.params.laser_max_beams)
+        scan = scan.subsample(max_beams or self._beams or self.params.laser_max_beams)
         if self.params.laser_model_type == "beam":
             log_l = beam_log_weights(self.caster, particles, scan, self.params.beam)
         else:
@@ -437,9 +446,9 @@ class Amcl:
             log_l[better] = best_l[better]
         return poses, log_l
 
-    def _resample(self):
+    def _resample(self, cap=None):
         p = self.params
-        m = p.max_particles
+        m = cap or p.max_particles
         weights = self.weights
         if p.recovery_probation_updates > 0:
             weights = confirmation_weights(weights, self._age < p.recovery_probation_updates,
@@ -458,7 +467,7 @@ class Amcl:
                 age[swap] = 0
                 self.recovery.after_injection()
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
-                              p.min_particles, p.max_particles)
+                              min(p.min_particles, m), m)
         self.particles = new[:n].copy()
         self._age = age[:n].copy()
         self._injected = swap[:n].copy()
