@@ -49,6 +49,23 @@ def test_positions_in_line_with_the_tag_are_refused_though_spread_in_two_dimensi
         locate_beacon_with_covariance(tags, r, GENERATOR[2], "soft_l1")
 
 
+def test_a_pass_that_cannot_tell_the_side_of_the_tag_is_refused_as_mirror_ambiguous():
+    """The e2e's drive back past the Welding station (61.5, 22.0), 2.3 m beside it: one run fitted
+    its mirror image across the corridor (56.97, 22.19), sd 0.05 m. With the spread checks relaxed
+    (to isolate this one) a pass with 3 cm of wobble fits both sides alike."""
+    from uwb_equipment.trilateration import GeometryLimits
+    welder = np.array([61.5, 22.0, 1.0])
+    y = np.linspace(17.0, 27.0, 92)
+    tags, r = ranges_from(np.column_stack([59.2 + 0.03 * np.sin(1.3 * y), y]), welder)
+    relaxed = GeometryLimits(min_spread=0.01, max_aspect=1e6, max_condition=1e9)
+    with pytest.raises(ValueError, match="ambiguous geometry.*mirror image"):
+        locate_beacon_with_covariance(tags, r, welder[2], "soft_l1", limits=relaxed)
+    # without the mirror check the same ranges give a confident answer, on either side
+    from dataclasses import replace
+    fit = locate_beacon_with_covariance(tags, r, welder[2], "soft_l1", limits=replace(relaxed, mirror_cost_ratio=0.0))
+    assert min(math.dist(fit.xy, welder[:2]), math.dist(fit.xy, (56.9, 22.0))) < 0.5
+
+
 def test_a_winding_survey_is_well_conditioned_and_good():
     tags, r = ranges_from(winding_survey())
     fit = locate_beacon_with_covariance(tags, r, GENERATOR[2], "soft_l1")
@@ -88,18 +105,18 @@ def test_a_worse_fit_never_replaces_a_better_one(store):
     assert open(store.database_path, "rb").read() == before  # not even rewritten
 
 
-def test_a_better_fit_replaces_and_a_moved_item_is_taken(store):
+def test_a_better_fit_replaces_and_a_confident_far_fit_does_not(store):
     store.register_equipment(item(59.10, 6.40, 0.20, 0.15))
     _, replaced, why = store.register_equipment(item(58.99, 6.51, 0.03, 0.02))
     assert replaced and why.startswith("better")
-    # the generator was carried 3 m away: a good fit there is taken although not more precise
-    _, replaced, why = store.register_equipment(item(62.0, 6.5, 0.05, 0.04, n=80))
-    assert replaced and why.startswith("moved")
-    # a poor fit far away is not evidence of a move
-    _, replaced, _ = store.register_equipment(item(50.0, 6.5, 0.5, 0.6))
+    # the e2e's mirror fit: 4.5 m across the corridor, sd 0.05 m: confident, wrong, not better
+    _, replaced, _ = store.register_equipment(item(54.45, 6.5, 0.05, 0.02, n=92))
     assert not replaced
+    # a position typed in by hand (no uncertainty) overrides: the generator was carried away
+    _, replaced, why = store.register_equipment(bim.Equipment(id="id34", name="Generator", position=(62.0, 6.5, 1.0)))
+    assert replaced and "by hand" in why
     stored = bim.read(store.database_path).equipment[0]
-    assert stored.position[:2] == (62.0, 6.5) and stored.quality == "good"
+    assert stored.position[:2] == (62.0, 6.5) and stored.quality == ""
 
 
 def test_the_database_says_the_quality_in_words(store):

@@ -14,8 +14,24 @@ from geometry_msgs.msg import PoseStamped
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenario_truth  # noqa: E402
 
+from birs_msgs.msg import LocalizationStatus  # noqa: E402
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import bim, ros_convert as rc  # noqa: E402
+
+
+def amcl_update_summary(statuses):
+    """Where AMCL's time went: percentiles of its updates' duration, wait and lag, cloud sizes."""
+    import numpy as np
+    ran = [s for s in statuses if s.updated]
+    if not ran:
+        return {"updates": 0}
+
+    def pct(values):
+        return [round(float(v), 3) for v in np.percentile(values, [50, 90, 99, 100])]
+    return {"updates": len(ran), "duration_s_p50_p90_p99_max": pct([s.update_duration for s in ran]),
+            "waited_s": pct([s.waited for s in ran]), "lag_s": pct([s.lag for s in ran]),
+            "particles": pct([s.particles for s in ran]), "beams_min": min(s.beams for s in ran),
+            "late_updates": ran[-1].late_updates, "position_std_max": round(max(s.position_std for s in ran), 3)}
 
 
 class PaperScenario(unittest.TestCase):
@@ -23,6 +39,8 @@ class PaperScenario(unittest.TestCase):
         rospy.init_node("e2e_check")
         database = rospy.get_param("~database")
         stack = StackClient()
+        self.statuses = []
+        rospy.Subscriber("/amcl_status", LocalizationStatus, self.statuses.append, queue_size=50)
         stack.wait_ready(180)
         if rospy.get_param("~cpu_hog", False):
             self.assert_cpu_hog_burns_a_core()
@@ -75,6 +93,7 @@ class PaperScenario(unittest.TestCase):
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
         whole = stack.localization_stats(stack.samples)
         rospy.loginfo("e2e: localization over the whole scenario %s", whole)
+        rospy.loginfo("e2e: amcl updates %s", amcl_update_summary(self.statuses))
         self.assertLess(whole["max_error_m"], 0.5, f"AMCL strayed: {whole}")
 
         # nothing written to the database is lost: reload it and compare with the server's view

@@ -7,9 +7,11 @@ survey:
 * the uncertainty of an estimate is its largest standard deviation, the square root of the
   largest eigenvalue of its 2x2 covariance (the semi-major axis of the 1-sigma ellipse);
 * a new estimate replaces the stored one when its uncertainty is smaller, or when the stored one
-  has none (a position from the model or typed in by hand), or when the item has *moved*: the new
-  estimate is ``good`` and the two positions differ by more than their combined uncertainties
-  allow (squared Mahalanobis distance over the chi-square 99.9 % quantile of 2 degrees of freedom).
+  has none (a position from the model), or when the new one has none (typed in by hand: a
+  person's word overrides any fit). A confident fit far from the stored one is *not* taken as
+  "the item moved": on the demo's drive back a fit of the mirror image across the corridor had
+  sd 0.05 m 4.5 m from the truth. Equipment that was moved is corrected by hand, or by a fit
+  better than the stored one (a survey of its room).
 
 Quality, for people reading the database: ``good`` up to 0.10 m uncertainty (the UWB ranging
 noise), ``fair`` up to 0.30 m (the room of the item is still right), ``poor`` beyond.
@@ -21,8 +23,6 @@ import numpy as np
 GOOD_SD_M = 0.10
 FAIR_SD_M = 0.30
 QUALITIES = ("good", "fair", "poor")
-#: chi-square 99.9 % quantile, 2 degrees of freedom: -2 ln(0.001).
-MOVED_MAHALANOBIS2 = -2.0 * math.log(0.001)
 
 
 def _matrix(covariance_xy):
@@ -68,7 +68,7 @@ def replaces(new, stored):
     if stored is None:
         return True, "first estimate"
     if not has_covariance(new.covariance_xy):
-        return True, "a position without uncertainty (given by hand) always replaces"
+        return True, "a position given by hand (no uncertainty) always replaces"
     if not has_covariance(stored.covariance_xy):
         return True, "the stored position was not measured"
     new_sd, old_sd = uncertainty_m(new.covariance_xy), uncertainty_m(stored.covariance_xy)
@@ -76,13 +76,4 @@ def replaces(new, stored):
         return False, "the new covariance is not a valid one"
     if new_sd < old_sd:
         return True, f"better: sd {new_sd:.3f} m < stored {old_sd:.3f} m"
-    d = np.asarray(new.position[:2], dtype=float) - np.asarray(stored.position[:2], dtype=float)
-    combined = _matrix(new.covariance_xy) + _matrix(stored.covariance_xy)
-    try:
-        m2 = float(d @ np.linalg.solve(combined, d))
-    except np.linalg.LinAlgError:
-        m2 = math.inf
-    if quality(new.covariance_xy) == "good" and m2 > MOVED_MAHALANOBIS2:
-        return True, (f"moved: {math.hypot(*d):.2f} m from the stored position, beyond both uncertainties "
-                      f"(Mahalanobis {math.sqrt(m2):.1f})")
     return False, f"not better: sd {new_sd:.3f} m >= stored {old_sd:.3f} m"

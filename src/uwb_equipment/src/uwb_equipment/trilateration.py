@@ -60,6 +60,13 @@ class GeometryLimits:
     #: with 0.1 m ranging noise: a winding survey around the beacon gives 1-2, the paper's
     #: anchors beside its path up to 30, a corridor driven through the tag (0.3 m wobble) 110-165.
     max_condition: float = 100.0
+    #: A fit is refused as ambiguous when the refinement started from the estimate's mirror image
+    #: across the positions' principal line ends more than ``mirror_separation`` m away and fits
+    #: the ranges nearly as well (robust cost below ``mirror_cost_ratio`` times the best): a
+    #: corridor driven past a tag cannot tell which side of it the tag is. Measured in the demo's
+    #: drive back: the wrong side fitted with residual rms 0.104 m, sd 0.05 m ("good"), 4.5 m off.
+    mirror_cost_ratio: float = 1.5
+    mirror_separation: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -194,6 +201,15 @@ def _loss_weights(residuals, loss, f_scale):
     return np.ones_like(z)
 
 
+def _mirror(xy, positions):
+    """``xy`` reflected across the principal line of ``positions`` (through their centroid)."""
+    centre = positions.mean(axis=0)
+    _, vectors = np.linalg.eigh(np.cov(positions.T, bias=True))
+    axis = vectors[:, 1]  # the direction of the largest spread
+    d = np.asarray(xy, dtype=float) - centre
+    return centre + 2.0 * (d @ axis) * axis - d
+
+
 def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *, tag_z=None, f_scale=0.3,
                                   limits=GeometryLimits()):
     """Locate a beacon at known height ``anchor_z`` from ``ranges`` measured at tag ``positions``.
@@ -203,8 +219,9 @@ def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *,
     is the residual beyond which the robust losses treat a range as an outlier (about 3 times
     the ranging noise). Returns a :class:`BeaconFit`. Raises ValueError, saying what is wrong,
     for mismatched lengths, fewer than ``limits.min_positions`` positions, non-finite or
-    negative ranges, (nearly) colinear positions, or positions nearly in line with the beacon
-    (``limits.max_condition``).
+    negative ranges, (nearly) colinear positions, positions nearly in line with the beacon
+    (``limits.max_condition``), or ranges that fit the estimate's mirror image across the path
+    about as well (``limits.mirror_cost_ratio``).
     """
     if loss not in LOSSES:
         raise ValueError(f"loss must be one of {', '.join(LOSSES)}; got {loss!r}")
@@ -225,6 +242,16 @@ def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *,
         return np.column_stack([(p[0] - tags[:, 0]) / d, (p[1] - tags[:, 1]) / d])
 
     result = least_squares(residuals, start, jac=jacobian, method="trf", loss=loss, f_scale=f_scale)
+    # the other side of the path: take it if it fits better, refuse the fit if about as well
+    mirrored = least_squares(residuals, _mirror(result.x, tags[:, :2]), jac=jacobian, method="trf", loss=loss,
+                             f_scale=f_scale)
+    best, other = (mirrored, result) if mirrored.cost < result.cost else (result, mirrored)
+    if (np.linalg.norm(other.x - best.x) > limits.mirror_separation
+            and other.cost < limits.mirror_cost_ratio * best.cost):
+        raise ValueError(f"ambiguous geometry: the ranges fit ({best.x[0]:.2f}, {best.x[1]:.2f}) and its mirror image "
+                         f"({other.x[0]:.2f}, {other.x[1]:.2f}) across the path about equally well (cost ratio "
+                         f"{other.cost / max(best.cost, 1e-12):.2f} < {limits.mirror_cost_ratio:g}); drive around it")
+    result = best
     xy = result.x
     res = residuals(xy)
     weights = _loss_weights(res, loss, f_scale)
