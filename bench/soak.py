@@ -68,8 +68,12 @@ def run(args, stack, database):
     from node_control import node_pid
 
     errors = []
-    rospy.Subscriber("/rosout_agg", Log, lambda m: errors.append((m.name, m.msg[:200])) if m.level >= Log.ERROR else None,
-                     queue_size=100)
+    me = rospy.get_name()  # the bench's own actionlib client complains of late transitions: not the stack's
+
+    def on_log(m):
+        if m.level >= Log.ERROR and m.name != me:
+            errors.append((m.name, m.msg[:200]))
+    rospy.Subscriber("/rosout_agg", Log, on_log, queue_size=100)
     pids = {n: node_pid(n) for n in NODES}
     restarts = {n: 0 for n in NODES}
     goals = {"sent": 0, "succeeded": 0, "failed": []}
