@@ -113,8 +113,8 @@ def run(args, stack, database):
     samples = []
     t_wall0, t_sim0 = time.monotonic(), rospy.get_time()
     print(f"soak: {args.sim_hours:g} h of simulated patrol over {len(PATROL)} rooms at rtf {args.rtf:g}", flush=True)
-    while rospy.get_time() < end_sim:
-        time.sleep(args.sample)
+
+    def sample_once():
         row = {"wall_s": round(time.monotonic() - t_wall0, 1), "sim_s": round(rospy.get_time() - t_sim0, 1),
                "rss_mib": {}, "db_bytes": os.path.getsize(database) if os.path.exists(database) else 0}
         for n in NODES:
@@ -133,6 +133,15 @@ def run(args, stack, database):
         print(f"  sim {row['sim_s'] / 60:6.1f} min (wall {row['wall_s'] / 60:5.1f}): goals {goals['succeeded']}/"
               f"{goals['sent']}, amcl {row['amcl_error_m']} m, db {row['db_bytes'] / 1024:.0f} KiB, rss "
               + " ".join(f"{n.strip('/')} {v:.0f}" for n, v in row["rss_mib"].items() if v is not None), flush=True)
+
+    try:
+        while rospy.get_time() < end_sim:
+            time.sleep(args.sample)
+            sample_once()
+    except KeyboardInterrupt:  # Ctrl-C: report what ran so far
+        print(f"soak: interrupted after {(rospy.get_time() - t_sim0) / 60:.1f} simulated minutes", flush=True)
+    if not samples:
+        raise SystemExit("soak: no sample taken")
     stop.set()
     time.sleep(1.5)
     wall, sim = time.monotonic() - t_wall0, rospy.get_time() - t_sim0
