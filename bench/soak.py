@@ -10,7 +10,10 @@ error against the simulator's ground truth and the database size; it counts fail
 ERROR messages on /rosout and node restarts (a changed pid).
 
 Target (issue 17): each node's memory grows < 10 % after warm-up (the first ``--warmup``
-fraction of the run), no node restarts, no failed goal.
+fraction of the run), no node restarts, no failed goal. A Python node's RSS swings by tens of
+MiB with its transient numpy arrays, so growth compares the median of the first fifth of the
+samples after warm-up with the median of the last fifth (one sample against another measures
+that swing, not a leak); the table also gives the range seen after warm-up.
 
     bash tools/with_ros.sh python3 bench/soak.py [--sim-hours 2] [--rtf 4] [--sample 30] [--out out/soak]
 """
@@ -53,7 +56,12 @@ def main():
     p.add_argument("--warmup", type=float, default=0.1, help="fraction of the run before the memory baseline")
     p.add_argument("--port", type=int, default=8098)
     p.add_argument("--out", default=os.path.join(ROOT, "out", "soak"))
+    p.add_argument("--report", metavar="SOAK_JSON", help="only print the memory table of an earlier run's soak.json")
     args = p.parse_args()
+    if args.report:
+        with open(args.report) as f:
+            saved = json.load(f)
+        return 0 if print_memory_table(saved["samples"], args.warmup, saved["restarts"]) < 0.10 else 1
     os.makedirs(args.out, exist_ok=True)
     with bench_stack("soak", ["gui:=true", f"gui_port:={args.port}", f"real_time_factor:={args.rtf}"], args.out) as (
             stack, database):
@@ -146,25 +154,15 @@ def run(args, stack, database):
     time.sleep(1.5)
     wall, sim = time.monotonic() - t_wall0, rospy.get_time() - t_sim0
     stats = StackClient.localization_stats(stack.samples)
-    base = samples[min(len(samples) - 1, int(math.ceil(args.warmup * len(samples))))]
-    last = samples[-1]
     print()
     print(f"soak: {sim / 3600:.2f} h simulated in {wall / 60:.1f} min wall (real-time factor {sim / wall:.2f}); "
           f"goals {goals['succeeded']} succeeded of {goals['sent']} sent, {len(goals['failed'])} failed; "
           f"{len(errors)} ERROR log messages; GUI polls failed {len(status_failures)}")
     print(f"AMCL vs ground truth over the run: mean {stats.get('mean_error_m')} m, max {stats.get('max_error_m')} m "
           f"({stats.get('samples')} samples); database {samples[0]['db_bytes'] / 1024:.0f} KiB -> "
-          f"{last['db_bytes'] / 1024:.0f} KiB")
+          f"{samples[-1]['db_bytes'] / 1024:.0f} KiB")
     print()
-    print(f"| node | RSS after warm-up (MiB, sim {base['sim_s'] / 60:.0f} min) | RSS at the end (MiB) | growth | restarts |")
-    print("|---|---|---|---|---|")
-    worst = 0.0
-    for n in NODES:
-        a, b = base["rss_mib"].get(n), last["rss_mib"].get(n)
-        growth = (b - a) / a if a and b else float("nan")
-        worst = max(worst, growth) if math.isfinite(growth) else worst
-        print(f"| {n.strip('/')} | {a if a is None else round(a)} | {b if b is None else round(b)} | "
-              f"{100 * growth:+.1f} % | {restarts[n]} |")
+    worst = print_memory_table(samples, args.warmup, restarts)
     for name, text in errors[:10]:
         print(f"ERROR from {name}: {text}")
     for room, text in goals["failed"][:10]:
@@ -176,6 +174,32 @@ def run(args, stack, database):
     print(f"\ntarget (< 10 % growth after warm-up, no restart, no failed goal): {'met' if ok else 'NOT met'}; "
           f"samples in {args.out}/soak.json")
     return 0 if ok else 1
+
+
+def print_memory_table(samples, warmup, restarts):
+    """Print each node's memory growth as a markdown table; returns the worst growth (a fraction)."""
+    after = samples[min(len(samples) - 1, int(math.ceil(warmup * len(samples)))):]
+    window = max(1, len(after) // 5)
+    first, last = after[:window], after[-window:]
+    print(f"| node | RSS after warm-up (MiB, median of sim {first[0]['sim_s'] / 60:.0f}-{first[-1]['sim_s'] / 60:.0f} min) "
+          f"| RSS at the end (MiB, median of sim {last[0]['sim_s'] / 60:.0f}-{last[-1]['sim_s'] / 60:.0f} min) "
+          f"| growth | range after warm-up (MiB) | restarts |")
+    print("|---|---|---|---|---|---|")
+    worst = 0.0
+    for n in NODES:
+        a, b = median_rss(first, n), median_rss(last, n)
+        seen = [s["rss_mib"][n] for s in after if s["rss_mib"].get(n)]
+        growth = (b - a) / a if a and b else float("nan")
+        worst = max(worst, growth) if math.isfinite(growth) else worst
+        print(f"| {n.strip('/')} | {a if a is None else round(a)} | {b if b is None else round(b)} | "
+              f"{100 * growth:+.1f} % | {round(min(seen)) if seen else '-'}-{round(max(seen)) if seen else '-'} | "
+              f"{restarts[n]} |")
+    return worst
+
+
+def median_rss(samples, node):
+    values = sorted(s["rss_mib"][node] for s in samples if s["rss_mib"].get(node))
+    return values[len(values) // 2] if values else None
 
 
 if __name__ == "__main__":

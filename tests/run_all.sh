@@ -28,6 +28,8 @@ for t in "$root"/tests/*.test; do
     rostest_rc=1
     echo "   FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
     grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
+    # what failed and why: the unittest report after each failure header (its message and traceback)
+    grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
   else
     echo "   ok ($(( $(date +%s) - start )) s)"
   fi

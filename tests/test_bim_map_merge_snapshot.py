@@ -84,3 +84,18 @@ def test_a_missing_or_damaged_snapshot_changes_nothing(world, tmp_path, session_
     assert "snapshot" in why_not and str(path) in why_not
     assert fresh.scans == 0 and fresh_tracker.changes == []
     assert list(tmp_path.glob("*.tmp")) == []
+
+
+def test_a_later_snapshot_reuses_the_earlier_ones_arrays_and_holds_the_new_map(world, tmp_path, session_before_kill):
+    merged, tracker = session_before_kill
+    first = snapshot.take(merged, tracker, world.digest(), "s1")
+    assert first.state["log_odds"] is not merged.log_odds  # a copy: scans may go on while it is written
+    grown = MergedMap(world)
+    grown.restore(first.state)
+    grown.integrate_scan((6.0, 4.0, 0.0), ANGLES, np.full(ANGLES.size, 2.0), 10.0)
+    second = snapshot.take(grown, tracker, world.digest(), "s1", reuse=first)
+    assert second.state["log_odds"] is first.state["log_odds"]  # no new map-sized arrays
+    np.testing.assert_array_equal(second.state["log_odds"], grown.log_odds)
+    np.testing.assert_array_equal(second.state["misses"], grown.misses)
+    other = MergedMap(synthetic.floor(width=6.0, height=4.0))  # another prior: fresh arrays of its shape
+    assert snapshot.take(other, tracker, "d", "s1", reuse=second).state["hits"].shape == other.hits.shape

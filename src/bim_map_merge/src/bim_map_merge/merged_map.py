@@ -108,10 +108,20 @@ class MergedMap:
         return GridMap(occ, self.resolution, self.origin, classes, list(self.prior.class_names),
                        self.prior.origin_yaw)
 
-    def state(self):
-        """A copy of what the scans added (for a snapshot): log_odds, hits, misses, scans, touched."""
-        return {"log_odds": self.log_odds.copy(), "hits": self.hits.copy(), "misses": self.misses.copy(),
-                "scans": self.scans, "touched": self.touched}
+    def state(self, out=None):
+        """A copy of what the scans added (for a snapshot): log_odds, hits, misses, scans, touched.
+
+        ``out``: an earlier state() to copy into (its arrays are reused when their shapes fit), so
+        periodic snapshots do not allocate three map-sized arrays each time."""
+        arrays = {}
+        for name in ("log_odds", "hits", "misses"):
+            mine, buf = getattr(self, name), (out or {}).get(name)
+            if isinstance(buf, np.ndarray) and buf.shape == mine.shape and buf.dtype == mine.dtype:
+                np.copyto(buf, mine)
+                arrays[name] = buf
+            else:
+                arrays[name] = mine.copy()
+        return {**arrays, "scans": self.scans, "touched": self.touched}
 
     def restore(self, state):
         """Continue from :meth:`state` of a map over the same prior. ValueError if it does not fit."""

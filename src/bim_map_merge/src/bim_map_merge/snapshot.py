@@ -1,6 +1,6 @@
 """The merger's state on disk, so a respawned merger keeps its merged map and pending changes.
 
-    snap = snapshot.take(merged, tracker, map_digest, session)   # under the merger's lock: copies
+    snap = snapshot.take(merged, tracker, map_digest, session, reuse=snap)  # under the merger's lock: copies
     snapshot.write(snap, path)                                     # outside it: compress, atomic write
     why_not = snapshot.restore(path, merged, tracker, map_digest, session)
 
@@ -12,13 +12,12 @@ saved pose. A new launch therefore starts from the BIM prior and the database, n
 previous day's scans.
 """
 from dataclasses import dataclass
-import io
 import json
 
 import numpy as np
 
 from birs_planner import bim
-from birs_planner.atomic_file import write_bytes
+from birs_planner.atomic_file import replacing
 
 FORMAT = 1
 _CHANGE_TIMES = ("first_seen", "last_seen")
@@ -33,9 +32,11 @@ class Snapshot:
     session: str
 
 
-def take(merged, tracker, map_digest, session):
-    """Copy what must survive a restart (cheap: call it with the merger's lock held)."""
-    return Snapshot(merged.state(), tracker.changes, sorted(tracker.cleared_ids), str(map_digest), str(session))
+def take(merged, tracker, map_digest, session, reuse=None):
+    """Copy what must survive a restart (cheap: call it with the merger's lock held). ``reuse``: the
+    previous Snapshot, whose arrays are overwritten (a long-running merger allocates them once)."""
+    return Snapshot(merged.state(out=reuse.state if reuse else None), tracker.changes,
+                    sorted(tracker.cleared_ids), str(map_digest), str(session))
 
 
 def _change_to_json(c):
@@ -51,14 +52,14 @@ def _change_from_json(d):
 
 
 def write(snap, path):
-    """Compress and write atomically (a kill mid-write leaves the previous snapshot)."""
+    """Compress and write atomically (a kill mid-write leaves the previous snapshot), streaming to
+    the file rather than building the compressed bytes in memory."""
     meta = {"format": FORMAT, "map_digest": snap.map_digest, "session": snap.session,
             "scans": int(snap.state["scans"]), "touched": snap.state["touched"],
             "changes": [_change_to_json(c) for c in snap.changes], "cleared_ids": list(snap.cleared_ids)}
-    buf = io.BytesIO()
-    np.savez_compressed(buf, log_odds=snap.state["log_odds"], hits=snap.state["hits"], misses=snap.state["misses"],
-                        meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
-    write_bytes(path, buf.getvalue(), mode=0o600)
+    with replacing(path, mode=0o600) as f:
+        np.savez_compressed(f, log_odds=snap.state["log_odds"], hits=snap.state["hits"],
+                            misses=snap.state["misses"], meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
 
 
 def read(path):
