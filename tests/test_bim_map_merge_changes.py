@@ -204,3 +204,32 @@ def test_a_change_gets_the_room_of_the_maps_storey_not_the_one_above(world, box_
     assert [c.room_id for c in down.added] == ["DOWN"]
     up = ct.ChangeTracker(()).update(merged, cd.detect(merged), building, now=T0, storey="L1")
     assert [c.room_id for c in up.added] == ["UP"]
+
+
+def _ends_only(world, truth, seed):
+    """Scans of a box from due west and due east only: its two end faces, never its sides or inside."""
+    merged, rng = MergedMap(world), np.random.default_rng(seed)
+    for x in (1.0, 1.3, 4.7, 5.0):
+        for y in (2.45, 2.5, 2.55):
+            for _ in range(2):
+                pose = (x, y, 0.0)
+                merged.integrate_scan(pose, ANGLES, synthetic.scan(truth, pose, ANGLES, RANGE_MAX, NOISE, rng),
+                                      RANGE_MAX)
+    return merged
+
+
+def test_a_box_seen_only_at_its_two_ends_is_one_change_not_two(world):
+    truth = synthetic.with_box(world, (3.0, 2.5), (1.4, 1.0))  # a pallet, passed end-on
+    merged = _ends_only(world, truth, seed=5)
+    apart = cd.detect(merged, cd.ChangeDetectionParams(bridge_unseen=0.0))
+    assert len(apart) == 2 and all(r.size[0] < 0.4 for r in apart), apart  # the two faces alone
+    regions = cd.detect(merged)
+    assert len(regions) == 1, regions
+    assert regions[0].center == pytest.approx((3.0, 2.5), abs=0.1)
+    assert regions[0].size[0] == pytest.approx(1.4, abs=0.15)
+
+
+def test_two_boxes_with_free_space_seen_between_them_stay_two_changes(world):
+    truth = synthetic.with_box(synthetic.with_box(world, (2.5, 2.5), (0.3, 1.0)), (3.5, 2.5), (0.3, 1.0))
+    regions = cd.detect(drive(MergedMap(world), truth, seed=6))  # the 0.7 m between them is crossed
+    assert sorted(round(r.center[0], 1) for r in regions) == [2.5, 3.5], regions

@@ -18,8 +18,12 @@ Two kinds (``bim.CHANGE_KINDS``):
   all the time) and transparent cells (never updated) are not counted.
 
 Evidence cells of one kind are grouped into connected regions (8-connectivity, after joining
-cells closer than ``merge_distance``, scipy.ndimage.label); holes are filled (a box seen from all
-sides is a ring of hit cells around an interior no beam reaches) and regions smaller than
+cells closer than ``merge_distance``, scipy.ndimage.label). New-obstacle evidence is also joined
+across up to ``bridge_unseen`` of BIM-free cells that no beam has crossed: the lidar sees only an
+object's faces, and a box passed quickly (or while scans were skipped) may show two end faces
+with its interior and a weak side in between; free space seen between two pieces keeps them
+apart. Holes are filled (a box seen from all sides is a ring of hit cells around an interior no
+beam reaches) and regions smaller than
 ``min_cells`` or ``min_area_m2`` are dropped. A region's centre and size are those of its bounding
 box, in metres in the map frame.
 """
@@ -51,6 +55,9 @@ class ChangeDetectionParams:
     bim_tolerance: float = 0.1
     #: Evidence cells closer than this belong to the same change.
     merge_distance: float = 0.1
+    #: New-obstacle evidence this close across BIM-free cells no beam crossed (an object's
+    #: unseen interior) belongs to the same change; 0 turns this off.
+    bridge_unseen: float = 1.5
     #: Smallest change, in cells (after filling holes).
     min_cells: int = 4
     #: Smallest change, in square metres (after filling holes).
@@ -71,7 +78,7 @@ class ChangeDetectionParams:
         for name in ("min_hits", "min_misses", "min_cells"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(f"ChangeDetectionParams.{name} must be >= 0")
-        for name in ("bim_tolerance", "merge_distance", "min_area_m2", "max_wall_thickness"):
+        for name in ("bim_tolerance", "merge_distance", "bridge_unseen", "min_area_m2", "max_wall_thickness"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"ChangeDetectionParams.{name} must be a finite value >= 0, got {v}")
@@ -156,14 +163,33 @@ def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     return new, missing
 
 
-def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), offset=(0, 0)):
-    """Connected regions of an evidence mask -> list of Region (``offset`` = window's (row0, col0))."""
+def _bridged(mask, grown, bridgeable, steps):
+    """``grown`` plus ``mask`` grown ``steps`` cells (4-connected) through ``bridgeable`` cells, so
+    two pieces up to 2 * steps cells apart across such cells touch. Worked over the pieces'
+    bounding window only (the bridge cannot reach further)."""
+    rows, cols = np.nonzero(mask)
+    r0, r1 = max(int(rows.min()) - steps, 0), min(int(rows.max()) + steps + 1, mask.shape[0])
+    c0, c1 = max(int(cols.min()) - steps, 0), min(int(cols.max()) + steps + 1, mask.shape[1])
+    win = (slice(r0, r1), slice(c0, c1))
+    out = grown.copy()
+    out[win] |= ndimage.binary_dilation(mask[win], iterations=steps, mask=bridgeable[win] | mask[win])
+    return out
+
+
+def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), offset=(0, 0), bridgeable=None):
+    """Connected regions of an evidence mask -> list of Region (``offset`` = window's (row0, col0)).
+
+    ``bridgeable``: cells (same shape as ``mask``) across which pieces up to
+    ``params.bridge_unseen`` apart are one region."""
     if not mask.any():
         return []
     join = int(math.ceil(params.merge_distance / resolution - 1e-9))
     eight = np.ones((3, 3), dtype=bool)
     grown = ndimage.binary_dilation(mask, structure=_disk(join)) if join > 0 else mask
     labels, n = ndimage.label(grown, structure=eight)
+    steps = int(math.ceil(params.bridge_unseen / 2.0 / resolution - 1e-9))
+    if n > 1 and bridgeable is not None and steps > 0:
+        labels, n = ndimage.label(_bridged(mask, grown, bridgeable, steps), structure=eight)
     out = []
     for i, sl in enumerate(ndimage.find_objects(labels), start=1):
         if sl is None:
@@ -198,7 +224,10 @@ def detect(merged, params=ChangeDetectionParams()):
               max(c0 - margin, 0), min(c1 + margin, merged.shape[1]))
     new, missing = evidence_masks(merged, params, window)
     offset = (window[0], window[2])
-    return (regions_of(new, NEW_OBSTACLE, merged.resolution, merged.origin, params, offset)
+    sl = (slice(window[0], window[1]), slice(window[2], window[3]))
+    prior = merged.prior.occupancy[sl]
+    unseen_free = (prior >= 0) & (prior < 50) & (merged.misses[sl] == 0)
+    return (regions_of(new, NEW_OBSTACLE, merged.resolution, merged.origin, params, offset, bridgeable=unseen_free)
             + regions_of(missing, MISSING_ELEMENT, merged.resolution, merged.origin, params, offset))
 
 
