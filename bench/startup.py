@@ -11,6 +11,8 @@ Targets (issue 15): cold <= 1.3 x one birs_import; warm <= 3 s. For scale, the s
 starts the stack warm on the bundled sample building, whose import is trivial: that is the
 cost of starting ROS and the nodes themselves (roslaunch, the master, eight Python processes)
 on this machine, which no caching can remove. "Building cost" = cold start minus that floor.
+Each start also lists the CPU seconds every node had used by "ready": eight Python nodes
+importing rospy, numpy and scipy at once on two cores are most of the floor.
 
     bash tools/with_ros.sh python3 bench/startup.py [--building FILE] [--x X --y Y] [--repeat N]
 """
@@ -94,9 +96,40 @@ def probe(args):
         ready = time.monotonic() - t0
         print("parts " + " ".join(f"{k}={v:.2f}" for k, v in sorted(parts.items(), key=lambda kv: kv[1])),
               flush=True)
+        print("cpu " + " ".join(f"{k}={v:.2f}" for k, v in sorted(cpu_seconds(launch.pid).items(),
+                                                               key=lambda kv: -kv[1])), flush=True)
         print(f"ready {ready:.3f}", flush=True)
     finally:
         stop_stack(launch)
+
+
+def cpu_seconds(root_pid):
+    """CPU seconds (user + system) each process under ``root_pid`` has used, by ROS node name
+    (``__name:=``), else by program name; the import child counts under its node's name."""
+    tick = os.sysconf("SC_CLK_TCK")
+    children, stat, names = {}, {}, {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                argv = f.read().decode(errors="replace").split("\0")
+        except OSError:
+            continue
+        pid = int(entry)
+        children.setdefault(int(fields[1]), []).append(pid)
+        stat[pid] = sum(int(v) for v in fields[11:15]) / tick  # its own and its reaped children's
+        node = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), None)
+        names[pid] = node or os.path.basename(argv[1] if len(argv) > 1 and "python" in argv[0] else argv[0])
+    totals, todo = {}, [(root_pid, "roslaunch")]
+    while todo:
+        pid, owner = todo.pop()
+        name = names.get(pid, owner) if owner in ("roslaunch", "rosmaster") or pid == root_pid else owner
+        totals[name] = totals.get(name, 0.0) + stat.get(pid, 0.0)
+        todo.extend((c, name) for c in children.get(pid, []))
+    return totals
 
 
 def timed(cmd, env=None):
@@ -114,7 +147,8 @@ def start(args, ros_home, building=None, x=None, y=None):
                     "--timeout", str(args.timeout)], env)
     ready = float(next(line for line in out.splitlines() if line.startswith("ready ")).split()[1])
     parts = next(line for line in out.splitlines() if line.startswith("parts "))[6:]
-    return ready, parts
+    cpu = next(line for line in out.splitlines() if line.startswith("cpu "))[4:]
+    return ready, f"{parts}\n      CPU s until ready: {cpu}"
 
 
 GEOMETRY_ITERATION = """
