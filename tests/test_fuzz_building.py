@@ -2,6 +2,7 @@
 traceback, a crashed interpreter or a hang: a bounded fuzz run (tests/fuzz_building.py, fixed
 seed) and the regressions it found."""
 import ctypes
+import faulthandler
 import os
 import re
 import shutil
@@ -31,6 +32,7 @@ def test_fuzzed_building_files_never_break_the_reader(capsys):
 
 def _crash(path, progress=None):
     progress("about to crash")
+    faulthandler.disable()  # pytest's handler would print a "Fatal Python error" dump of this expected crash
     ctypes.string_at(0)  # SIGSEGV, as ifcopenshell's kernel on a self-clipping solid
 
 
