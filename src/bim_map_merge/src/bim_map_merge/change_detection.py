@@ -163,17 +163,32 @@ def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     return new, missing
 
 
-def _bridged(mask, grown, bridgeable, steps):
-    """``grown`` plus ``mask`` grown ``steps`` cells (4-connected) through ``bridgeable`` cells, so
-    two pieces up to 2 * steps cells apart across such cells touch. Worked over the pieces'
-    bounding window only (the bridge cannot reach further)."""
-    rows, cols = np.nonzero(mask)
-    r0, r1 = max(int(rows.min()) - steps, 0), min(int(rows.max()) + steps + 1, mask.shape[0])
-    c0, c1 = max(int(cols.min()) - steps, 0), min(int(cols.max()) + steps + 1, mask.shape[1])
-    win = (slice(r0, r1), slice(c0, c1))
-    out = grown.copy()
-    out[win] |= ndimage.binary_dilation(mask[win], iterations=steps, mask=bridgeable[win] | mask[win])
-    return out
+def _bridged(mask, labels, n, bridgeable, reach):
+    """``labels`` with pieces joined that are at most ``reach`` cells apart through
+    ``bridgeable`` cells: each piece grows (4-connected) through those cells and the other
+    pieces, within its own bounding window only, and takes the label of every piece it reaches.
+    The cost follows the pieces' size, not the map's."""
+    parent = np.arange(n + 1)
+
+    def root(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+    H, W = mask.shape
+    passable = bridgeable | mask
+    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        win = (slice(max(sl[0].start - reach, 0), min(sl[0].stop + reach, H)),
+               slice(max(sl[1].start - reach, 0), min(sl[1].stop + reach, W)))
+        piece = mask[win] & (labels[win] == i)
+        reached = ndimage.binary_dilation(piece, iterations=reach, mask=passable[win])
+        for j in np.unique(labels[win][reached & mask[win]]):
+            a, b = root(i), root(int(j))
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    roots = np.array([root(i) for i in range(n + 1)])
+    return roots[labels] if (roots != np.arange(n + 1)).any() else labels
 
 
 def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), offset=(0, 0), bridgeable=None):
@@ -187,9 +202,9 @@ def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), o
     eight = np.ones((3, 3), dtype=bool)
     grown = ndimage.binary_dilation(mask, structure=_disk(join)) if join > 0 else mask
     labels, n = ndimage.label(grown, structure=eight)
-    steps = int(math.ceil(params.bridge_unseen / 2.0 / resolution - 1e-9))
-    if n > 1 and bridgeable is not None and steps > 0:
-        labels, n = ndimage.label(_bridged(mask, grown, bridgeable, steps), structure=eight)
+    reach = int(math.ceil(params.bridge_unseen / resolution - 1e-9))
+    if n > 1 and bridgeable is not None and reach > 0:
+        labels = _bridged(mask, labels, n, bridgeable, reach)
     out = []
     for i, sl in enumerate(ndimage.find_objects(labels), start=1):
         if sl is None:
