@@ -159,6 +159,7 @@ def run(args, stack, database):
           f"goals {goals['succeeded']} succeeded of {goals['sent']} sent, {len(goals['failed'])} failed; "
           f"{len(errors)} ERROR log messages; GUI polls failed {len(status_failures)}")
     print(f"AMCL vs ground truth over the run: mean {stats.get('mean_error_m')} m, max {stats.get('max_error_m')} m "
+          f"(at sim t, x, y = {stats.get('max_error_at')}) "
           f"({stats.get('samples')} samples); database {samples[0]['db_bytes'] / 1024:.0f} KiB -> "
           f"{samples[-1]['db_bytes'] / 1024:.0f} KiB")
     print()

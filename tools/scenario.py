@@ -147,8 +147,11 @@ class StackClient:
             return {"samples": 0}
         errs = [math.hypot(s[1] - s[4], s[2] - s[5]) for s in samples]
         yaw = [abs((s[3] - s[6] + math.pi) % (2 * math.pi) - math.pi) for s in samples]
+        worst = max(range(len(errs)), key=errs.__getitem__)
         return {"samples": len(samples), "mean_error_m": round(sum(errs) / len(errs), 3),
-                "max_error_m": round(max(errs), 3), "mean_heading_error_deg": round(math.degrees(sum(yaw) / len(yaw)), 2)}
+                "max_error_m": round(errs[worst], 3), "mean_heading_error_deg": round(math.degrees(sum(yaw) / len(yaw)), 2),
+                # when and where (sim time s, true x, y): to find what a worst moment was
+                "max_error_at": [round(v, 2) for v in samples[worst][:3]]}
 
     # -- actions ------------------------------------------------------------------------------------
     def plan(self, start, goal):
