@@ -144,3 +144,22 @@ def test_big_meshes_are_split_below_pybullets_vertex_limit():
 def test_unknown_closed_door_is_a_clear_error(sample_building):
     with pytest.raises(ValueError, match=r"unknown door 'D99' \(known: D01, D02"):
         make_sim(sample_building, closed_doors=["D01", "D99"])
+
+
+def test_a_stair_on_the_scan_plane_is_seen_as_the_map_has_it(shared_ifc):
+    """Duplex Level 1, flat A: the foot of the stair (its stringer at x = 7.37, y < -11.1) crosses the lidar's plane and the
+    BIM grid has it occupied, so the simulated lidar must return it (it saw through it, and AMCL
+    jumped to the mirror-image flat); "other" elements off the plane (the floor slab) stay out."""
+    from birs_planner import grid as bim_grid
+    duplex = shared_ifc("duplex.ifc")
+    with make_sim(duplex, x=6.8, y=-11.5, yaw=0.0, storey="Level 1") as sim:
+        ahead = sim.lidar.scan(sim.true_pose)[beam(sim, 0.0)]
+        assert ahead == pytest.approx(7.37 - (6.8 + sim.config.lidar.offset_x), abs=0.05), "the stair is seen through"
+    grid = bim_grid.rasterize(duplex, storey="Level 1")
+    col, row = grid.world_to_cell(7.39, -11.5)
+    assert grid.occupancy[int(row), int(col)] == 100  # the map AMCL localizes on agrees
+    pieces, _ = world.collect_triangles(duplex, storey="Level 1", scan_height=0.3)
+    kept = pieces["other"]
+    assert all(v[:, 2].min() < 0.3 < v[:, 2].max() for v, _ in kept)
+    on_storey = [e for e in duplex.elements_on("Level 1") if e.category == "other" and e.mesh is not None]
+    assert 0 < len(kept) < len(on_storey), "some 'other' elements (slabs) lie off the scan plane"

@@ -45,7 +45,8 @@ class Simulation:
         self.config = config
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
-            self.world = build_world(self.client, building, obstacles, config.closed_doors, storey=config.storey)
+            self.world = build_world(self.client, building, obstacles, config.closed_doors, storey=config.storey,
+                                     scan_height=config.lidar.height)
             spawn = (config.spawn_x, config.spawn_y, config.spawn_yaw)
             self.robot = DiffDriveRobot(self.world, config.robot, spawn)
         except Exception:

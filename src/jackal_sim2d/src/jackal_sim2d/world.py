@@ -9,8 +9,11 @@ Which elements become bodies:
 * walls, curtain walls, windows, columns and furniture, from each element's mesh;
 * doors are open: their leaf is *not* added, unless named in ``closed_doors`` (or "all"),
   which adds an oriented box filling the opening (the leaf's extent along and across the wall);
-* elements of category "other" (slabs, roofs, stairs...) are left out: a floor slab would
-  cover the plane the robot drives on;
+* elements of category "other" (slabs, roofs, stairs, railings...) only where they cross the
+  lidar's plane (``scan_height`` above the floor), as the BIM grid has them: stairs and railings
+  do, and a robot passing them must see them as its map does (left out, a stair the map has
+  as solid was seen through, and on the duplex AMCL jumped to the mirror-image flat); a floor
+  slab, whose top is the plane the robot drives on, does not;
 * extra obstacles (config.Obstacle) as boxes standing on the floor.
 
 One storey at a time: only the elements of the active storey (and those of no known storey)
@@ -39,6 +42,8 @@ LINE_OF_SIGHT_MASK = GROUP_OPAQUE | GROUP_GLASS
 
 #: Element categories turned into bodies (doors are handled by closed_doors).
 BODY_CATEGORIES = ("wall", "curtain_wall", "window", "column", "furniture")
+#: Categories turned into bodies only where they cross the lidar's plane (see the module doc).
+PLANE_CATEGORIES = ("other",)
 
 #: Faces per pybullet trimesh shape: 3 x this stays below pybullet's 131072-vertex limit.
 MAX_FACES_PER_SHAPE = 40000
@@ -125,11 +130,13 @@ def door_slab(door, leaf=None):
     return box_mesh(center[0], center[1], yaw, size_along, size_across, z0, z1)
 
 
-def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey=""):
+def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey="",
+                      scan_height=None):
     """material class -> list of (vertices, faces) pieces, and the names of the closed doors.
 
     ``storey``: the storey (name or GlobalId; "" = the one with the most rooms) whose floor
-    becomes z = 0; only its elements are kept.
+    becomes z = 0; only its elements are kept. ``scan_height`` (m above that floor): elements of
+    PLANE_CATEGORIES whose height range contains it are kept too (None: none of them).
     """
     level = building.storey(storey)
     name, floor = (level.name, level.elevation) if level is not None else ("", 0.0)
@@ -137,7 +144,11 @@ def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_C
     pieces = {}
     elements = building.elements_on(name)
     for element in elements:
-        if element.category in categories and element.mesh is not None and len(element.mesh.faces):
+        if element.mesh is None or not len(element.mesh.faces):
+            continue
+        if element.category in categories or (
+                element.category in PLANE_CATEGORIES and scan_height is not None
+                and element.mesh.z_range[0] < floor + scan_height < element.mesh.z_range[1]):
             pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift, element.mesh.faces))
     leaves = {e.id: e for e in elements if e.category == "door"}
     doors = [d for d in select_doors(building, closed_doors) if bim.on_storey(d.storey, name)]
@@ -178,9 +189,10 @@ def static_trimesh_body(client, vertices, faces, group, mask=0xFFFF):
     return body
 
 
-def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey=""):
+def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey="",
+                scan_height=None):
     """Add the static bodies of ``building``'s storey ``storey`` (+ obstacles) to pybullet client ``client``."""
-    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories, storey)
+    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories, storey, scan_height)
     world = World(client=client, closed_doors=closed)
     for material in sorted(pieces):
         vertices, faces = merge(pieces[material])
