@@ -11,3 +11,8 @@ hit_margin: 0.15        # m: a return clears only up to 0.15 m before its end, s
 bim_tolerance: 0.2      # m: hits this close to a BIM wall are that wall, seen from a pose a little off
 merge_distance: 0.3     # m: evidence this close is one change (an obstacle's faces, seen at times)
 min_misses: 10          # scans that must see through a BIM element before it is missing
+# BIM classes never reported missing: doors (a closed leaf in the BIM is open on site all day)
+# and furniture (drawn by its outline at the lidar's height, but a table or a chair is its legs
+# there; on the duplex the coffee tables and the base cabinets' toe kicks came out as 6 missing
+# elements of a site that matched its BIM exactly).
+expected_open_classes: [door, furniture]
