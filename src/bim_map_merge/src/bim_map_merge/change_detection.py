@@ -128,14 +128,18 @@ def seen_through(occupied, free, max_len):
     return _free_runs(occupied, free, max_len) | _free_runs(occupied.T, free.T, max_len).T
 
 
+def _bim_free(prior):
+    """Cells the BIM prior (trinary occupancy) says are free."""
+    return (prior >= 0) & (prior < 50)
+
+
 def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     """(new_obstacle, missing_element) bool masks over ``window`` = (row0, row1, col0, col1)."""
     r0, r1, c0, c1 = window if window is not None else (0, merged.shape[0], 0, merged.shape[1])
     sl = (slice(r0, r1), slice(c0, c1))
     L = merged.log_odds[sl]
     prior = merged.prior.occupancy[sl]
-    bim_free = (prior >= 0) & (prior < 50)
-    bim_occ = prior >= 50
+    bim_free = _bim_free(prior)
     new = bim_free & (L >= logit(params.occupied_probability)) & (merged.hits[sl] >= params.min_hits)
     tol = int(math.floor(params.bim_tolerance / merged.resolution + 1e-9))
     if tol > 0 and new.any():
@@ -240,8 +244,7 @@ def detect(merged, params=ChangeDetectionParams()):
     new, missing = evidence_masks(merged, params, window)
     offset = (window[0], window[2])
     sl = (slice(window[0], window[1]), slice(window[2], window[3]))
-    prior = merged.prior.occupancy[sl]
-    unseen_free = (prior >= 0) & (prior < 50) & (merged.misses[sl] == 0)
+    unseen_free = _bim_free(merged.prior.occupancy[sl]) & (merged.misses[sl] == 0)
     return (regions_of(new, NEW_OBSTACLE, merged.resolution, merged.origin, params, offset, bridgeable=unseen_free)
             + regions_of(missing, MISSING_ELEMENT, merged.resolution, merged.origin, params, offset))
 

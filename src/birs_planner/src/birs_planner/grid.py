@@ -182,8 +182,7 @@ def _base_grid(building, opts, level):
             continue
         if e.category == "door" and e.id not in closed_door_ids:
             continue  # open door leaves do not block the opening
-        lo, hi = e.mesh.z_range
-        if lo < z < hi:
+        if e.mesh.crosses_height(z):
             elements.append(e)
 
     xs, ys = [], []

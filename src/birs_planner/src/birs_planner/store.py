@@ -110,6 +110,12 @@ class BuildingStore:
                                 equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),
                                 weights=b.weights)
 
+    def equipment(self, item_id):
+        """A copy of the stored equipment item ``item_id`` (None if unknown), without copying the
+        whole building as snapshot() does."""
+        with self.lock:
+            return copy.deepcopy(next((q for q in self.building.equipment if q.id == item_id), None))
+
     # -- changes ---------------------------------------------------------------------------
     def set_weights(self, weights):
         with self.lock:

@@ -148,7 +148,7 @@ def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_C
             continue
         if element.category in categories or (
                 element.category in PLANE_CATEGORIES and scan_height is not None
-                and element.mesh.z_range[0] < floor + scan_height < element.mesh.z_range[1]):
+                and element.mesh.crosses_height(floor + scan_height)):
             pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift, element.mesh.faces))
     leaves = {e.id: e for e in elements if e.category == "door"}
     doors = [d for d in select_doors(building, closed_doors) if bim.on_storey(d.storey, name)]

@@ -80,6 +80,12 @@ class Mesh:
     def z_range(self):
         return float(self.vertices[:, 2].min()), float(self.vertices[:, 2].max())
 
+    def crosses_height(self, z):
+        """Whether the horizontal plane at height ``z`` cuts through the mesh (strictly: a mesh
+        that only touches it, as a floor slab's top touches the floor, does not)."""
+        lo, hi = self.z_range
+        return lo < z < hi
+
     def bounds_xy(self):
         lo = self.vertices[:, :2].min(axis=0)
         hi = self.vertices[:, :2].max(axis=0)
