@@ -26,6 +26,10 @@
   <arg name="gui_port" default="8080"/>
   <arg name="gui_host" default="127.0.0.1" doc="0.0.0.0 to serve a tablet on the robot's network (the API then needs the token the node prints)"/>
 
+  <!-- every node is single-threaded numpy: OpenBLAS's per-core thread pool only costs CPU at each
+       start (about 0.1 s per node) and competes with the other nodes for the robot's few cores -->
+  <env name="OPENBLAS_NUM_THREADS" value="1"/>
+
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
   <!-- the base of every date a node writes (birs_planner.clock); each node may override it with ~now -->
   <param name="now" value="$(arg now)"/>

@@ -168,3 +168,35 @@ def test_key_depends_on_content_not_name(tmp_path):
     shutil.copy(SAMPLE_IFC, b)
     assert cache.cache_key(str(a), PassageParams()) == cache.cache_key(str(b), PassageParams())
     assert cache.cache_key(str(a), PassageParams()) != cache.cache_key(str(a), PassageParams(max_gap=0.3))
+
+
+def test_start_reading_fills_the_cache_in_a_child_and_only_when_needed(tmp_path, counted_imports):
+    ifc = tmp_path / "sample.ifc"
+    shutil.copy(SAMPLE_IFC, ifc)
+    c = str(tmp_path / "c")
+    pid = bim.start_reading(str(ifc), c)
+    assert pid and pid != os.getpid()
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    assert counted_imports == []  # the child imported, not this process
+    assert cache.has_entry(str(ifc), c)
+    assert bim.read(str(ifc), cache_dir=c).room("W").long_name == "CORRIDOR OUEST"
+    assert counted_imports == []  # ... and this read was a cache load
+    # nothing to start: already cached, a database, a missing file (read() reports that one)
+    assert bim.start_reading(str(ifc), c) is None
+    db = tmp_path / "sample.birs.xml"
+    bim.save(bim.read(str(ifc), cache_dir=c), db)
+    assert bim.start_reading(str(db), c) is None
+    assert bim.start_reading(str(tmp_path / "missing.ifc"), c) is None
+
+
+def test_a_child_that_cannot_import_leaves_the_error_to_the_callers_read(tmp_path):
+    bad = tmp_path / "bad.ifc"
+    bad.write_text("ISO-10303-21;\nnot an ifc\n")
+    c = str(tmp_path / "c")
+    pid = bim.start_reading(str(bad), c)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0  # quietly: no traceback on the node's log
+    assert not cache.has_entry(str(bad), c)
+    with pytest.raises(bim.BuildingError, match="bad.ifc"):
+        bim.read(str(bad), cache_dir=c)

@@ -32,7 +32,6 @@ import math
 from typing import Tuple
 
 import numpy as np
-from scipy import ndimage
 
 from .log_odds import logit
 
@@ -135,6 +134,7 @@ def _bim_free(prior):
 
 def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     """(new_obstacle, missing_element) bool masks over ``window`` = (row0, row1, col0, col1)."""
+    from scipy import ndimage  # here, not at the top: the merger node starts without scipy
     r0, r1, c0, c1 = window if window is not None else (0, merged.shape[0], 0, merged.shape[1])
     sl = (slice(r0, r1), slice(c0, c1))
     L = merged.log_odds[sl]
@@ -172,6 +172,7 @@ def _bridged(mask, labels, n, bridgeable, reach):
     ``bridgeable`` cells: each piece grows (4-connected) through those cells and the other
     pieces, within its own bounding window only, and takes the label of every piece it reaches.
     The cost follows the pieces' size, not the map's."""
+    from scipy import ndimage
     parent = np.arange(n + 1)
 
     def root(i):
@@ -200,6 +201,7 @@ def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), o
 
     ``bridgeable``: cells (same shape as ``mask``) across which pieces up to
     ``params.bridge_unseen`` apart are one region."""
+    from scipy import ndimage
     if not mask.any():
         return []
     join = int(math.ceil(params.merge_distance / resolution - 1e-9))

@@ -23,8 +23,6 @@ from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
 from .bim import OUTSIDE, format_time
 from .hypergraph import Hypergraph, resolve_now
@@ -173,6 +171,9 @@ class Planner:
         return edges, edges is not None
 
     def _best_edges(self, s, t, wv, we, allowed):
+        # here, not at the top: the planner server starts without scipy (0.1 s of CPU)
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import breadth_first_order, dijkstra
         g = self.graph
         n = g.n
         idx = np.flatnonzero(allowed)

@@ -14,9 +14,8 @@ Run this file to plan a survey of a small synthetic room with a desk in it.
 import math
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+
+# scipy is imported in the functions that use it: the locator node starts without it
 
 
 #: Narrowest free space (m, across the lanes, after the clearance) a survey is planned in: two
@@ -118,6 +117,7 @@ class _SafeRegion:
     """The cells of one room window where the robot's centre may go, with path queries."""
 
     def __init__(self, grid, polygon, clearance):
+        from scipy import ndimage
         res = grid.resolution
         xs, ys = polygon[:, 0], polygon[:, 1]
         c0, r0 = grid.world_to_cell(xs.min(), ys.min())
@@ -160,6 +160,7 @@ class _SafeRegion:
 
     def detour(self, a, b):
         """Cells of a shortest 8-connected path a -> b over safe cells (both ends included)."""
+        from scipy.sparse.csgraph import dijkstra
         if self._graph is None:
             self._graph = self._build_graph()
         width = self.safe.shape[1]
@@ -174,6 +175,7 @@ class _SafeRegion:
 
     def _build_graph(self):
         """Sparse graph of the safe cells, each joined to its 8 neighbours (cost = step length)."""
+        from scipy.sparse import csr_matrix
         h, w = self.safe.shape
         index = np.arange(h * w).reshape(h, w)
         src, dst, cost = [], [], []
@@ -239,6 +241,7 @@ def survey_path(grid, room_polygon, clearance=0.5, lane_spacing=2.0, start=None)
         raise ValueError(f"clearance must be a non-negative number of metres, got {clearance!r}")
     if not (lane_spacing > 0 and math.isfinite(lane_spacing)):
         raise ValueError(f"lane_spacing must be a positive number of metres, got {lane_spacing!r}")
+    from scipy import ndimage
     region = _SafeRegion(grid, polygon, clearance)
     labels, n = ndimage.label(region.safe, structure=np.ones((3, 3)))
     if n == 0:

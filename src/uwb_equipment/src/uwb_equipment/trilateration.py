@@ -28,7 +28,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import least_squares
 
 #: Losses accepted by :func:`locate_beacon` ("linear" is plain least squares, as in the paper).
 LOSSES = ("linear", "soft_l1", "huber", "cauchy")
@@ -227,6 +226,7 @@ def locate_beacon_with_covariance(positions, ranges, anchor_z, loss="linear", *,
         raise ValueError(f"loss must be one of {', '.join(LOSSES)}; got {loss!r}")
     if not (f_scale > 0 and math.isfinite(f_scale)):
         raise ValueError(f"f_scale must be a positive number of metres, got {f_scale!r}")
+    from scipy.optimize import least_squares  # here, not at the top: the locator starts without it
     tags, r, anchor_z = _checked_inputs(positions, ranges, anchor_z, tag_z, limits)
     start = _linear_solution(tags, r, anchor_z)
     dz2 = (anchor_z - tags[:, 2]) ** 2

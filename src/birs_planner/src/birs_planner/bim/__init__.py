@@ -20,7 +20,7 @@ __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element"
            "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES",
            "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
-           "is_database", "default_cache_dir", "on_storey"]
+           "is_database", "default_cache_dir", "on_storey", "start_reading"]
 
 
 def _sniff(path):
@@ -55,6 +55,33 @@ def read(path, progress=None, passage_params=None, cache_dir=None):
         from . import cache
         return cache.read_ifc(path, cache_dir, passage_params, progress, import_ifc=_import_ifc)
     return _import_ifc(path, progress, passage_params)
+
+
+def start_reading(path, cache_dir, passage_params=None):
+    """Begin ``read(path, passage_params=..., cache_dir=cache_dir)`` in a child process, which
+    fills the model cache, and return its pid (reap it with ``os.waitpid`` after your own
+    ``read``), or None when ``path`` is not an IFC file or the cache already holds it.
+
+    A node calls this before its slow imports: on a cold stack start the import then runs
+    while the other nodes are still starting, instead of after. The child reports nothing;
+    the caller's own ``read`` gives any error (and re-imports if the child did not finish)."""
+    try:
+        if _sniff(path) != "ifc":
+            return None
+    except BuildingError:
+        return None
+    from . import cache
+    if cache.has_entry(path, cache_dir, passage_params):
+        return None
+    pid = os.fork()
+    if pid == 0:
+        try:
+            read(path, passage_params=passage_params, cache_dir=cache_dir)
+        except BaseException:  # noqa: B036  (the caller's own read() reports it)
+            pass
+        finally:
+            os._exit(0)
+    return pid
 
 
 def _import_ifc(path, progress, passage_params, cache_dir=None):

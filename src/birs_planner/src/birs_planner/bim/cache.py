@@ -56,6 +56,15 @@ def entry_path(cache_dir, path, key):
     return os.path.join(cache_dir, f"{stem}-{key[:24]}.birs.xml")
 
 
+def has_entry(path, cache_dir, passage_params=None):
+    """True when the cache holds IFC ``path`` as it is now (read_ifc would only load it)."""
+    from ..passages import PassageParams
+    try:
+        return os.path.exists(entry_path(cache_dir, path, cache_key(path, passage_params or PassageParams())))
+    except OSError:
+        return False
+
+
 def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=None):
     """The building of IFC ``path``, imported at most once per content (see the module doc).
 
