@@ -50,13 +50,24 @@ def stop_stack(launch):
 
 
 def wait_for_launch(launch, who, log_path, timeout=120.0):
-    """Block until the master of ``launch`` (from :func:`launch_stack`) answers; SystemExit naming
-    ``log_path`` when roslaunch exits or ``timeout`` s pass first."""
+    """Block until the master of ``launch`` (from :func:`launch_stack`) answers and holds the
+    launch file's parameters; SystemExit naming ``log_path`` when roslaunch exits or ``timeout``
+    s pass first. roslaunch sets the parameters just after the master is up: a client that
+    called init_node in between would read /use_sim_time unset and keep wall time."""
     deadline = time.time() + timeout
-    while not master_online():
+    while not launch_parameters_set():
         if launch.poll() is not None or time.time() > deadline:
             raise SystemExit(f"{who}: roslaunch did not start; see {log_path}")
-        time.sleep(0.5)
+        time.sleep(0.1)
+
+
+def launch_parameters_set():
+    """True once the master answers and has /use_sim_time, which birs.launch always sets."""
+    import rosgraph
+    try:
+        return bool(rosgraph.Master("/scenario").hasParam("/use_sim_time"))
+    except Exception:  # no master yet (socket errors of several kinds)
+        return False
 
 
 @contextlib.contextmanager
