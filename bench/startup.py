@@ -49,6 +49,7 @@ def probe(args):
     t0 = time.monotonic()
     launch = launch_stack([f"building:={args.building}", f"x:={args.x}", f"y:={args.y}", "anchors:=",
                            "now:=2026-12-01"], log)
+    rss = RssWatch(launch.pid)
 
     def alive():
         if launch.poll() is not None:
@@ -98,14 +99,22 @@ def probe(args):
               flush=True)
         print("cpu " + " ".join(f"{k}={v:.2f}" for k, v in sorted(cpu_seconds(launch.pid).items(),
                                                                key=lambda kv: -kv[1])), flush=True)
+        print(f"rss_start {format_mib(rss.peak)}", flush=True)  # peak MiB until ready
+        if args.hold > 0:  # steady state: the stack idle at its spawn pose for a while
+            rss.peak = {}
+            time.sleep(args.hold)
+            print(f"rss_steady {format_mib(rss.latest)}", flush=True)
+            print(f"rss_hold_peak {format_mib(rss.peak)}", flush=True)
         print(f"ready {ready:.3f}", flush=True)
     finally:
+        rss.stop()
         stop_stack(launch)
 
 
-def cpu_seconds(root_pid):
-    """CPU seconds (user + system) each process under ``root_pid`` has used, by ROS node name
-    (``__name:=``), else by program name; the import child counts under its node's name."""
+def node_processes(root_pid):
+    """{pid: (name, CPU seconds used)} of every process under ``root_pid``: by ROS node name
+    (``__name:=``), else by program name; a child of a node (the IFC import) counts under the
+    node's name."""
     tick = os.sysconf("SC_CLK_TCK")
     children, stat, names = {}, {}, {}
     for entry in os.listdir("/proc"):
@@ -123,13 +132,61 @@ def cpu_seconds(root_pid):
         stat[pid] = sum(int(v) for v in fields[11:15]) / tick  # its own and its reaped children's
         node = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), None)
         names[pid] = node or os.path.basename(argv[1] if len(argv) > 1 and "python" in argv[0] else argv[0])
-    totals, todo = {}, [(root_pid, "roslaunch")]
+    found, todo = {}, [(root_pid, "roslaunch")]
     while todo:
         pid, owner = todo.pop()
         name = names.get(pid, owner) if owner in ("roslaunch", "rosmaster") or pid == root_pid else owner
-        totals[name] = totals.get(name, 0.0) + stat.get(pid, 0.0)
+        found[pid] = (name, stat.get(pid, 0.0))
         todo.extend((c, name) for c in children.get(pid, []))
+    return found
+
+
+def cpu_seconds(root_pid):
+    """CPU seconds (user + system) each node under ``root_pid`` has used (see node_processes)."""
+    totals = {}
+    for name, cpu in node_processes(root_pid).values():
+        totals[name] = totals.get(name, 0.0) + cpu
     return totals
+
+
+def rss_mib(root_pid):
+    """Resident memory (MiB) of each node under ``root_pid``, its children included."""
+    totals = {}
+    for pid, (name, _) in node_processes(root_pid).items():
+        try:
+            with open(f"/proc/{pid}/statm") as f:
+                pages = int(f.read().split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+        totals[name] = totals.get(name, 0.0) + pages * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+    return totals
+
+
+class RssWatch:
+    """Samples rss_mib of a launch every ``period`` s in a thread: the peak of each node, and its
+    latest sample."""
+
+    def __init__(self, root_pid, period=0.25):
+        import threading
+        self.root_pid, self.period, self.peak, self.latest = root_pid, period, {}, {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while not self._stop.is_set():
+            self.latest = rss_mib(self.root_pid)
+            for name, mib in self.latest.items():
+                self.peak[name] = max(self.peak.get(name, 0.0), mib)
+            self._stop.wait(self.period)
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join()
+
+
+def format_mib(values):
+    return " ".join(f"{k}={v:.0f}" for k, v in sorted(values.items(), key=lambda kv: -kv[1]))
 
 
 def timed(cmd, env=None):
@@ -140,15 +197,29 @@ def timed(cmd, env=None):
     return time.monotonic() - t0, r.stdout
 
 
-def start(args, ros_home, building=None, x=None, y=None):
+def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0):
+    """One stack start in a probe process: {"ready": s, "parts": text, "cpu": text,
+    "rss_start": {node: peak MiB until ready}, and with ``hold`` s more "rss_steady" (MiB at the
+    end) and "rss_hold_peak"}."""
     env = dict(os.environ, ROS_HOME=ros_home)
-    _, out = timed([sys.executable, os.path.abspath(__file__), "--probe", "--building", building or args.building,
-                    "--x", str(args.x if x is None else x), "--y", str(args.y if y is None else y),
-                    "--timeout", str(args.timeout)], env)
-    ready = float(next(line for line in out.splitlines() if line.startswith("ready ")).split()[1])
-    parts = next(line for line in out.splitlines() if line.startswith("parts "))[6:]
-    cpu = next(line for line in out.splitlines() if line.startswith("cpu "))[4:]
-    return ready, f"{parts}\n      CPU s until ready: {cpu}"
+    _, out = timed([sys.executable, os.path.abspath(__file__), "--probe", "--building", building, "--x", str(x),
+                    "--y", str(y), "--timeout", str(timeout), "--hold", str(hold)], env)
+    lines = {line.split(" ", 1)[0]: line.split(" ", 1)[1] if " " in line else "" for line in out.splitlines()}
+
+    def mib(text):
+        return {k: float(v) for k, v in (item.split("=") for item in text.split())}
+    result = {"ready": float(lines["ready"]), "parts": lines["parts"], "cpu": lines["cpu"],
+              "rss_start": mib(lines.get("rss_start", ""))}
+    for key in ("rss_steady", "rss_hold_peak"):
+        if key in lines:
+            result[key] = mib(lines[key])
+    return result
+
+
+def start(args, ros_home, building=None, x=None, y=None):
+    r = probe_run(building or args.building, args.x if x is None else x, args.y if y is None else y, ros_home,
+                  args.timeout)
+    return r["ready"], f"{r['parts']}\n      CPU s until ready: {r['cpu']}"
 
 
 GEOMETRY_ITERATION = """
@@ -175,6 +246,7 @@ def main():
     p.add_argument("--y", type=float, default=-13.46, help="spawn y")
     p.add_argument("--repeat", type=int, default=3, help="cold/warm pairs to run (each reported, then the median)")
     p.add_argument("--timeout", type=float, default=120.0)
+    p.add_argument("--hold", type=float, default=0.0, help=argparse.SUPPRESS)  # probe: s to stay up after ready
     p.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     args.building = os.path.abspath(args.building)  # the nodes run in ROS_HOME
