@@ -40,6 +40,10 @@ def pose_to_xyyaw(pose):
 
 
 # -- grids ----------------------------------------------------------------------------------------
+# The cell arrays of grid messages are numpy arrays both ways: nodes publish and subscribe with
+# rospy.numpy_msg(type), so a map goes over the wire as one block of bytes. (As Python lists a
+# 12 M cell map costs 8 bytes a cell in every node that holds it, and seconds to pack and
+# unpack.) Plain message types still work with these arrays, only slower.
 def map_metadata(grid, stamp=None):
     info = MapMetaData()
     if stamp is not None:
@@ -50,23 +54,24 @@ def map_metadata(grid, stamp=None):
     return info
 
 
-def gridmap_to_occupancy_grid(grid, frame_id="map", stamp=None):
-    msg = OccupancyGrid()
+def gridmap_to_occupancy_grid(grid, frame_id="map", stamp=None, msg_type=OccupancyGrid):
+    """``msg_type``: OccupancyGrid or rospy.numpy_msg(OccupancyGrid) (see above)."""
+    msg = msg_type()
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
     msg.info = map_metadata(grid, stamp)
-    msg.data = grid.occupancy.ravel().tolist()
+    msg.data = np.ascontiguousarray(grid.occupancy, dtype=np.int8).ravel()
     return msg
 
 
-def gridmap_to_semantic_map(grid, frame_id="map", stamp=None):
-    msg = SemanticMap()
+def gridmap_to_semantic_map(grid, frame_id="map", stamp=None, msg_type=SemanticMap):
+    msg = msg_type()
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
     msg.info = map_metadata(grid, stamp)
-    msg.occupancy = grid.occupancy.ravel().tolist()
+    msg.occupancy = np.ascontiguousarray(grid.occupancy, dtype=np.int8).ravel()
     msg.classes = grid.classes.ravel().tobytes()
     msg.class_names = list(grid.class_names)
     return msg
@@ -77,13 +82,13 @@ def gridmap_to_semantic_map(grid, frame_id="map", stamp=None):
 CLASS_MAP_VALUES = {"free": 0, "concrete": 100, "drywall": 70, "glass": 99, "door": 25, "furniture": 50, "other": 85}
 
 
-def gridmap_to_class_map(grid, frame_id="map", stamp=None):
+def gridmap_to_class_map(grid, frame_id="map", stamp=None, msg_type=OccupancyGrid):
     """nav_msgs/OccupancyGrid picture of the material classes of occupied cells (for rviz)."""
     lut = np.array([CLASS_MAP_VALUES.get(n, 85) for n in grid.class_names], dtype=np.int8)
     values = lut[grid.classes]
     values[grid.occupancy < 50] = 0
-    msg = gridmap_to_occupancy_grid(grid, frame_id, stamp)
-    msg.data = values.ravel().tolist()
+    msg = gridmap_to_occupancy_grid(grid, frame_id, stamp, msg_type)
+    msg.data = values.ravel()
     return msg
 
 
@@ -92,22 +97,29 @@ def _check_size(n, info, what):
         raise ValueError(f"{what}: {n} cells for a {info.width} x {info.height} map")
 
 
+def _cells(values, dtype):
+    """A writable array of its own from a message's cells (numpy view of the message buffer,
+    bytes, or a list): the message and its buffer can then be dropped."""
+    if isinstance(values, (bytes, bytearray)):
+        return np.frombuffer(values, dtype=dtype).copy()
+    return np.array(values, dtype=dtype)
+
+
 def occupancy_grid_to_gridmap(msg):
     _check_size(len(msg.data), msg.info, "OccupancyGrid.data")
-    occ = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    occ = _cells(msg.data, np.int8).reshape(msg.info.height, msg.info.width)
     o = msg.info.origin
     return GridMap(occ, msg.info.resolution, (o.position.x, o.position.y), origin_yaw=quaternion_to_yaw(o.orientation))
 
 
 def semantic_map_to_gridmap(msg):
     _check_size(len(msg.occupancy), msg.info, "SemanticMap.occupancy")
-    classes = np.frombuffer(bytes(msg.classes), dtype=np.uint8) if isinstance(msg.classes, (bytes, bytearray)) \
-        else np.asarray(msg.classes, dtype=np.uint8)
+    classes = _cells(msg.classes, np.uint8)
     _check_size(classes.size, msg.info, "SemanticMap.classes")
     shape = (msg.info.height, msg.info.width)
     o = msg.info.origin
-    return GridMap(np.asarray(msg.occupancy, dtype=np.int8).reshape(shape), msg.info.resolution,
-                   (o.position.x, o.position.y), classes.reshape(shape).copy(),
+    return GridMap(_cells(msg.occupancy, np.int8).reshape(shape), msg.info.resolution,
+                   (o.position.x, o.position.y), classes.reshape(shape),
                    list(msg.class_names), quaternion_to_yaw(o.orientation))
 
 
