@@ -227,3 +227,18 @@ def test_a_room_whose_centre_holds_a_table_is_reached_at_its_nearest_free_point(
     assert planner.plan((40.0, 18.0), (x, y)).cost > 0
     assert planner.free_point_near((40.0, 18.0), 3.0, in_room) == (40.0, 18.0)  # a free point is itself
     assert planner.free_point_near(centre, 3.0, lambda x, y: False) is None
+
+
+@pytest.mark.parametrize("band_rows", [3, 7, 256])
+def test_bounded_distance_is_scipys_transform_clipped_at_the_bound(band_rows):
+    from scipy.ndimage import distance_transform_edt
+    from birs_planner.gridmap import bounded_distance
+    rng = np.random.default_rng(5)
+    blocked = rng.random((40, 31)) < 0.01
+    blocked[15:25] = False  # bands with no obstacle at all
+    exact = distance_transform_edt(~blocked)
+    for bound in (2.5, 6.0, 100.0):
+        d = bounded_distance(blocked, bound, band_rows=band_rows)
+        assert d.dtype == np.float32
+        np.testing.assert_allclose(d, np.minimum(exact, bound), rtol=1e-6)
+    assert (bounded_distance(np.zeros((5, 4), dtype=bool), 3.0) == 3.0).all()

@@ -1,7 +1,8 @@
 """A* on the BIM grid: 8-connected, inflated by the robot radius, kept away from walls and
 further from glass (the lidar barely sees it, so the robot should not rely on it).
 
-Costmap (like ROS costmap_2d's inflation layer, computed with numpy distance transforms):
+Costmap (like ROS costmap_2d's inflation layer, computed with banded distance transforms,
+``gridmap.bounded_distance``: distances matter only up to the largest inflation radius):
 
 * lethal: occupied (and unknown, unless ``allow_unknown``) cells, cells closer than
   ``robot_radius`` to any obstacle, and cells closer than ``glass_radius`` (> robot_radius)
@@ -20,8 +21,8 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
 
+from .gridmap import bounded_distance
 from .native import load_library
 
 SQRT2 = math.sqrt(2.0)
@@ -67,8 +68,11 @@ class Costmap:
             obstacle = obstacle | (occ < 0)
         glass_ids = [i for i, n in enumerate(grid.class_names) if n == "glass"]
         glass = obstacle & np.isin(grid.classes, glass_ids) if glass_ids else np.zeros_like(obstacle)
-        d_obstacle = distance_transform_edt(~obstacle) * res if obstacle.any() else np.full(occ.shape, np.inf)
-        d_glass = distance_transform_edt(~glass) * res if glass.any() else np.full(occ.shape, np.inf)
+        # metres, exact up to the farthest distance any rule below looks at (float32: half the memory)
+        bound = max(params.inflation_radius, params.robot_radius, params.glass_radius,
+                    params.glass_inflation_radius) / res + 1.0
+        d_obstacle = bounded_distance(obstacle, bound) * np.float32(res)
+        d_glass = bounded_distance(glass, bound) * np.float32(res)
         self.obstacle = obstacle
         self.lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
         factor = np.ones(occ.shape)
@@ -111,8 +115,8 @@ class AStar:
         self.shape = costmap.lethal.shape
         self.res = costmap.grid.resolution
         self._kernel = _kernel()
-        # the kernel reads factors directly: finite = traversable, inf = lethal
-        self._factor = np.ascontiguousarray(np.where(costmap.lethal, np.inf, costmap.factor), dtype=np.float64)
+        # the kernel reads the costmap's factors directly (no copy): finite = traversable, inf = lethal
+        self._factor = np.ascontiguousarray(costmap.factor, dtype=np.float64)
         self.landmark_dist = None  # _run reads it: the landmarks' own Dijkstras run without them
         if landmarks > 0:
             self.landmark_dist = self._landmark_distances(landmarks)

@@ -17,7 +17,11 @@ class FreeSpaceSampler:
     def __init__(self, grid, free_mask=None):
         mask = grid.free_mask() if free_mask is None else np.asarray(free_mask, dtype=bool)
         self.mask = np.ascontiguousarray(mask)
-        self.rows, self.cols = np.nonzero(mask)
+        # flat indices of the free cells, int32 while they fit: 4 bytes a free cell, where two
+        # int64 (row, col) arrays took 16 (180 MB on a 12 M cell floor)
+        flat = np.flatnonzero(self.mask)
+        self.cells = flat.astype(np.int32) if self.mask.size < 2 ** 31 else flat
+        self.width = self.mask.shape[1]
         self.resolution = float(grid.resolution)
         self.origin = (float(grid.origin[0]), float(grid.origin[1]))
 
@@ -32,15 +36,16 @@ class FreeSpaceSampler:
         return inside & self.mask.ravel().take(flat)
 
     def __len__(self):
-        return int(self.rows.size)
+        return int(self.cells.size)
 
     def sample(self, n, rng):
         """(n, 3) poses uniform over free space; raises FreeSpaceError on a map without free cells."""
-        if self.rows.size == 0:
+        if self.cells.size == 0:
             raise FreeSpaceError("the map has no free cells to spread particles over")
-        k = rng.integers(0, self.rows.size, n)
+        k = rng.integers(0, self.cells.size, n)
+        rows, cols = np.divmod(self.cells[k].astype(np.int64), self.width)
         out = np.empty((n, 3))
-        out[:, 0] = self.origin[0] + (self.cols[k] + rng.random(n)) * self.resolution
-        out[:, 1] = self.origin[1] + (self.rows[k] + rng.random(n)) * self.resolution
+        out[:, 0] = self.origin[0] + (cols + rng.random(n)) * self.resolution
+        out[:, 1] = self.origin[1] + (rows + rng.random(n)) * self.resolution
         out[:, 2] = rng.uniform(-math.pi, math.pi, n)
         return out
