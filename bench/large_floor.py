@@ -180,7 +180,7 @@ def main():
             print(f"\n{label} (MiB):\n| node | Office_A | large floor |\n|---|---|---|")
             a, b = stack["Office_A"][1].get(key, {}), stack["large floor"][1].get(key, {})
             for node in sorted(set(a) | set(b), key=lambda n: -b.get(n, 0.0)):
-                if node in ("rosversion",):
+                if node in ("rosversion", ""):
                     continue
                 print(f"| {node} | {a.get(node, 0):.0f} | {b.get(node, 0):.0f} |")
             print(f"| total | {sum(a.values()):.0f} | {sum(b.values()):.0f} | (target: {target})")

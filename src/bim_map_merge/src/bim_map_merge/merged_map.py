@@ -27,7 +27,6 @@ class MergedMap:
         self.origin = tuple(prior_grid.origin)
         self.shape = prior_grid.occupancy.shape
         self.log_odds = prior_log_odds(prior_grid.occupancy, log_odds_params)
-        self.prior_log_odds = self.log_odds.copy()
         self.hits = np.zeros(self.shape, dtype=np.uint32)
         self.misses = np.zeros(self.shape, dtype=np.uint32)
         names = list(prior_grid.class_names)
@@ -141,7 +140,7 @@ class MergedMap:
 
     def reset(self):
         """Back to the BIM prior (forget every scan)."""
-        self.log_odds[...] = self.prior_log_odds
+        self.log_odds[...] = prior_log_odds(self.prior.occupancy, self.params)  # not kept: 4 bytes a cell
         self.hits[...] = 0
         self.misses[...] = 0
         self.scans = 0
