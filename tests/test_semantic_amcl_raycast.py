@@ -159,6 +159,36 @@ def test_table_cache_on_disk(synthetic, tmp_path):
     assert np.array_equal(a.table, c.table)
 
 
+def test_native_tables_cached_on_disk_are_mapped_and_cast_the_same(synthetic, tmp_path, monkeypatch):
+    from semantic_amcl.map import raycast_native
+    smap = SensorMap.from_grid(synthetic)
+    built = NativeCaster(smap, cache_dir=str(tmp_path))
+    (path,) = tmp_path.iterdir()
+    assert smap.key in path.name and raycast_native.TABLES_FORMAT in path.name
+    builds = []
+    monkeypatch.setattr(raycast_native, "native_tables", lambda *a: builds.append(a) or pytest.fail("rebuilt"))
+    mapped = NativeCaster(smap, cache_dir=str(tmp_path))  # from the file, not built
+    assert isinstance(mapped.table, np.memmap) and not mapped.table.flags.writeable
+    poses = random_free_poses(synthetic, 200, np.random.default_rng(4))
+    assert np.array_equal(built.cast(poses[:, 0], poses[:, 1], poses[:, 2], 30.0),
+                          mapped.cast(poses[:, 0], poses[:, 1], poses[:, 2], 30.0))
+    monkeypatch.undo()
+    path.write_bytes(b"garbage")  # a damaged file is rebuilt and replaced
+    again = NativeCaster(smap, cache_dir=str(tmp_path))
+    assert np.array_equal(np.asarray(again.table), np.asarray(built.table))
+    assert np.array_equal(np.load(path), np.asarray(built.table))
+
+
+def test_native_table_cache_keeps_the_most_recently_used_maps(synthetic, tmp_path, monkeypatch):
+    from semantic_amcl.map import raycast_native
+    monkeypatch.setattr(raycast_native, "KEEP_CACHED_TABLES", 2)
+    smap = SensorMap.from_grid(synthetic)
+    for k in range(3):  # three "maps": the same grid under three keys
+        NativeCaster(SensorMap(smap.grid, smap.transparent_classes, smap.blocking, key=f"map{k}"),
+                     cache_dir=str(tmp_path))
+    assert sorted(p.name.rsplit("_", 1)[1] for p in tmp_path.iterdir()) == ["map1.npy", "map2.npy"]
+
+
 @pytest.mark.parametrize("shape, density", [((1, 1), 0.0), ((1, 1), 1.0), ((2, 7), 0.3), ((40, 30), 0.1),
                                             ((33, 77), 0.02), ((120, 3), 0.5), ((64, 64), 0.0), ((90, 140), 0.01)])
 def test_native_table_build_is_numpys_entry_for_entry(shape, density):

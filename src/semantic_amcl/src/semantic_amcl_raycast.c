@@ -335,6 +335,8 @@ int64_t sa_table_scratch(int32_t h, int32_t w)
 
 /* build_tables(blocking, packed=True) into table (8 x (h + 2) * (w + 2) uint32). scratch:
  * sa_table_scratch(h, w) doubles from the caller (numpy), so this allocates nothing and cannot fail. */
+/* Tables are kept on disk (raycast_native.cached_native_tables): bump TABLES_FORMAT there when
+   what this writes changes. */
 void sa_build_tables(int32_t h, int32_t w, const uint8_t *blocking, uint32_t *table, double *scratch)
 {
     int32_t hp = h + 2, wp = w + 2, side = (hp > wp ? hp : wp) + 1;

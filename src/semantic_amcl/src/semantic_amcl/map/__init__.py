@@ -17,7 +17,7 @@ CASTERS = {"native": NativeCaster, "march": MarchCaster, "reference": ReferenceC
 
 def make_caster(smap, method="native", cache_dir=None):
     """A caster by name: ``native`` (C, default), ``march`` (numpy) or ``reference`` (slow); all exact."""
-    if method in ("reference", "native"):  # no tables to cache (native builds its own in ms)
+    if method == "reference":  # no tables
         return CASTERS[method](smap)
     if method in CASTERS:
         return CASTERS[method](smap, cache_dir=cache_dir)

@@ -6,16 +6,18 @@ march caster's tables (row runs + octant safe jumps, each entry packed into a ui
 ``build_tables(packed=True)`` does: half the memory and a cheaper decode, 1.7x faster than on
 the float64 entries), so it returns the reference's ranges up to rounding without numpy's
 per-pass cost. The kernel also builds those tables, entry for entry the same as numpy's
-(`native_tables`): ~20x faster, which takes the build off the time between a new map and the
-first pose, and leaves no disk cache to keep.
+(`native_tables`): ~20x faster. On a large floor it still takes seconds (2.4 s for 12 M cells),
+and the tables are 32 bytes a cell, so they are also kept on disk (`cached_native_tables`) and
+mapped from there.
 """
 import ctypes
+import os
 
 import numpy as np
 
 from birs_planner.native import load_library
 
-from .raycast_march import check_table_size
+from .raycast_march import check_table_size, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -48,15 +50,64 @@ def native_tables(blocking, lib=None):
     return table
 
 
+#: Version of the table layout sa_build_tables writes, part of the cache file names.
+TABLES_FORMAT = "native_tables_v1"
+#: Cache files kept per directory (the most recently used): one per map a robot has used.
+KEEP_CACHED_TABLES = 4
+
+
+def cached_native_tables(smap, cache_dir, lib=None):
+    """``native_tables(smap.blocking)``, kept as ``cache_dir/TABLES_FORMAT_<map key>.npy``.
+
+    A cached file is memory-mapped read-only instead of read: a start skips the build, only the
+    pages that rays touch become resident, and they are shared by every process on that map. A
+    missing, foreign or damaged file is rebuilt and replaced atomically; a read-only cache
+    directory only costs the rebuild next time."""
+    lib = lib or kernel()
+    if not cache_dir or not smap.key:
+        return native_tables(smap.blocking, lib)
+    path = os.path.join(cache_dir, f"{TABLES_FORMAT}_{smap.key}.npy")
+    try:
+        table = np.load(path, mmap_mode="r", allow_pickle=False)
+        if table.shape == table_shape(smap) and table.dtype == np.uint32 and table.flags.c_contiguous:
+            os.utime(path)  # most recently used, for the pruning below
+            return table
+    except (OSError, ValueError):
+        pass
+    table = native_tables(smap.blocking, lib)
+    try:
+        os.makedirs(cache_dir, exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "wb") as f:
+            np.save(f, table, allow_pickle=False)
+        os.replace(tmp, path)
+        _prune(cache_dir)
+    except OSError:
+        pass
+    return table
+
+
+def _prune(cache_dir):
+    files = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir)
+             if n.startswith(TABLES_FORMAT + "_") and n.endswith(".npy")]
+    files.sort(key=os.path.getmtime, reverse=True)
+    for old in files[KEEP_CACHED_TABLES:]:
+        try:
+            os.unlink(old)
+        except OSError:
+            pass
+
+
 class NativeCaster:
-    """Class-aware exact ray casting in C; same interface as MarchCaster and ReferenceCaster."""
+    """Class-aware exact ray casting in C; same interface as MarchCaster and ReferenceCaster.
+    ``cache_dir``: keep the tables on disk (see cached_native_tables)."""
 
     name = "native"
 
-    def __init__(self, smap):
+    def __init__(self, smap, cache_dir=None):
         self.smap = smap
         self._lib = kernel()
-        self.table = native_tables(smap.blocking, self._lib)
+        self.table = cached_native_tables(smap, cache_dir, self._lib)
         # for the kernel's plain exact walk, should a ray ever run out of march steps
         self.blocking = np.ascontiguousarray(smap.blocking, dtype=np.uint8)
         self.last_fallbacks = 0  #: rays of the last cast that needed the plain walk
