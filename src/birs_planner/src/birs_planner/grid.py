@@ -73,9 +73,18 @@ def slice_mesh(mesh, z):
 
 
 def _fill_segments(mask, segments, grid):
-    """Even-odd fill of closed outlines given as segments, on cell centres; draws outlines too."""
+    """Even-odd fill of closed outlines given as segments, on cell centres; draws outlines too.
+    Sets cells of ``mask`` (never clears any) and returns the window (row0, row1, col0, col1),
+    ends exclusive, that holds every cell it set, or None: the work follows the outline's size,
+    not the map's (469 rooms on a 12 M cell floor)."""
     if not len(segments):
-        return
+        return None
+    window = [grid.height, 0, grid.width, 0]
+
+    def cover(rows, cols):
+        if rows.size:
+            window[0], window[1] = min(window[0], int(rows.min())), max(window[1], int(rows.max()) + 1)
+            window[2], window[3] = min(window[2], int(cols.min())), max(window[3], int(cols.max()) + 1)
     res, (ox, oy) = grid.resolution, grid.origin
     y0, y1 = segments[:, 0, 1], segments[:, 1, 1]
     r_lo = max(0, int(math.floor((min(y0.min(), y1.min()) - oy) / res)))
@@ -101,11 +110,15 @@ def _fill_segments(mask, segments, grid):
             ca = np.clip(ca, 0, grid.width)
             cb = np.clip(cb, -1, grid.width - 1)
             valid &= ca <= cb
-            rr = np.broadcast_to(rows[:, None], ca.shape)[valid]
-            diff = np.zeros((len(rows), grid.width + 1), dtype=np.int32)
-            np.add.at(diff, (rr - r_lo, ca[valid]), 1)
-            np.add.at(diff, (rr - r_lo, cb[valid] + 1), -1)
-            mask[r_lo:r_hi + 1] |= np.cumsum(diff, axis=1)[:, :grid.width] > 0
+            if valid.any():
+                rr = np.broadcast_to(rows[:, None], ca.shape)[valid]
+                ca, cb = ca[valid], cb[valid]
+                c_lo, c_hi = int(ca.min()), int(cb.max())
+                diff = np.zeros((len(rows), c_hi - c_lo + 2), dtype=np.int32)
+                np.add.at(diff, (rr - r_lo, ca - c_lo), 1)
+                np.add.at(diff, (rr - r_lo, cb + 1 - c_lo), -1)
+                mask[r_lo:r_hi + 1, c_lo:c_hi + 1] |= np.cumsum(diff, axis=1)[:, :c_hi - c_lo + 1] > 0
+                cover(np.array([r_lo, r_hi]), np.array([c_lo, c_hi]))
     # outlines: sample each segment at a quarter cell
     length = np.hypot(*(segments[:, 1] - segments[:, 0]).T)
     steps = np.maximum(1, np.ceil(length / (0.25 * res)).astype(np.int64))
@@ -115,35 +128,46 @@ def _fill_segments(mask, segments, grid):
     col, row = grid.world_to_cell(p[:, 0], p[:, 1])
     ok = grid.inside(col, row)
     mask[row[ok], col[ok]] = True
+    cover(row[ok], col[ok])
+    return tuple(window) if window[0] < window[1] else None
+
+
+def _fill_polygon(mask, polygon, grid):
+    """Set the cells of ``mask`` whose centre lies inside a polygon [(x, y), ...]."""
+    pts = np.asarray(polygon, dtype=float)
+    return _fill_segments(mask, np.stack([pts, np.roll(pts, -1, axis=0)], axis=1), grid)
 
 
 def _polygon_mask(polygon, grid):
     """Cells whose centre lies inside a polygon [(x, y), ...]."""
-    pts = np.asarray(polygon, dtype=float)
-    seg = np.stack([pts, np.roll(pts, -1, axis=0)], axis=1)
     mask = np.zeros(grid.occupancy.shape, dtype=bool)
-    _fill_segments(mask, seg, grid)
+    _fill_polygon(mask, polygon, grid)
     return mask
 
 
-def _strip(center, across, width, depth, grid):
-    """Cells of a width x depth rectangle centred on ``center``, ``across`` (unit) along its depth."""
+def _strip(center, across, width, depth, grid, mask=None):
+    """Cells of a width x depth rectangle centred on ``center``, ``across`` (unit) along its depth
+    (set in ``mask`` when given, else in a new one)."""
     sx, sy = across
     ax, ay = -sy, sx  # along the wall
     cx, cy = center[0], center[1]
     w, d = 0.5 * width, 0.5 * depth
     corners = [(cx + ax * u + sx * v, cy + ay * u + sy * v) for u, v in ((-w, -d), (w, -d), (w, d), (-w, d))]
-    return _polygon_mask(corners, grid)
+    if mask is None:
+        return _polygon_mask(corners, grid)
+    _fill_polygon(mask, corners, grid)
+    return mask
 
 
-def _door_strip(door, grid):
+def _door_strip(door, grid, mask=None):
     """Cells of the opening of a door: width x 2*DOOR_STRIP_HALF_DEPTH, across the wall."""
-    return _strip(door.center, door.swing_direction, door.opening_width, 2 * DOOR_STRIP_HALF_DEPTH, grid)
+    return _strip(door.center, door.swing_direction, door.opening_width, 2 * DOOR_STRIP_HALF_DEPTH, grid, mask)
 
 
-def _passage_strip(passage, grid):
+def _passage_strip(passage, grid, mask=None):
     """Cells of a door-less passage: its free width, across the boundary (at least a door's depth)."""
-    return _strip(passage.center, passage.normal, passage.width, max(passage.depth, 2 * DOOR_STRIP_HALF_DEPTH), grid)
+    return _strip(passage.center, passage.normal, passage.width, max(passage.depth, 2 * DOOR_STRIP_HALF_DEPTH), grid,
+                  mask)
 
 
 def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=(), cache_dir=None):
@@ -159,7 +183,7 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     strips = np.zeros(grid.occupancy.shape, dtype=bool)
     for p in building.passages:
         if on_storey(p.storey, level_name) and p.joins():
-            strips |= _passage_strip(p, grid)
+            _passage_strip(p, grid, strips)
     # what drawing them with the rooms would give: elements stay occupied, only unknown turns free
     grid.occupancy[strips & (grid.occupancy == UNKNOWN)] = FREE
     return grid
@@ -206,21 +230,26 @@ def _base_grid(building, opts, level):
     grid = GridMap(np.full((height, width), UNKNOWN, dtype=np.int8), res, (ox, oy))
     room_area = np.zeros(grid.occupancy.shape, dtype=bool)
     for r in rooms:
-        room_area |= _polygon_mask(r.footprint, grid)
+        _fill_polygon(room_area, r.footprint, grid)
     for d in building.doors:
         if on_storey(d.storey, level_name) and d.id not in closed_door_ids and d.joins():
-            room_area |= _door_strip(d, grid)
+            _door_strip(d, grid, room_area)
     grid.occupancy[room_area] = FREE
 
     occupied = np.zeros(grid.occupancy.shape, dtype=bool)
+    scratch = np.zeros(grid.occupancy.shape, dtype=bool)  # one element's cells, cleared after use
     for cls in DRAW_ORDER:
         for e in elements:
             if e.material_class != cls:
                 continue
-            mask = np.zeros(grid.occupancy.shape, dtype=bool)
-            _fill_segments(mask, slice_mesh(e.mesh, z), grid)
-            grid.classes[mask] = CLASS_ID[cls]
-            occupied |= mask
+            window = _fill_segments(scratch, slice_mesh(e.mesh, z), grid)
+            if window is None:
+                continue
+            win = np.s_[window[0]:window[1], window[2]:window[3]]
+            mask = scratch[win]
+            grid.classes[win][mask] = CLASS_ID[cls]
+            occupied[win] |= mask
+            mask[...] = False
     grid.occupancy[occupied] = OCCUPIED
     grid.classes[~occupied] = CLASS_ID["free"]
     return grid
