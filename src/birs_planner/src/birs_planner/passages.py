@@ -198,6 +198,15 @@ def _claimed(points, claims, radius, overhang):
     ``overhang`` beyond its ends along it."""
     if not len(claims) or not len(points):
         return np.zeros(len(points), dtype=bool)
+    # only claims near the points can hold one: a point that counts lies within radius across
+    # and overhang along of a segment, so inside its box grown by both (the rest cost N x M work)
+    pad = radius + overhang
+    lo, hi = points.min(axis=0) - pad, points.max(axis=0) + pad
+    near = np.all(np.maximum(claims[:, 0], claims[:, 1]) >= lo, axis=1) & \
+        np.all(np.minimum(claims[:, 0], claims[:, 1]) <= hi, axis=1)
+    claims = claims[near]
+    if not len(claims):
+        return np.zeros(len(points), dtype=bool)
     a, b = claims[:, 0], claims[:, 1]
     ab = b - a
     length = np.maximum(np.hypot(ab[:, 0], ab[:, 1]), 1e-12)
