@@ -1,5 +1,6 @@
 """Class-aware ray casting: glass transparency, edge cases, fast caster vs exact reference."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -173,10 +174,14 @@ def test_native_tables_cached_on_disk_are_mapped_and_cast_the_same(synthetic, tm
     assert np.array_equal(built.cast(poses[:, 0], poses[:, 1], poses[:, 2], 30.0),
                           mapped.cast(poses[:, 0], poses[:, 1], poses[:, 2], 30.0))
     monkeypatch.undo()
-    path.write_bytes(b"garbage")  # a damaged file is rebuilt and replaced
+    expected = np.array(built.table)
+    del built, mapped  # their mappings; the file is replaced below, as any writer must (never in place)
+    damaged = tmp_path / "damaged"
+    damaged.write_bytes(b"garbage")
+    os.replace(damaged, path)  # a damaged file is rebuilt and replaced
     again = NativeCaster(smap, cache_dir=str(tmp_path))
-    assert np.array_equal(np.asarray(again.table), np.asarray(built.table))
-    assert np.array_equal(np.load(path), np.asarray(built.table))
+    assert np.array_equal(np.asarray(again.table), expected)
+    assert np.array_equal(np.load(path), expected)
 
 
 def test_native_table_cache_keeps_the_most_recently_used_maps(synthetic, tmp_path, monkeypatch):

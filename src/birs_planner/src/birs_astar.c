@@ -126,7 +126,7 @@ static double heuristic(int32_t v, int32_t goal, int32_t width, const double *la
  * path_out/path_len: buffer for the path, start first; *path_len holds its capacity on entry
  * and the number of cells on return. cost_out: path cost in cells x factor. expanded_out:
  * nodes closed. Returns one of the BIRS_* codes above. */
-int birs_astar(int32_t height, int32_t width, const double *factor, int32_t start, int32_t goal,
+int birs_astar(int32_t height, int32_t width, const float *factor, int32_t start, int32_t goal,
                const double *landmarks, int32_t n_landmarks, double *g_out,
                int32_t *path_out, int64_t *path_len, double *cost_out, int64_t *expanded_out)
 {

@@ -75,7 +75,7 @@ class Costmap:
         d_glass = bounded_distance(glass, bound) * np.float32(res)
         self.obstacle = obstacle
         self.lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
-        factor = np.ones(occ.shape)
+        factor = np.ones(occ.shape, dtype=np.float32)  # float32: 4 bytes a cell (the kernel reads float)
         near = d_obstacle < params.inflation_radius
         factor[near] += params.wall_cost * np.exp(-params.cost_scaling * np.maximum(
             0.0, d_obstacle[near] - params.robot_radius))
@@ -116,7 +116,7 @@ class AStar:
         self.res = costmap.grid.resolution
         self._kernel = _kernel()
         # the kernel reads the costmap's factors directly (no copy): finite = traversable, inf = lethal
-        self._factor = np.ascontiguousarray(costmap.factor, dtype=np.float64)
+        self._factor = np.ascontiguousarray(costmap.factor, dtype=np.float32)
         self.landmark_dist = None  # _run reads it: the landmarks' own Dijkstras run without them
         if landmarks > 0:
             self.landmark_dist = self._landmark_distances(landmarks)
@@ -126,7 +126,7 @@ class AStar:
         row * width + col: what the kernel searches implicitly, for tools such as networkx."""
         h, w = self.shape
         ok = ~self.costmap.lethal
-        f = self.costmap.factor
+        f = np.asarray(self.costmap.factor, dtype=np.float64)  # the kernel adds factors in double
         rows, cols, costs = [], [], []
         for dr, dc, length in MOVES:
             r0, r1 = max(0, -dr), h - max(0, dr)

@@ -62,7 +62,8 @@ def cached_native_tables(smap, cache_dir, lib=None):
     A cached file is memory-mapped read-only instead of read: a start skips the build, only the
     pages that rays touch become resident, and they are shared by every process on that map. A
     missing, foreign or damaged file is rebuilt and replaced atomically; a read-only cache
-    directory only costs the rebuild next time."""
+    directory only costs the rebuild next time. Files are only ever replaced (a new inode), never
+    rewritten in place: a process mapping the old one keeps its bytes."""
     lib = lib or kernel()
     if not cache_dir or not smap.key:
         return native_tables(smap.blocking, lib)
@@ -82,9 +83,10 @@ def cached_native_tables(smap, cache_dir, lib=None):
             np.save(f, table, allow_pickle=False)
         os.replace(tmp, path)
         _prune(cache_dir)
-    except OSError:
-        pass
-    return table
+        # from the file from now on too: the built copy (32 bytes a cell) is freed at once
+        return np.load(path, mmap_mode="r", allow_pickle=False)
+    except (OSError, ValueError):
+        return table
 
 
 def _prune(cache_dir):

@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""rostest (large_floor.test): the stack on a 12 M cell floor drives a long way and stays small."""
+import os
+import sys
+import unittest
+import xmlrpc.client
+
+import rosgraph
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+from scenario import StackClient  # noqa: E402
+
+from birs_msgs.srv import GetBuilding  # noqa: E402
+from birs_planner import ros_convert as rc  # noqa: E402
+
+GOAL = "ATRIUM"
+MAX_TOTAL_MIB = 2048  #: issue 19: every node together
+MAX_NODE_MIB = 1024  #: issue 19: any one node
+
+
+def node_rss_mib():
+    """{node: resident MiB} of every node registered with the master (asked for its pid over
+    the node's own XML-RPC API), this test excepted."""
+    master = rosgraph.Master(rospy.get_name())
+    publishers, subscribers, services = master.getSystemState()
+    nodes = {n for _, names in publishers + subscribers + services for n in names} - {rospy.get_name()}
+    rss = {}
+    for node in sorted(nodes):
+        try:
+            _, _, pid = xmlrpc.client.ServerProxy(master.lookupNode(node)).getPid(rospy.get_name())
+            with open(f"/proc/{pid}/statm") as f:
+                rss[node] = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+        except (OSError, rosgraph.MasterError, xmlrpc.client.Error, ValueError):
+            continue
+    return rss
+
+
+class LargeFloor(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("large_floor_check")
+        cls.stack = StackClient()
+        cls.stack.wait_ready(240)
+        response = rospy.ServiceProxy("/birs/get_building", GetBuilding)()
+        cls.building, cls.storey = rc.building_from_get_building(response)
+
+    def test_1_the_floor_is_large(self):
+        rooms = [r for r in self.building.rooms if r.storey == self.storey]
+        self.assertGreaterEqual(len(rooms), 400)
+
+    def test_2_drives_down_the_corridor_into_the_atrium_within_memory(self):
+        start = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10).pose.position
+        state, result, samples = self.stack.drive(GOAL, 240)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10).pose.position
+        room = self.building.room_at(truth.x, truth.y, self.storey)
+        self.assertEqual(room.name if room else None, GOAL, f"robot at ({truth.x:.1f}, {truth.y:.1f})")
+        self.assertGreaterEqual(truth.x - start.x, 50.0, "the drive was meant to cover 50 m or more")
+        stats = self.stack.localization_stats(samples)
+        rospy.loginfo("large_floor: %s; rooms crossed %d", stats, len(result.rooms_crossed))
+        self.assertLess(stats["mean_error_m"], 0.3, f"AMCL lost the robot: {stats}")
+        rss = node_rss_mib()
+        rospy.loginfo("large_floor: RSS (MiB) %s", {k: round(v) for k, v in rss.items()})
+        self.assertTrue({"/amcl", "/map_server", "/merger", "/waypoint_follower"} <= set(rss), rss)
+        self.assertLess(sum(rss.values()), MAX_TOTAL_MIB, rss)
+        self.assertLess(max(rss.values()), MAX_NODE_MIB, rss)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("birs_tests", "large_floor", LargeFloor, sys.argv)
