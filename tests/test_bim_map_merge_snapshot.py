@@ -99,3 +99,29 @@ def test_a_later_snapshot_reuses_the_earlier_ones_arrays_and_holds_the_new_map(w
     np.testing.assert_array_equal(second.state["misses"], grown.misses)
     other = MergedMap(synthetic.floor(width=6.0, height=4.0))  # another prior: fresh arrays of its shape
     assert snapshot.take(other, tracker, "d", "s1", reuse=second).state["hits"].shape == other.hits.shape
+
+
+def test_a_snapshot_with_uint32_counts_from_before_still_restores(world, session_before_kill):
+    merged, _ = session_before_kill
+    old = merged.state()
+    old["hits"], old["misses"] = old["hits"].astype(np.uint32), old["misses"].astype(np.uint32)
+    old["hits"].flat[0] = 70000  # more than uint16 counts hold: kept at the most they can
+    again = MergedMap(world)
+    again.restore(old)
+    assert again.hits.dtype == np.uint16
+    np.testing.assert_array_equal(again.misses, merged.misses)
+    assert again.hits.flat[0] == np.iinfo(np.uint16).max
+    np.testing.assert_array_equal(again.hits.flat[1:], merged.hits.flat[1:])
+    bad = dict(old, hits=old["hits"].astype(np.int64))
+    with pytest.raises(ValueError, match="snapshot hits is int64"):
+        MergedMap(world).restore(bad)
+
+
+def test_counts_stop_at_their_maximum_instead_of_wrapping(world):
+    from bim_map_merge.merged_map import COUNT_MAX
+    m = MergedMap(world)
+    m.hits.flat[3] = COUNT_MAX - 1
+    cells = np.array([3, 4])
+    for _ in range(3):
+        m.apply(cells, np.zeros(0, dtype=np.int64))
+    assert m.hits.flat[3] == COUNT_MAX and m.hits.flat[4] == 3

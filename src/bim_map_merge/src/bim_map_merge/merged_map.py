@@ -16,6 +16,11 @@ from . import inverse_sensor_model as ism
 from .log_odds import LogOddsParams, prior_log_odds, probability, to_occupancy
 
 
+#: Hits and misses per cell are uint16 counts that stop at this (2 bytes a cell each: the
+#: detectors only ask for a few, or for none at all).
+COUNT_MAX = np.iinfo(np.uint16).max
+
+
 class MergedMap:
     """Log-odds occupancy over a BIM grid (same geometry, classes and class names)."""
 
@@ -27,8 +32,8 @@ class MergedMap:
         self.origin = tuple(prior_grid.origin)
         self.shape = prior_grid.occupancy.shape
         self.log_odds = prior_log_odds(prior_grid.occupancy, log_odds_params)
-        self.hits = np.zeros(self.shape, dtype=np.uint32)
-        self.misses = np.zeros(self.shape, dtype=np.uint32)
+        self.hits = np.zeros(self.shape, dtype=np.uint16)
+        self.misses = np.zeros(self.shape, dtype=np.uint16)
         names = list(prior_grid.class_names)
         unknown = [c for c in sensor_params.transparent_classes if c not in names]
         if unknown:
@@ -69,10 +74,10 @@ class MergedMap:
         L = self.log_odds.reshape(-1)
         if hits.size:
             L[hits] = np.minimum(L[hits] + self._l_hit, self._l_max)
-            self.hits.reshape(-1)[hits] += 1
+            _count(self.hits, hits)
         if misses.size:
             L[misses] = np.maximum(L[misses] + self._l_miss, self._l_min)
-            self.misses.reshape(-1)[misses] += 1
+            _count(self.misses, misses)
         self.scans += 1
         if hits.size or misses.size:
             cells = np.concatenate([hits, misses])
@@ -127,13 +132,15 @@ class MergedMap:
         for name in ("log_odds", "hits", "misses"):
             value = np.asarray(state[name])
             mine = getattr(self, name)
-            if value.shape != mine.shape or value.dtype != mine.dtype:
+            # counts of any unsigned width (snapshots before uint16 counts hold uint32)
+            fits = value.dtype == mine.dtype or (name != "log_odds" and value.dtype.kind == "u")
+            if value.shape != mine.shape or not fits:
                 raise ValueError(f"snapshot {name} is {value.dtype} {value.shape}, the map {mine.dtype} {mine.shape}")
         if not np.isfinite(state["log_odds"]).all():
             raise ValueError("snapshot log-odds are not all finite")
         self.log_odds[...] = np.clip(state["log_odds"], self._l_min, self._l_max)
-        self.hits[...] = state["hits"]
-        self.misses[...] = state["misses"]
+        self.hits[...] = np.minimum(state["hits"], COUNT_MAX)
+        self.misses[...] = np.minimum(state["misses"], COUNT_MAX)
         self.scans = int(state["scans"])
         touched = state["touched"]
         self.touched = None if touched is None else tuple(int(v) for v in touched)
@@ -145,3 +152,9 @@ class MergedMap:
         self.misses[...] = 0
         self.scans = 0
         self.touched = None
+
+
+def _count(counts, cells):
+    """One more at each of ``cells`` (unique flat indices), stopping at COUNT_MAX."""
+    flat = counts.reshape(-1)
+    flat[cells] = np.minimum(flat[cells], COUNT_MAX - 1) + 1
