@@ -29,6 +29,10 @@
   <!-- every node is single-threaded numpy: OpenBLAS's per-core thread pool only costs CPU at each
        start (about 0.1 s per node) and competes with the other nodes for the robot's few cores -->
   <env name="OPENBLAS_NUM_THREADS" value="1"/>
+  <!-- map-sized numpy arrays come and go (costmaps, merged maps, snapshots): a fixed mmap
+       threshold gives each back to the system when freed, where glibc's adaptive one soon keeps
+       arrays under 32 MB on its heap and the nodes' memory only grows -->
+  <env name="MALLOC_MMAP_THRESHOLD_" value="1048576"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
   <!-- the base of every date a node writes (birs_planner.clock); each node may override it with ~now -->

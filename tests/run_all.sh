@@ -11,6 +11,16 @@ echo "== pytest"
 run python3 -m pytest "$root/tests" -q -p no:cacheprovider --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" --junitxml="$results/pytest.xml" -o junit_family=xunit2
 pytest_rc=$?
 
+# the large floor of tests/large_floor.test is made at test time (3.5 MB, ~15 s), and again
+# when its generator changed
+floor="$root/build/large_floor/large_floor.ifc"
+data="$root/src/birs_planner/data"
+if [ ! -e "$floor" ] || [ "$data/generate_large_floor.py" -nt "$floor" ] || [ "$data/ifc_floor.py" -nt "$floor" ]; then
+  echo "== generating $floor"
+  mkdir -p "$(dirname "$floor")"
+  run python3 "$data/generate_large_floor.py" -o "$floor.tmp.ifc" > /dev/null && mv "$floor.tmp.ifc" "$floor"
+fi
+
 rostest_rc=0
 for t in "$root"/tests/*.test; do
   [ -e "$t" ] || continue

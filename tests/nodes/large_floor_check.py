@@ -17,7 +17,7 @@ from scenario import StackClient  # noqa: E402
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import ros_convert as rc  # noqa: E402
 
-GOAL = "ATRIUM"
+GOAL = "V22"  #: the N-S corridor west of the atrium, 70 m away
 MAX_TOTAL_MIB = 2048  #: issue 19: every node together
 MAX_NODE_MIB = 1024  #: issue 19: any one node
 
@@ -52,9 +52,9 @@ class LargeFloor(unittest.TestCase):
         rooms = [r for r in self.building.rooms if r.storey == self.storey]
         self.assertGreaterEqual(len(rooms), 400)
 
-    def test_2_drives_down_the_corridor_into_the_atrium_within_memory(self):
+    def test_2_drives_down_the_corridors_within_memory(self):
         start = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10).pose.position
-        state, result, samples = self.stack.drive(GOAL, 240)
+        state, result, samples = self.stack.drive(GOAL, 200)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
         truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10).pose.position
         room = self.building.room_at(truth.x, truth.y, self.storey)
