@@ -21,7 +21,9 @@ from typing import Sequence
 
 import numpy as np
 
+from .atomic_file import replacing
 from .bim import MATERIAL_CLASSES, on_storey
+from .cache_files import prune_least_recent
 from .gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
 
 CLASS_ID = {name: i for i, name in enumerate(MATERIAL_CLASSES)}
@@ -295,33 +297,20 @@ def _cached_base(building, opts, level, cache_dir):
             meta = z["meta"]
             grid = GridMap(z["occupancy"], float(meta[0]), (float(meta[1]), float(meta[2])), z["classes"],
                            [str(n) for n in z["class_names"]])
-        os.utime(path)  # recently used: kept by _prune_grids
+        os.utime(path)  # recently used: kept by prune_least_recent
         return grid
     except (OSError, KeyError, ValueError):
         pass
     grid = _base_grid(building, opts, level)
     try:
         os.makedirs(cache_dir, mode=0o700, exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as f:
+        with replacing(path) as f:
             np.savez(f, occupancy=grid.occupancy, classes=grid.classes, class_names=np.array(grid.class_names),
                      meta=np.array([grid.resolution, *grid.origin]))
-        os.replace(tmp, path)
-        _prune_grids(cache_dir)
+        prune_least_recent(cache_dir, "grid-", ".npz", GRID_CACHE_ENTRIES)
     except OSError:
         pass  # a read-only cache only costs the rasterisation next time
     return grid
-
-
-def _prune_grids(cache_dir):
-    entries = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir)
-               if n.startswith("grid-") and n.endswith(".npz")]
-    entries.sort(key=os.path.getmtime, reverse=True)
-    for old in entries[GRID_CACHE_ENTRIES:]:
-        try:
-            os.unlink(old)
-        except OSError:
-            pass
 
 
 # -- pictures for people -------------------------------------------------------------------------

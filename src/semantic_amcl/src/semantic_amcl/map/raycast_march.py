@@ -43,6 +43,8 @@ import os
 
 import numpy as np
 
+from birs_planner.atomic_file import replacing
+
 #: safe-distance codes (low 16 bits of a table entry); distances stay below SAFE_CAP
 BLOCK = 65535
 OUTSIDE = 65534
@@ -141,28 +143,32 @@ def build_tables(blocking, packed=False):
     return np.stack(blocks)
 
 
-def load_or_build(path_key, builder, cache_dir, shape, dtype):
+def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
     """``builder()``, an array of ``shape`` and ``dtype``, cached as ``cache_dir/path_key.npy``
-    (written atomically; an unreadable, stale or foreign file is rebuilt and replaced)."""
+    (written atomically; an unreadable, stale or foreign file is rebuilt and replaced; a
+    read-only cache directory only costs the rebuild next time).
+
+    ``mapped``: the file is memory-mapped read-only instead of read, also right after it was
+    written (the built copy is then freed). Files are only ever replaced (a new inode), never
+    rewritten in place, so a process mapping the old one keeps its bytes."""
     if not cache_dir:
         return builder()
     path = os.path.join(cache_dir, path_key + ".npy")
+    mode = "r" if mapped else None
     try:
-        value = np.load(path, allow_pickle=False)
-        if value.shape == shape and value.dtype == dtype:
+        value = np.load(path, mmap_mode=mode, allow_pickle=False)
+        if value.shape == shape and value.dtype == dtype and value.flags.c_contiguous:
             return value
     except (OSError, ValueError):
         pass
     value = builder()
     try:
         os.makedirs(cache_dir, exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as f:
+        with replacing(path) as f:
             np.save(f, value, allow_pickle=False)
-        os.replace(tmp, path)
-    except OSError:
-        pass  # a read-only cache directory only costs the rebuild next time
-    return value
+        return np.load(path, mmap_mode="r", allow_pickle=False) if mapped else value
+    except (OSError, ValueError):
+        return value
 
 
 def table_shape(smap):

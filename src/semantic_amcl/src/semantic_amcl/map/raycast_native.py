@@ -15,9 +15,10 @@ import os
 
 import numpy as np
 
+from birs_planner.cache_files import prune_least_recent
 from birs_planner.native import load_library
 
-from .raycast_march import check_table_size, table_shape
+from .raycast_march import check_table_size, load_or_build, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -59,45 +60,21 @@ KEEP_CACHED_TABLES = 4
 def cached_native_tables(smap, cache_dir, lib=None):
     """``native_tables(smap.blocking)``, kept as ``cache_dir/TABLES_FORMAT_<map key>.npy``.
 
-    A cached file is memory-mapped read-only instead of read: a start skips the build, only the
-    pages that rays touch become resident, and they are shared by every process on that map. A
-    missing, foreign or damaged file is rebuilt and replaced atomically; a read-only cache
-    directory only costs the rebuild next time. Files are only ever replaced (a new inode), never
-    rewritten in place: a process mapping the old one keeps its bytes."""
+    The file is memory-mapped (``load_or_build(mapped=True)``): a start skips the build, only the
+    pages that rays touch become resident, and they are shared by every process on that map. The
+    KEEP_CACHED_TABLES most recently used maps are kept."""
     lib = lib or kernel()
     if not cache_dir or not smap.key:
         return native_tables(smap.blocking, lib)
-    path = os.path.join(cache_dir, f"{TABLES_FORMAT}_{smap.key}.npy")
+    name = f"{TABLES_FORMAT}_{smap.key}"
+    table = load_or_build(name, lambda: native_tables(smap.blocking, lib), cache_dir, table_shape(smap), np.uint32,
+                          mapped=True)
     try:
-        table = np.load(path, mmap_mode="r", allow_pickle=False)
-        if table.shape == table_shape(smap) and table.dtype == np.uint32 and table.flags.c_contiguous:
-            os.utime(path)  # most recently used, for the pruning below
-            return table
-    except (OSError, ValueError):
-        pass
-    table = native_tables(smap.blocking, lib)
-    try:
-        os.makedirs(cache_dir, exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as f:
-            np.save(f, table, allow_pickle=False)
-        os.replace(tmp, path)
-        _prune(cache_dir)
-        # from the file from now on too: the built copy (32 bytes a cell) is freed at once
-        return np.load(path, mmap_mode="r", allow_pickle=False)
-    except (OSError, ValueError):
-        return table
-
-
-def _prune(cache_dir):
-    files = [os.path.join(cache_dir, n) for n in os.listdir(cache_dir)
-             if n.startswith(TABLES_FORMAT + "_") and n.endswith(".npy")]
-    files.sort(key=os.path.getmtime, reverse=True)
-    for old in files[KEEP_CACHED_TABLES:]:
-        try:
-            os.unlink(old)
-        except OSError:
-            pass
+        os.utime(os.path.join(cache_dir, name + ".npy"))  # most recently used: kept by the pruning
+        prune_least_recent(cache_dir, TABLES_FORMAT + "_", ".npy", KEEP_CACHED_TABLES)
+    except OSError:
+        pass  # a read-only or vanished cache directory
+    return table
 
 
 class NativeCaster:
