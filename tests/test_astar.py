@@ -1,5 +1,6 @@
 """A* on the costmap: optimal against networkx on small grids, clear failures, glass kept at bay."""
 import math
+import os
 
 import networkx as nx
 import numpy as np
@@ -146,6 +147,76 @@ def test_edges_match_the_searched_graph_and_concurrent_plans_agree():
     for t in threads:
         t.join()
     assert results == pytest.approx([expected] * 4, rel=1e-9)
+
+
+def maze_grid(size=120):
+    """Rooms behind walls with one door each: the octile bound is weak, landmarks are not."""
+    occ = np.zeros((size, size), dtype=np.int8)
+    for k in range(20, size, 20):
+        occ[k, :] = 100
+        occ[:, k] = 100
+        for d in range(10, size, 20):
+            occ[k, (d + k) % size] = 0  # one door per room side, staggered
+            occ[(d + 3 * k) % size, k] = 0
+    return gridmap.GridMap(occ, 0.1, (0.0, 0.0))
+
+
+def test_landmarks_cut_the_search_and_keep_the_optimum():
+    cm = Costmap(maze_grid(), PARAMS)
+    plain, alt = AStar(cm), AStar(cm, landmarks=2)
+    assert alt.landmark_dist.dtype == np.float32 and alt.landmark_dist.shape == (2, cm.factor.size)
+    rows, cols, costs = plain.edges()
+    g = nx.DiGraph()
+    g.add_weighted_edges_from(zip(rows.tolist(), cols.tolist(), costs.tolist()))
+    for start, goal in [((0.05, 0.05), (11.95, 11.95)), ((11.95, 0.05), (0.05, 11.95)), ((5.0, 6.0), (9.0, 1.0))]:
+        a, b = plain.plan(start, goal), alt.plan(start, goal)
+        s, t = (int(start[1] / 0.1) * 120 + int(start[0] / 0.1)), (int(goal[1] / 0.1) * 120 + int(goal[0] / 0.1))
+        assert b.cost == pytest.approx(a.cost, rel=1e-9)
+        assert b.cost == pytest.approx(nx.dijkstra_path_length(g, s, t) * 0.1, rel=1e-9)
+        assert b.expanded < a.expanded
+    corner = plain.plan((0.05, 0.05), (11.95, 11.95)).expanded
+    assert alt.plan((0.05, 0.05), (11.95, 11.95)).expanded < corner / 3
+
+
+def test_landmarks_are_adopted_only_by_a_costmap_no_cheaper_anywhere():
+    grid = maze_grid()
+    bim = AStar(Costmap(grid, PARAMS), landmarks=2)
+    more = grid.copy()
+    more.occupancy = grid.occupancy.copy()
+    more.occupancy[50:53, 50:53] = 100  # a scanned obstacle: costs only rise
+    fewer = grid.copy()
+    fewer.occupancy = grid.occupancy.copy()
+    fewer.occupancy[20, :] = 0  # a wall the scans did not find: some ways get cheaper
+    merged, opened = AStar(Costmap(more, PARAMS)), AStar(Costmap(fewer, PARAMS))
+    assert merged.adopt_landmarks(bim) and merged.landmark_dist is bim.landmark_dist
+    assert not opened.adopt_landmarks(bim) and opened.landmark_dist is None
+    reference = AStar(Costmap(more, PARAMS)).plan((0.05, 0.05), (11.95, 11.95))
+    assert merged.plan((0.05, 0.05), (11.95, 11.95)).cost == pytest.approx(reference.cost, rel=1e-9)
+
+
+def test_costmap_and_landmarks_are_cached_by_content(tmp_path):
+    grid = maze_grid()
+    built = AStar(Costmap(grid, PARAMS, cache_dir=tmp_path), landmarks=2, cache_dir=tmp_path)
+    names = sorted(p.name.split("_")[0] + "_" + p.name.split("_")[1] for p in tmp_path.iterdir())
+    assert names == ["astar_landmarks", "costmap_v1"]
+    loaded_cm = Costmap(grid, PARAMS, cache_dir=tmp_path)
+    assert isinstance(loaded_cm.factor.base, np.memmap) or isinstance(loaded_cm.factor, np.memmap)
+    np.testing.assert_array_equal(loaded_cm.factor, Costmap(grid, PARAMS).factor)
+    np.testing.assert_array_equal(loaded_cm.lethal, built.costmap.lethal)
+    loaded = AStar(loaded_cm, landmarks=2, cache_dir=tmp_path)
+    np.testing.assert_array_equal(loaded.landmark_dist, built.landmark_dist)
+    assert loaded.plan((0.05, 0.05), (11.95, 11.95)).cost == built.plan((0.05, 0.05), (11.95, 11.95)).cost
+    # another grid or other cost parameters: other entries
+    other = grid.copy()
+    other.occupancy = grid.occupancy.copy()
+    other.occupancy[5, 5] = 100
+    assert Costmap(other, PARAMS, cache_dir=tmp_path).key != loaded_cm.key
+    assert Costmap(grid, CostParams(), cache_dir=tmp_path).key != loaded_cm.key
+    assert len(list(tmp_path.glob("costmap_v1_*.npy"))) == 3
+    # a damaged entry is rebuilt, not trusted (replaced, as the cache does: loaded_cm maps the old one)
+    (tmp_path / "damaged").write_bytes(b"garbage")
+    os.replace(tmp_path / "damaged", tmp_path / f"costmap_v1_{loaded_cm.key}.npy")
+    np.testing.assert_array_equal(Costmap(grid, PARAMS, cache_dir=tmp_path).factor, loaded_cm.factor)
 
 
 def test_missing_kernel_is_reported_clearly(monkeypatch, tmp_path):

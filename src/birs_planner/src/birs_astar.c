@@ -10,7 +10,8 @@
  *
  * Heuristic: octile distance (admissible and consistent since every factor is >= 1), raised
  * by the ALT landmark bound max_L |d(L,v) - d(L,goal)| when landmark distances are given
- * (valid because the graph is symmetric). Ties on f prefer the deeper node (larger g), which
+ * (valid because the graph is symmetric; the distances come as float, so the bound gives up
+ * their rounding, 1e-6 relative, to stay admissible). Ties on f prefer the deeper node (larger g), which
  * keeps open-floor searches from flooding equal-f plateaus. A closed node is re-opened if a
  * cheaper way to it appears, so rounding in landmark distances cannot cost optimality.
  */
@@ -103,17 +104,17 @@ static int32_t heap_pop(Heap *h)
     return top;
 }
 
-static double heuristic(int32_t v, int32_t goal, int32_t width, const double *landmarks,
-                        int32_t n_landmarks, int64_t n)
+static double heuristic(int32_t v, int32_t vr, int32_t vc, int32_t goal, int32_t goal_r, int32_t goal_c,
+                        const float *landmarks, int32_t n_landmarks, int64_t n)
 {
     if (goal < 0)
         return 0.0;
-    int32_t dx = abs(v % width - goal % width), dy = abs(v / width - goal / width);
+    int32_t dx = abs(vc - goal_c), dy = abs(vr - goal_r);
     int32_t lo = dx < dy ? dx : dy, hi = dx < dy ? dy : dx;
     double h = hi + (SQRT2 - 1.0) * lo;
     for (int32_t k = 0; k < n_landmarks; k++) {
         double dv = landmarks[k * n + v], dg = landmarks[k * n + goal];
-        double b = fabs(dv - dg);
+        double b = fabs(dv - dg) - 1e-6 * (dv + dg);
         if (b > h) /* false for NaN (a cell the landmark does not reach) */
             h = b;
     }
@@ -127,7 +128,7 @@ static double heuristic(int32_t v, int32_t goal, int32_t width, const double *la
  * and the number of cells on return. cost_out: path cost in cells x factor. expanded_out:
  * nodes closed. Returns one of the BIRS_* codes above. */
 int birs_astar(int32_t height, int32_t width, const float *factor, int32_t start, int32_t goal,
-               const double *landmarks, int32_t n_landmarks, double *g_out,
+               const float *landmarks, int32_t n_landmarks, double *g_out,
                int32_t *path_out, int64_t *path_len, double *cost_out, int64_t *expanded_out)
 {
     static const int dr[8] = {0, 0, 1, -1, 1, 1, -1, -1};
@@ -145,6 +146,7 @@ int birs_astar(int32_t height, int32_t width, const float *factor, int32_t start
                  malloc(n * sizeof(int32_t)), 0};
     int rc = BIRS_UNREACHABLE;
     int64_t expanded = 0;
+    int32_t goal_r = goal >= 0 ? goal / width : 0, goal_c = goal >= 0 ? goal % width : 0;
     if (!g || !parent || !state || !heap.node || !heap.f || !heap.g || !heap.pos) {
         rc = BIRS_NO_MEMORY;
         goto done;
@@ -156,7 +158,8 @@ int birs_astar(int32_t height, int32_t width, const float *factor, int32_t start
     g[start] = 0.0;
     parent[start] = -1;
     state[start] = OPEN;
-    heap_push(&heap, start, heuristic(start, goal, width, landmarks, n_landmarks, n), 0.0);
+    heap_push(&heap, start, heuristic(start, start / width, start % width, goal, goal_r, goal_c, landmarks,
+                                      n_landmarks, n), 0.0);
     while (heap.size > 0) {
         int32_t u = heap_pop(&heap);
         state[u] = CLOSED;
@@ -182,7 +185,7 @@ int birs_astar(int32_t height, int32_t width, const float *factor, int32_t start
                 continue;
             g[v] = gv;
             parent[v] = u;
-            double f = gv + heuristic(v, goal, width, landmarks, n_landmarks, n);
+            double f = gv + heuristic(v, vr, vc, goal, goal_r, goal_c, landmarks, n_landmarks, n);
             if (state[v] == OPEN) {
                 heap_decrease(&heap, v, f, gv);
             } else {

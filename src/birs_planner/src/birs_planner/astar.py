@@ -15,20 +15,35 @@ A step between neighbouring cells costs its length times the mean factor of its 
 (factors are >= 1). The search itself runs in a small C kernel (src/birs_astar.c, built by
 catkin_make into libbirs_astar.so and called through ctypes): a binary-heap A* that computes
 step costs on the fly from the factor grid, so a query touches only the cells it expands.
+
+On a large floor the octile bound is weak (corridors make the way 1.4x longer than the straight
+line, so A* floods most of the floor), and ``AStar.compute_landmarks`` adds the ALT bound.
+With ``cache_dir`` both the cost layers and the landmark distances are kept on disk, keyed by
+the grid's content and the cost parameters, and memory-mapped: a warm start builds neither.
 """
 import ctypes
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
+import hashlib
 import math
 
 import numpy as np
 
+from .cache_files import cached_array
 from .gridmap import bounded_distance
 from .native import load_library
+
+#: File families (and format versions) of the disk cache; the most recent few of each are kept.
+COSTMAP_FORMAT = "costmap_v1"
+LANDMARKS_FORMAT = "astar_landmarks_v1"
+KEEP_CACHED = 4
 
 SQRT2 = math.sqrt(2.0)
 #: (d_row, d_col, length in cells) of the 8 moves
 MOVES = ((0, 1, 1.0), (0, -1, 1.0), (1, 0, 1.0), (-1, 0, 1.0),
          (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2))
+
+
+_OWN = object()  # AStar._run's default: the planner's own landmarks
 
 
 class PathError(Exception):
@@ -55,36 +70,60 @@ class CostParams:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
-class Costmap:
-    """Lethal mask and per-cell cost factor of a GridMap."""
+def content_key(grid, params):
+    """Hex digest of everything a Costmap depends on: the grid's cells, classes and geometry and
+    the cost parameters (~0.1 s for 12 M cells)."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(repr((grid.occupancy.shape, str(grid.occupancy.dtype), float(grid.resolution), tuple(map(float, grid.origin)),
+                   tuple(grid.class_names), astuple(params))).encode())
+    h.update(np.ascontiguousarray(grid.occupancy).data)
+    h.update(np.ascontiguousarray(grid.classes).data)
+    return h.hexdigest()
 
-    def __init__(self, grid, params=CostParams()):
+
+class Costmap:
+    """Lethal mask and per-cell cost factor of a GridMap.
+
+    ``cache_dir``: the two float32 layers (factor, distance to obstacles) are memory-mapped from
+    a file keyed by ``content_key`` (built and written the first time)."""
+
+    def __init__(self, grid, params=CostParams(), cache_dir=None):
         self.grid = grid
         self.params = params
-        res = grid.resolution
         occ = grid.occupancy
         obstacle = occ >= params.occupied_threshold
         if not params.allow_unknown:
             obstacle = obstacle | (occ < 0)
+        self.obstacle = obstacle
+        self.key = content_key(grid, params) if cache_dir else ""
+        layers = cached_array(cache_dir, COSTMAP_FORMAT, self.key, lambda: self._layers(obstacle),
+                              (2,) + occ.shape, np.float32, KEEP_CACHED)
+        self.factor = layers[0]  # float32: 4 bytes a cell (the kernel reads float); inf = lethal
+        self.d_obstacle = layers[1]  # m, exact up to the largest radius below
+        self.lethal = ~np.isfinite(self.factor)
+
+    def _layers(self, obstacle):
+        grid, params = self.grid, self.params
+        res = grid.resolution
         glass_ids = [i for i, n in enumerate(grid.class_names) if n == "glass"]
         glass = obstacle & np.isin(grid.classes, glass_ids) if glass_ids else np.zeros_like(obstacle)
-        # metres, exact up to the farthest distance any rule below looks at (float32: half the memory)
+        # metres, exact up to the farthest distance any rule below looks at
         bound = max(params.inflation_radius, params.robot_radius, params.glass_radius,
                     params.glass_inflation_radius) / res + 1.0
-        d_obstacle = bounded_distance(obstacle, bound) * np.float32(res)
+        layers = np.empty((2,) + obstacle.shape, dtype=np.float32)
+        factor, d_obstacle = layers
+        d_obstacle[...] = bounded_distance(obstacle, bound) * np.float32(res)
         d_glass = bounded_distance(glass, bound) * np.float32(res)
-        self.obstacle = obstacle
-        self.lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
-        factor = np.ones(occ.shape, dtype=np.float32)  # float32: 4 bytes a cell (the kernel reads float)
+        lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
+        factor.fill(1.0)
         near = d_obstacle < params.inflation_radius
         factor[near] += params.wall_cost * np.exp(-params.cost_scaling * np.maximum(
             0.0, d_obstacle[near] - params.robot_radius))
         near_glass = d_glass < params.glass_inflation_radius
         factor[near_glass] += params.glass_cost * np.exp(-params.cost_scaling * np.maximum(
             0.0, d_glass[near_glass] - params.glass_radius))
-        factor[self.lethal] = np.inf
-        self.factor = factor
-        self.d_obstacle = d_obstacle
+        factor[lethal] = np.inf
+        return layers
 
     def is_free(self, col, row):
         return self.grid.inside(col, row) and not self.lethal[row, col]
@@ -106,20 +145,62 @@ class GridPath:
 class AStar:
     """8-connected A* over a Costmap, searched by the C kernel ``libbirs_astar.so``."""
 
-    def __init__(self, costmap, landmarks=0):
-        """``landmarks`` > 0 adds the ALT heuristic (Goldberg & Harrelson): exact distances from
-        that many landmark cells, computed once here, bound the remaining cost far better than
-        the octile distance in a maze of rooms, so A* settles fewer nodes. Worth it for grids
-        planned on many times; each landmark costs one full Dijkstra at construction."""
+    def __init__(self, costmap, landmarks=0, cache_dir=None):
+        """``landmarks`` > 0 adds the ALT heuristic now (see ``compute_landmarks``)."""
         self.costmap = costmap
         self.shape = costmap.lethal.shape
         self.res = costmap.grid.resolution
         self._kernel = _kernel()
         # the kernel reads the costmap's factors directly (no copy): finite = traversable, inf = lethal
         self._factor = np.ascontiguousarray(costmap.factor, dtype=np.float32)
-        self.landmark_dist = None  # _run reads it: the landmarks' own Dijkstras run without them
+        #: (count, cells) float32 landmark distances, or None; _run reads it once per query, so
+        #: another thread may set it while queries run
+        self.landmark_dist = None
         if landmarks > 0:
-            self.landmark_dist = self._landmark_distances(landmarks)
+            self.compute_landmarks(landmarks, cache_dir)
+
+    def compute_landmarks(self, count, cache_dir=None):
+        """The ALT heuristic (Goldberg & Harrelson): exact costs from ``count`` landmark cells
+        bound the remaining cost far better than the octile distance in a maze of rooms, so A*
+        settles fewer nodes (across the generated 200 x 150 m floor, 2 landmarks: 3x fewer).
+
+        Each landmark costs one full Dijkstra (about 2 s on 12 M cells; the kernel releases the
+        GIL, so a node can run this in a thread) and 4 bytes a cell. With ``cache_dir`` and a
+        keyed costmap the distances are memory-mapped from the disk cache instead."""
+        if count <= 0 or not (~self.costmap.lethal).any():
+            return
+        key = f"{self.costmap.key}_{count}" if self.costmap.key else ""
+        self.landmark_dist = cached_array(cache_dir, LANDMARKS_FORMAT, key, lambda: self._landmark_distances(count),
+                                          (count, self.shape[0] * self.shape[1]), np.float32, KEEP_CACHED)
+
+    def adopt_landmarks(self, other):
+        """Use ``other``'s landmark distances if they bound this grid's costs too, i.e. no cell
+        of this costmap is cheaper than in ``other``'s (a merged map that only adds obstacles).
+        Returns whether it did."""
+        lm = other.landmark_dist
+        if lm is None or other.shape != self.shape or not np.all(self._factor >= other._factor):
+            return False
+        self.landmark_dist = lm
+        return True
+
+    def _landmark_distances(self, count):
+        """(count, cells) exact costs from ``count`` free cells, float32 (inf where a landmark
+        does not reach): the first nearest the map's corner, each next the free cell farthest
+        from those before it (the "farthest" selection: landmarks behind the ends of long ways)."""
+        h, w = self.shape
+        free = np.flatnonzero(~self.costmap.lethal.ravel())
+        rows, cols = np.divmod(free, w)
+        dist = np.empty((count, h * w), dtype=np.float32)
+        g = np.empty(h * w)
+        nearest = np.full(free.size, np.inf)
+        pick = free[int(np.argmin(rows.astype(np.int64) ** 2 + cols.astype(np.int64) ** 2))]
+        for k in range(count):
+            self._run(int(pick), -1, g_out=g, landmarks=None)
+            dist[k] = g
+            np.minimum(nearest, g[free], out=nearest)
+            reached = np.isfinite(nearest)
+            pick = free[int(np.argmax(np.where(reached, nearest, -1.0)))]
+        return dist
 
     def edges(self):
         """The search graph as arrays (source cell, target cell, cost in cells x factor), cell =
@@ -141,22 +222,6 @@ class AStar:
             cols.append((rr + dr) * w + (cc + dc))
             costs.append(length * 0.5 * (f[rr, cc] + f[rr + dr, cc + dc]))
         return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
-
-    def _landmark_distances(self, count):
-        """(count, cells) exact costs from free cells near the map's corners and edge midpoints
-        (NaN where a landmark does not reach)."""
-        h, w = self.shape
-        free = np.argwhere(~self.costmap.lethal)
-        if not len(free):
-            return None
-        anchors = [(0, 0), (h - 1, w - 1), (0, w - 1), (h - 1, 0), (0, w // 2), (h - 1, w // 2),
-                   (h // 2, 0), (h // 2, w - 1)][:count]
-        picks = sorted({int(np.argmin(((free - a) ** 2).sum(axis=1))) for a in anchors})
-        dist = np.empty((len(picks), h * w))
-        for row, k in zip(dist, picks):
-            self._run(int(free[k, 0] * w + free[k, 1]), -1, g_out=row)
-        dist[~np.isfinite(dist)] = np.nan
-        return dist
 
     def nearest_free(self, cell, radius_m, accept=None):
         """The non-lethal cell nearest to ``cell`` within ``radius_m`` (or None); with ``accept``
@@ -223,10 +288,10 @@ class AStar:
             return GridPath([tuple(start), tuple(goal)], 0.0, [s], 0)
         return self._search(start, goal, s, g, si, gi)
 
-    def _run(self, si, gi, g_out=None):
+    def _run(self, si, gi, g_out=None, landmarks=_OWN):
         """One kernel call; returns (cells, cost in cells x factor, nodes expanded)."""
         h, w = self.shape
-        lm = self.landmark_dist
+        lm = self.landmark_dist if landmarks is _OWN else landmarks
         path = np.empty(h * w if gi >= 0 else 0, dtype=np.int32)
         path_len, cost, expanded = ctypes.c_int64(path.size), ctypes.c_double(), ctypes.c_int64()
         rc = self._kernel.birs_astar(

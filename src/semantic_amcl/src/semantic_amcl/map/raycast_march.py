@@ -39,11 +39,10 @@ fallback reaches 99.3 % but falls back on 16 % of beams), and its build is a cas
 free cell at every bin: ~2e8 rays for the sample building.
 """
 import math
-import os
 
 import numpy as np
 
-from birs_planner.atomic_file import replacing
+from birs_planner.cache_files import load_or_build
 
 #: safe-distance codes (low 16 bits of a table entry); distances stay below SAFE_CAP
 BLOCK = 65535
@@ -141,34 +140,6 @@ def build_tables(blocking, packed=False):
                 else:
                     blocks.append((signed_run * RUN_UNIT + code).ravel())
     return np.stack(blocks)
-
-
-def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
-    """``builder()``, an array of ``shape`` and ``dtype``, cached as ``cache_dir/path_key.npy``
-    (written atomically; an unreadable, stale or foreign file is rebuilt and replaced; a
-    read-only cache directory only costs the rebuild next time).
-
-    ``mapped``: the file is memory-mapped read-only instead of read, also right after it was
-    written (the built copy is then freed). Files are only ever replaced (a new inode), never
-    rewritten in place, so a process mapping the old one keeps its bytes."""
-    if not cache_dir:
-        return builder()
-    path = os.path.join(cache_dir, path_key + ".npy")
-    mode = "r" if mapped else None
-    try:
-        value = np.load(path, mmap_mode=mode, allow_pickle=False)
-        if value.shape == shape and value.dtype == dtype and value.flags.c_contiguous:
-            return value
-    except (OSError, ValueError):
-        pass
-    value = builder()
-    try:
-        os.makedirs(cache_dir, exist_ok=True)
-        with replacing(path) as f:
-            np.save(f, value, allow_pickle=False)
-        return np.load(path, mmap_mode="r", allow_pickle=False) if mapped else value
-    except (OSError, ValueError):
-        return value
 
 
 def table_shape(smap):

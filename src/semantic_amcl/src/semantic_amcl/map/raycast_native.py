@@ -11,14 +11,13 @@ and the tables are 32 bytes a cell, so they are also kept on disk (`cached_nativ
 mapped from there.
 """
 import ctypes
-import os
 
 import numpy as np
 
-from birs_planner.cache_files import prune_least_recent
+from birs_planner.cache_files import cached_array
 from birs_planner.native import load_library
 
-from .raycast_march import check_table_size, load_or_build, table_shape
+from .raycast_march import check_table_size, table_shape
 
 _KERNEL_NAME = "libsemantic_amcl_raycast.so"
 
@@ -60,21 +59,12 @@ KEEP_CACHED_TABLES = 4
 def cached_native_tables(smap, cache_dir, lib=None):
     """``native_tables(smap.blocking)``, kept as ``cache_dir/TABLES_FORMAT_<map key>.npy``.
 
-    The file is memory-mapped (``load_or_build(mapped=True)``): a start skips the build, only the
+    The file is memory-mapped (``cached_array``): a start skips the build, only the
     pages that rays touch become resident, and they are shared by every process on that map. The
     KEEP_CACHED_TABLES most recently used maps are kept."""
     lib = lib or kernel()
-    if not cache_dir or not smap.key:
-        return native_tables(smap.blocking, lib)
-    name = f"{TABLES_FORMAT}_{smap.key}"
-    table = load_or_build(name, lambda: native_tables(smap.blocking, lib), cache_dir, table_shape(smap), np.uint32,
-                          mapped=True)
-    try:
-        os.utime(os.path.join(cache_dir, name + ".npy"))  # most recently used: kept by the pruning
-        prune_least_recent(cache_dir, TABLES_FORMAT + "_", ".npy", KEEP_CACHED_TABLES)
-    except OSError:
-        pass  # a read-only or vanished cache directory
-    return table
+    return cached_array(cache_dir, TABLES_FORMAT, smap.key, lambda: native_tables(smap.blocking, lib),
+                        table_shape(smap), np.uint32, KEEP_CACHED_TABLES)
 
 
 class NativeCaster:
