@@ -285,6 +285,72 @@ def test_map_png_is_a_north_up_picture(fake):
     assert tuple(rows[0, 0]) == gui.UNKNOWN_RGB and tuple(rows[1, 1]) == gui.FREE_RGB
 
 
+def decode_png(png):
+    assert png.startswith(b"\x89PNG\r\n\x1a\n")
+    w, h = struct.unpack(">II", png[16:24])
+    idat = png[png.index(b"IDAT") + 4:png.index(b"IEND") - 8]
+    return np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, 1 + w * 3)[:, 1:].reshape(h, w, 3)
+
+
+class LargeMapBackend(FakeBackend):
+    """A 130 x 70 cell grid: a wall along column 100, one occupied cell at (col 3, row 5)."""
+
+    def __init__(self):
+        super().__init__()
+        occ = np.zeros((70, 130), np.int8)
+        occ[:, 100] = 100
+        occ[5, 3] = 100
+        occ[60:, :10] = -1
+        self.grid = GridMap(occ, 0.1, (-2.0, 1.0))
+
+    def semantic_map(self):
+        return self.grid
+
+
+def test_a_large_map_gets_a_shrunk_overview_that_keeps_thin_walls_and_full_resolution_tiles():
+    backend = LargeMapBackend()
+    server = start_server(backend, overview_max_px=32)
+    try:
+        status, meta, _ = request(server, "GET", "/api/map")
+        assert status == 200
+        assert meta["overview"] == {"scale": 5, "width": 26, "height": 14}  # ceil(130 / 32) = 5 cells a pixel
+        assert meta["tiles"] == {"cells": gui.TILE_CELLS, "rows": 1, "cols": 1, "url": meta["tiles"]["url"]}
+        overview = decode_png(request(server, "GET", meta["image"])[1])
+        assert overview.shape == (14, 26, 3)
+        occupied = tuple(gui.CLASS_RGB["free"])  # occupied cells of class 0 ("free") are drawn dark
+        assert all(tuple(overview[r, 20]) == occupied for r in range(14))  # the 1-cell wall, 5x shrunk
+        assert tuple(overview[13 - 1, 0]) == occupied  # the single cell (row 5 -> pixel row 1 from the south)
+        assert tuple(overview[0, 0]) == gui.UNKNOWN_RGB and tuple(overview[0, 5]) == gui.FREE_RGB
+        status, tile, kind = request(server, "GET", meta["tiles"]["url"] + "&row=0&col=0")
+        assert status == 200 and kind == "image/png"
+        full = decode_png(tile)
+        np.testing.assert_array_equal(full, gui.map_image(backend.grid))
+        assert full.shape == (70, 130, 3) and tuple(full[69 - 5, 3]) == occupied
+        for query, why in (("&row=1&col=0", "no map tile (1, 0)"), ("&row=x&col=0", "integer 'row' and 'col'"),
+                           ("", "integer 'row' and 'col'")):
+            status, body, _ = request(server, "GET", meta["tiles"]["url"] + query)
+            assert status == 400 and why in body["error"], query
+    finally:
+        server.shutdown()
+
+
+def test_tiles_cover_the_grid_edge_to_edge():
+    occ = np.random.default_rng(3).choice(np.array([0, 100, -1], np.int8), size=(1100, 600))
+    grid = GridMap(occ, 0.05, (0.0, 0.0))
+    pictures = gui.MapPictures(grid, overview_max_px=256)
+    assert (pictures.tile_rows, pictures.tile_cols, pictures.scale) == (3, 2, 5)
+    whole = gui.map_image(grid)
+    for row in range(3):
+        for col in range(2):
+            tile = decode_png(pictures.tile_png(row, col))
+            r0, c0 = row * gui.TILE_CELLS, col * gui.TILE_CELLS
+            r1, c1 = min(1100, r0 + gui.TILE_CELLS), min(600, c0 + gui.TILE_CELLS)
+            # tile (row, col) counts rows from the south; the picture is north up
+            np.testing.assert_array_equal(tile, whole[1100 - r1:1100 - r0, c0:c1])
+    small = gui.MapPictures(GridMap(occ[:200, :200], 0.05, (0.0, 0.0)))
+    assert small.scale == 1 and small.meta("v")["tiles"] is None
+
+
 def test_unknown_paths_and_methods(fake):
     _, server = fake
     assert request(server, "GET", "/api/nothing")[0] == 404

@@ -26,6 +26,7 @@ from birs_msgs.msg import NavigateToRoomActionGoal
 from selenium import webdriver
 from selenium.common.exceptions import ElementClickInterceptedException, StaleElementReferenceException
 from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select, WebDriverWait
 
@@ -397,6 +398,53 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertGreaterEqual(len(statuses), 4, f"the browser's requests were not seen: {statuses}")
         self.assertEqual(set(statuses), {403}, statuses)
         self.assert_robot_stays(start, goals, "cross-origin requests")
+
+    def view_box(self):
+        return [float(v) for v in self.driver.execute_script(
+            "return document.getElementById('map').getAttribute('viewBox')").split()]
+
+    def tile_statuses(self):
+        """HTTP status of every full-resolution tile the page shows (fetched again by the page)."""
+        return self.driver.execute_async_script("""
+            const done = arguments[arguments.length - 1];
+            const hrefs = [...document.querySelectorAll('#map-tiles-layer image')].map((i) => i.getAttribute('href'));
+            Promise.all(hrefs.map((h) => fetch(h).then((r) => r.status))).then(done, (e) => done(String(e)));""")
+
+    def test_9_zoom_pan_and_tiles_on_a_shrunk_map(self):
+        """operator_gui_lan shrinks the map to 700 px (~overview_max_px, 2x): zoomed in, the page loads
+        the full-resolution tiles in view; a drag pans without selecting a room; "Whole building"
+        goes back to the overview alone."""
+        lan_url = rospy.get_param("/operator_gui_lan/url")
+        self.driver.get(lan_url)  # the token cookie of test_7
+        self.wait(lambda: self.driver.find_elements(By.ID, "map-image"), 30, "the overview never appeared")
+        meta = self.driver.execute_async_script(
+            "const done = arguments[arguments.length - 1]; fetch('/api/map').then((r) => r.json()).then(done);")
+        self.assertGreater(meta["overview"]["scale"], 1, meta)
+        self.assertLessEqual(max(meta["overview"]["width"], meta["overview"]["height"]), 700)
+        self.assertTrue(meta["tiles"], meta)
+        self.assertEqual(self.driver.find_elements(By.CSS_SELECTOR, "#map-tiles-layer image"), [],
+                         "no tile while the whole building shows")
+        whole = self.view_box()
+        for _ in range(3):
+            self.el("zoom-in").click()
+        zoomed = self.view_box()
+        self.assertAlmostEqual(zoomed[2], whole[2] / 8, delta=0.01 * whole[2])
+        self.wait(lambda: self.driver.find_elements(By.CSS_SELECTOR, "#map-tiles-layer image"), 10,
+                  "zoomed in, no full-resolution tile was loaded")
+        statuses = self.tile_statuses()
+        self.assertTrue(statuses and set(statuses) == {200}, statuses)
+        self.assertLess(len(statuses), meta["tiles"]["rows"] * meta["tiles"]["cols"] + 1)
+        selected = self.text("attr-name")
+        ActionChains(self.driver).move_to_element(self.el("map")).click_and_hold().move_by_offset(120, 40) \
+            .release().perform()
+        panned = self.view_box()
+        self.assertLess(panned[0], zoomed[0] - 0.5, "dragging right shows what is further west")
+        self.assertEqual(self.text("attr-name"), selected, "a drag selected a room")
+        self.shot("11_zoomed_tiles.png")
+        self.el("zoom-reset").click()
+        self.assertEqual(self.view_box(), whole)
+        self.wait(lambda: not self.driver.find_elements(By.CSS_SELECTOR, "#map-tiles-layer image"), 10,
+                  "the tiles stayed after zooming out")
 
 
 #: Served from another origin: what a malicious page in the supervisor's browser could try.

@@ -35,6 +35,8 @@ const state = {
   building: null, storey: null, rooms: [], roomsById: {}, weights: null, weightNames: [], route: null,
   bounds: null, mapMeta: null, status: null, navSeq: null, navStartRemaining: null,
   pendingHazardGoal: null, liveExtrasKey: "", loading: false,
+  // the map's viewBox (SVG units = metres, y down): baseView shows the whole building
+  view: null, baseView: null, tileImages: new Map(),
 };
 
 const $ = (id) => document.getElementById(id);
@@ -288,7 +290,8 @@ function computeBounds() {
   const m = 1.0;
   state.bounds = { minx: minx - m, maxx: maxx + m, miny: miny - m, maxy: maxy + m };
   const b = state.bounds;
-  $("map").setAttribute("viewBox", `${b.minx} 0 ${b.maxx - b.minx} ${b.maxy - b.miny}`);
+  state.baseView = { x: b.minx, y: 0, w: b.maxx - b.minx, h: b.maxy - b.miny };
+  setView(state.baseView);
 }
 
 // SVG y grows downwards; the map's y grows north.
@@ -296,14 +299,115 @@ const X = (x) => x;
 const Y = (y) => state.bounds.maxy - y;
 const pointsAttr = (pts) => pts.map(([x, y]) => `${fmt(X(x), 3)},${fmt(Y(y), 3)}`).join(" ");
 
+// The grid as an overview picture (shrunk on large floors) and, once the view is zoomed in
+// past the overview's resolution, the full-resolution tiles in view (loaded as they are needed).
 function drawMapImage() {
   const layer = $("map-image-layer");
   layer.replaceChildren();
   const m = state.mapMeta;
-  if (!m || !state.bounds || !onActiveStorey()) return;  // the grid is of the active storey only
-  const w = m.width * m.resolution, h = m.height * m.resolution;
+  if (!m || !state.bounds || !onActiveStorey()) { updateTiles(); return; }  // the grid is of the active storey only
+  const ov = m.overview || { scale: 1, width: m.width, height: m.height };
+  const w = ov.width * ov.scale * m.resolution, h = ov.height * ov.scale * m.resolution;
   svg("image", { id: "map-image", href: m.image, x: X(m.origin[0]), y: Y(m.origin[1] + h), width: w, height: h,
                  preserveAspectRatio: "none", opacity: 0.8 }, layer);
+  updateTiles();
+}
+
+function updateTiles() {
+  const layer = $("map-tiles-layer"), m = state.mapMeta, t = m && m.tiles;
+  const ctm = $("map").getScreenCTM();
+  const pxPerMetre = ctm ? Math.abs(ctm.a) : 0;
+  const overviewPxPerMetre = t ? 1 / (m.overview.scale * m.resolution) : Infinity;
+  const wanted = new Set();
+  if (t && state.view && onActiveStorey() && pxPerMetre > 1.2 * overviewPxPerMetre) {
+    const size = t.cells * m.resolution, v = state.view;
+    const x0 = v.x - m.origin[0], x1 = x0 + v.w;
+    const y1 = state.bounds.maxy - v.y - m.origin[1], y0 = y1 - v.h;  // world y of the view's bottom and top
+    for (let row = Math.max(0, Math.floor(y0 / size)); row <= Math.min(t.rows - 1, Math.floor(y1 / size)); row++) {
+      for (let col = Math.max(0, Math.floor(x0 / size)); col <= Math.min(t.cols - 1, Math.floor(x1 / size)); col++) {
+        const key = `${t.url}&row=${row}&col=${col}`;
+        wanted.add(key);
+        if (state.tileImages.has(key)) continue;
+        const tw = Math.min(t.cells, m.width - col * t.cells) * m.resolution;
+        const th = Math.min(t.cells, m.height - row * t.cells) * m.resolution;
+        const wx = m.origin[0] + col * size, wy = m.origin[1] + row * size + th;
+        state.tileImages.set(key, svg("image", { href: key, x: X(wx), y: Y(wy), width: tw, height: th,
+                                                 preserveAspectRatio: "none", opacity: 0.8, class: "map-tile" }, layer));
+      }
+    }
+  }
+  for (const [key, el] of state.tileImages) {
+    if (!wanted.has(key)) { el.remove(); state.tileImages.delete(key); }
+  }
+}
+
+// -- zoom and pan ---------------------------------------------------------------------------------
+function setView(v) {
+  state.view = v;
+  $("map").setAttribute("viewBox", `${fmt(v.x, 3)} ${fmt(v.y, 3)} ${fmt(v.w, 3)} ${fmt(v.h, 3)}`);
+  updateTiles();
+}
+
+function svgPoint(clientX, clientY) {
+  const ctm = $("map").getScreenCTM();
+  if (!ctm) return null;
+  return new DOMPoint(clientX, clientY).matrixTransform(ctm.inverse());
+}
+
+// Zoom by ``factor`` (< 1: in) about the SVG point ``p`` (default: the view's centre); from the
+// whole building down to about 5 m across.
+function zoomBy(factor, p) {
+  const v = state.view, base = state.baseView;
+  if (!v || !base) return;
+  const w = Math.min(base.w, Math.max(5, v.w * factor)), k = w / v.w;
+  const c = p || { x: v.x + v.w / 2, y: v.y + v.h / 2 };
+  setView(clampView({ x: c.x - (c.x - v.x) * k, y: c.y - (c.y - v.y) * k, w, h: v.h * k }));
+}
+
+function clampView(v) {  // keep some of the building in sight
+  const b = state.baseView;
+  return { ...v, x: Math.min(Math.max(v.x, b.x - v.w / 2), b.x + b.w - v.w / 2),
+           y: Math.min(Math.max(v.y, b.y - v.h / 2), b.y + b.h - v.h / 2) };
+}
+
+function centreOn(room) {  // a room chosen in the list, outside a zoomed-in view, comes into sight
+  const v = state.view;
+  if (!v || !room || v.w >= state.baseView.w) return;
+  const cx = X(room.center[0]), cy = Y(room.center[1]);
+  if (cx > v.x && cx < v.x + v.w && cy > v.y && cy < v.y + v.h) return;
+  setView(clampView({ ...v, x: cx - v.w / 2, y: cy - v.h / 2 }));
+}
+
+function wireZoomAndPan() {
+  const map = $("map");
+  let drag = null, dragged = false;
+  map.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    zoomBy(e.deltaY > 0 ? 1.25 : 0.8, svgPoint(e.clientX, e.clientY));
+  }, { passive: false });
+  map.addEventListener("pointerdown", (e) => {
+    if (e.button !== 0) return;
+    drag = { x: e.clientX, y: e.clientY, view: state.view, id: e.pointerId };
+    dragged = false;
+  });
+  map.addEventListener("pointermove", (e) => {
+    if (!drag || e.pointerId !== drag.id) return;
+    const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+    if (!dragged && Math.hypot(dx, dy) < 5) return;  // a click, not a drag
+    if (!dragged) { dragged = true; map.setPointerCapture(e.pointerId); map.classList.add("panning"); }
+    const ctm = map.getScreenCTM(), k = ctm ? 1 / Math.abs(ctm.a) : 0;
+    setView(clampView({ ...drag.view, x: drag.view.x - dx * k, y: drag.view.y - dy * k }));
+  });
+  const end = () => { drag = null; map.classList.remove("panning"); };
+  map.addEventListener("pointerup", end);
+  map.addEventListener("pointercancel", end);
+  // a drag ends with a click on whatever is under the pointer: it must not select a room
+  map.addEventListener("click", (e) => { if (dragged) { e.stopPropagation(); dragged = false; } }, true);
+  map.addEventListener("dblclick", () => setView(state.baseView));
+  $("zoom-in").addEventListener("click", () => zoomBy(0.5));
+  $("zoom-out").addEventListener("click", () => zoomBy(2));
+  $("zoom-reset").addEventListener("click", () => setView(state.baseView));
+  window.addEventListener("resize", updateTiles);
 }
 
 function drawBuilding() {
@@ -668,7 +772,8 @@ function init() {
       showAttributes();
     }
   });
-  $("destination").addEventListener("change", showAttributes);
+  $("destination").addEventListener("change", () => { showAttributes(); centreOn(state.roomsById[destination()]); });
+  wireZoomAndPan();
   $("storey").addEventListener("change", () => showStorey());
   $("plan").addEventListener("click", guarded(planRoute));
   $("replan").addEventListener("click", guarded(planRoute));

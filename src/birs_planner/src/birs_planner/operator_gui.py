@@ -15,7 +15,9 @@ API::
 
     GET  /api/building   storeys, active_storey, rooms (with storey, scan_age_days), doors,
                          door-less passages, equipment, map changes, now
-    GET  /api/map        the BIM grid's geometry; GET /api/map.png its picture (north up)
+    GET  /api/map        the BIM grid's geometry, its overview picture (``image``, north up,
+                         at most OVERVIEW_MAX_PX a side) and, when that is downscaled, the
+                         full-resolution tiles (``tiles``: GET /api/map/tile.png?row=R&col=C)
     GET  /api/weights    {"weights": {name: value}, "names": [...]}
     POST /api/weights    {"weights": {every name: number}}           -> set_weights (persisted)
     POST /api/plan       {"goal": room, "start": room or ""}         -> route ("" = robot's room)
@@ -49,6 +51,12 @@ CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; c
                  ".ico": "image/x-icon", ".json": "application/json"}
 
 
+#: Longest side of the map's overview picture, pixels: what a screen shows whole; larger maps
+#: are shrunk to it and sent as TILE_CELLS-square full-resolution tiles as the page zooms in.
+OVERVIEW_MAX_PX = 2048
+TILE_CELLS = 512
+
+
 class BackendUnavailable(Exception):
     """The stack cannot be reached; the message says what is missing (HTTP 503)."""
 
@@ -73,6 +81,7 @@ class GuiParams:
     token_file: str = ""  #: where the token is kept (mode 0600); "" = $ROS_HOME/<node name>.token
     now: str = ""  #: fixed ISO date for scan ages (as the planner server's ~now); "" = wall clock
     web_root: str = ""  #: directory of index.html, app.js, style.css; "" = the package's web/
+    overview_max_px: int = OVERVIEW_MAX_PX  #: longest side of the map overview; larger maps also get tiles
 
     def __post_init__(self):
         if not self.host.strip():
@@ -85,6 +94,9 @@ class GuiParams:
             bim.parse_time(self.now, "now")
         if self.token:
             web_access.check_token_text(self.token, "token")
+        if isinstance(self.overview_max_px, bool) or not isinstance(self.overview_max_px, int) \
+                or self.overview_max_px < 16:
+            raise ValueError(f"overview_max_px must be an integer >= 16, got {self.overview_max_px!r}")
         if self.web_root and not os.path.isfile(os.path.join(self.web_root, "index.html")):
             raise ValueError(f"web_root {self.web_root!r} has no index.html")
 
@@ -206,13 +218,87 @@ CLASS_RGB = {"concrete": (60, 60, 60), "drywall": (140, 110, 80), "glass": (0, 1
              "furniture": (150, 150, 170), "other": (100, 100, 100), "free": (40, 40, 40)}
 
 
-def map_image(grid):
-    """(H, W, 3) uint8 picture of a GridMap, north up (row 0 = largest y)."""
-    lut = np.array([CLASS_RGB.get(n, CLASS_RGB["other"]) for n in grid.class_names], dtype=np.uint8)
-    rgb = lut[np.minimum(grid.classes, len(lut) - 1)]
-    rgb[grid.occupancy < 50] = FREE_RGB
-    rgb[grid.occupancy < 0] = UNKNOWN_RGB
-    return np.ascontiguousarray(rgb[::-1])
+def _cell_codes(occupancy, classes):
+    """Per-cell picture code: 0 free, 1 unknown, 2 + class id occupied. A larger code is drawn
+    over a smaller one when cells are merged into one pixel (a wall stays visible when shrunk)."""
+    codes = np.where(occupancy >= 50, classes.astype(np.uint16) + 2, 0).astype(np.uint16)
+    codes[occupancy < 0] = 1
+    return codes
+
+
+def _palette(grid):
+    """RGB of each picture code."""
+    return np.array([FREE_RGB, UNKNOWN_RGB] + [CLASS_RGB.get(n, CLASS_RGB["other"]) for n in grid.class_names]
+                    + [CLASS_RGB["other"]] * 256, dtype=np.uint8)
+
+
+def map_image(grid, rows=None, cols=None, scale=1):
+    """(H, W, 3) uint8 picture of a GridMap (or of the ``rows`` x ``cols`` slices of it), north
+    up (row 0 = largest y). ``scale`` > 1 shrinks it: each pixel shows ``scale`` x ``scale``
+    cells, the most important one (occupied over unknown over free); the far edges are padded
+    with free cells to a whole pixel."""
+    rows, cols = rows or slice(None), cols or slice(None)
+    codes = _cell_codes(grid.occupancy[rows, cols], grid.classes[rows, cols])
+    if scale > 1:
+        h, w = codes.shape
+        hp, wp = -(-h // scale) * scale, -(-w // scale) * scale
+        padded = np.zeros((hp, wp), dtype=codes.dtype)
+        padded[:h, :w] = codes
+        codes = padded.reshape(hp // scale, scale, wp // scale, scale).max(axis=(1, 3))
+    return np.ascontiguousarray(_palette(grid)[codes[::-1]])
+
+
+class MapPictures:
+    """The PNG pictures of one grid, encoded on first request and kept: an overview, shrunk to
+    OVERVIEW_MAX_PX a side when larger, and full-resolution tiles (row 0 = the grid's south)."""
+
+    def __init__(self, grid, overview_max_px=OVERVIEW_MAX_PX):
+        self.grid = grid
+        self.scale = max(1, -(-max(grid.width, grid.height) // max(1, int(overview_max_px))))
+        self.tile_rows = -(-grid.height // TILE_CELLS)
+        self.tile_cols = -(-grid.width // TILE_CELLS)
+        self._overview = None
+        self._tiles = {}
+        self._lock = threading.Lock()
+
+    def meta(self, version):
+        """The geometry the page places the pictures with (``version`` names this grid)."""
+        g = self.grid
+        meta = {"width": g.width, "height": g.height, "resolution": g.resolution, "origin": list(g.origin),
+                "image": f"/api/map.png?v={version}",
+                "overview": {"scale": self.scale, "width": -(-g.width // self.scale),
+                             "height": -(-g.height // self.scale)}, "tiles": None}
+        if self.scale > 1:
+            meta["tiles"] = {"cells": TILE_CELLS, "rows": self.tile_rows, "cols": self.tile_cols,
+                             "url": f"/api/map/tile.png?v={version}"}
+        return meta
+
+    def overview_png(self):
+        with self._lock:
+            if self._overview is None:
+                self._overview = encode_png(map_image(self.grid, scale=self.scale))
+            return self._overview
+
+    def tile_png(self, row, col):
+        """PNG of tile (row, col); RequestError outside the grid."""
+        if not (0 <= row < self.tile_rows and 0 <= col < self.tile_cols):
+            raise RequestError(f"no map tile ({row}, {col}): rows 0..{self.tile_rows - 1}, "
+                               f"cols 0..{self.tile_cols - 1}")
+        with self._lock:
+            if (row, col) not in self._tiles:
+                t = TILE_CELLS
+                self._tiles[(row, col)] = encode_png(map_image(
+                    self.grid, slice(row * t, (row + 1) * t), slice(col * t, (col + 1) * t)))
+            return self._tiles[(row, col)]
+
+
+def tile_index(query):
+    """(row, col) of a tile request's query string; RequestError when missing or not integers."""
+    values = urllib.parse.parse_qs(query)
+    try:
+        return tuple(int(values[k][0]) for k in ("row", "col"))
+    except (KeyError, ValueError):
+        raise RequestError("a map tile needs integer 'row' and 'col' query parameters") from None
 
 
 def encode_png(rgb):
@@ -239,18 +325,21 @@ class OperatorGuiServer:
 
     ``start()`` runs it on a daemon thread; ``serve_forever()`` in the caller's thread.
     ``log(text)`` receives one line per error (default: print to stderr). ``token``: the API
-    token (None = no token needed); see web_access for who may do what.
+    token (None = no token needed); see web_access for who may do what. ``overview_max_px``: the
+    map overview's longest side (see MapPictures).
     """
 
-    def __init__(self, backend, host="127.0.0.1", port=8080, web_root="", log=None, token=None):
+    def __init__(self, backend, host="127.0.0.1", port=8080, web_root="", log=None, token=None,
+                 overview_max_px=OVERVIEW_MAX_PX):
         self.backend = backend
         self.access = web_access.AccessPolicy(host, token)
         self.web_root = os.path.realpath(web_root or DEFAULT_WEB_ROOT)
         if not os.path.isfile(os.path.join(self.web_root, "index.html")):
             raise ValueError(f"web root {self.web_root} has no index.html")
         self.log = log or (lambda text: print(f"operator_gui: {text}", flush=True))
-        self._png_cache = (None, b"")
-        self._png_lock = threading.Lock()
+        self.overview_max_px = overview_max_px
+        self._pictures = None  # MapPictures of the latest grid
+        self._pictures_lock = threading.Lock()
         self.httpd = _HttpServer((host, port), self._handler_class())
         self._thread = None
 
@@ -290,17 +379,17 @@ class OperatorGuiServer:
         b["now"] = bim.format_time(now)
         return b
 
-    def api_map(self):
+    def pictures(self):
+        """MapPictures of the backend's current grid (a new grid object: new pictures)."""
         grid = self.backend.semantic_map()
-        return {"width": grid.width, "height": grid.height, "resolution": grid.resolution,
-                "origin": list(grid.origin), "image": f"/api/map.png?v={id(grid)}"}
+        with self._pictures_lock:
+            if self._pictures is None or self._pictures.grid is not grid:
+                self._pictures = MapPictures(grid, self.overview_max_px)
+            return self._pictures
 
-    def map_png(self):
-        grid = self.backend.semantic_map()
-        with self._png_lock:  # the grid object only changes when a new map arrives
-            if self._png_cache[0] is not grid:
-                self._png_cache = (grid, encode_png(map_image(grid)))
-            return self._png_cache[1]
+    def api_map(self):
+        pictures = self.pictures()
+        return pictures.meta(id(pictures.grid))
 
     def api_weights(self):
         return {"weights": self.backend.weights().to_dict(), "names": Weights.names()}
@@ -453,9 +542,14 @@ class OperatorGuiServer:
                     return self.login(url)
                 if path in get_routes:
                     return self.answer(get_routes[path])
-                if path == "/api/map.png":
+                if path in ("/api/map.png", "/api/map/tile.png"):
                     try:
-                        return self.send_bytes(server.map_png(), "image/png")
+                        pictures = server.pictures()
+                        png = (pictures.overview_png() if path == "/api/map.png"
+                               else pictures.tile_png(*tile_index(url.query)))
+                        return self.send_bytes(png, "image/png")
+                    except RequestError as exc:
+                        return self.send_json(400, {"error": str(exc)})
                     except BackendUnavailable as exc:
                         return self.send_json(503, {"error": str(exc)})
                 if path.startswith("/api/"):
