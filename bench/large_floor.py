@@ -7,11 +7,14 @@ rooms; written once under build/large_floor/). For each building the bench repor
 * the whole stack (``launch/birs.launch`` with semantic AMCL and the simulator), started cold
   (empty ROS_HOME) and warm (the same ROS_HOME again): seconds to "stack ready" as
   bench/startup.py defines it, each node's peak RSS until then, and its RSS after ``--hold`` s
-  standing still (steady);
-* in one process, without ROS: the grid's size, A*'s costmap build and a query across the floor,
-  the room planner's time, semantic AMCL's time per update at a fixed particle count (the launch
-  configuration's models, scans simulated along the A* path), and the operator page's map PNG
-  (its first paint is that picture plus a few kB of page and JSON).
+  standing still (steady); then one more warm start with the operator GUI, whose page is opened
+  in headless Chromium: seconds to its first paint (map overview and every room drawn) and the
+  bytes transferred by then;
+* in one process, without ROS: the grid's size, A*'s costmap and landmarks, built (cold) and
+  loaded from the disk cache (warm), a query across the floor with and without the landmarks
+  and the slowest of 10 random queries, the room planner's time, semantic AMCL's time per
+  update at a fixed particle count (the launch configuration's models, scans simulated along
+  the A* path), and the size of the operator page's map overview.
 
 Ratios are large floor / Office_A, measured side by side (this machine is noisy).
 
@@ -32,15 +35,16 @@ import yaml
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "bench"), os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests")]
 from birs_planner import bim  # noqa: E402
-from birs_planner.astar import AStar, CostParams, Costmap  # noqa: E402
+from birs_planner.astar import AStar, CostParams, Costmap, PathError  # noqa: E402
 from birs_planner.grid import rasterize  # noqa: E402
-from birs_planner.operator_gui import encode_png, map_image  # noqa: E402
+from birs_planner.operator_gui import MapPictures  # noqa: E402
 from birs_planner.planner import Planner  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
 from semantic_amcl_helpers import simulate_scan  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402
 import startup  # noqa: E402  (bench/startup.py: one stack start in a probe process)
 
+LANDMARKS = 2  #: the waypoint follower's default ~astar_landmarks
 GENERATOR = os.path.join(ROOT, "src", "birs_planner", "data", "generate_large_floor.py")
 LARGE = os.path.join(ROOT, "build", "large_floor", "large_floor.ifc")
 AMCL_CONFIG = os.path.join(ROOT, "src", "semantic_amcl", "config", "amcl.yaml")
@@ -85,9 +89,26 @@ def core_figures(path, start_room, goal_room, particles, cache_dir):
     b = bim.read(path, cache_dir=cache_dir)
     storey = b.storey_name("")
     grid = rasterize(b, storey=storey, cache_dir=cache_dir)
-    astar, build_s = timed(lambda: AStar(Costmap(grid, CostParams())))
-    start, goal = room_point(astar, b, start_room), room_point(astar, b, goal_room)
-    path_, query_s = timed(lambda: astar.plan(start, goal), repeat=3)
+    costmap, build_s = timed(lambda: Costmap(grid, CostParams(), cache_dir=cache_dir))
+    _, warm_build_s = timed(lambda: Costmap(grid, CostParams(), cache_dir=cache_dir))
+    octile = AStar(costmap)
+    alt = AStar(costmap)
+    _, landmarks_s = timed(lambda: alt.compute_landmarks(LANDMARKS, cache_dir))
+    _, warm_landmarks_s = timed(lambda: AStar(costmap).compute_landmarks(LANDMARKS, cache_dir))
+    start, goal = room_point(alt, b, start_room), room_point(alt, b, goal_room)
+    path_, query_s = timed(lambda: alt.plan(start, goal), repeat=3)
+    _, octile_s = timed(lambda: octile.plan(start, goal))
+    # queries between random free points: the landmarks sit at the floor's far ends, so a query
+    # in its middle gains less
+    rng = np.random.default_rng(7)
+    free = np.argwhere(~costmap.lethal)
+    pairs = [grid.cell_to_world(*free[k][::-1]) for k in rng.choice(len(free), 20)]
+    random_s = []
+    for p0, p1 in zip(pairs[::2], pairs[1::2]):
+        try:
+            random_s.append(timed(lambda: alt.plan(p0, p1))[1])
+        except PathError:
+            pass
     planner = Planner(b)
     _, plan_s = timed(lambda: planner.plan(b.room(start_room).id, b.room(goal_room).id, now="2026-12-01"), repeat=20)
     with open(AMCL_CONFIG) as f:
@@ -115,26 +136,34 @@ def core_figures(path, start_room, goal_room, particles, cache_dir):
         r = amcl.update(pose, scan)
         if r.updated:
             times.append(time.process_time() - t0)
-    png = encode_png(map_image(grid))
+    png = MapPictures(grid).overview_png()
     return {
         "cells": grid.width * grid.height,
         "size": f"{grid.width * grid.resolution:.0f} x {grid.height * grid.resolution:.0f} m",
         "rooms": len(b.rooms_on(storey)),
-        "costmap build (s)": build_s,
-        "A* query (s)": query_s,
+        "costmap build, cold (s)": build_s,
+        "costmap load, warm (s)": warm_build_s,
+        f"A* landmarks ({LANDMARKS}) build, cold (s)": landmarks_s,
+        "A* landmarks load, warm (s)": warm_landmarks_s,
+        "A* across the floor, octile only (s)": octile_s,
+        "A* across the floor (s)": query_s,
         "A* path (m)": path_.length,
+        "A* random queries, slowest of 10 (s)": max(random_s) if random_s else float("nan"),
         "planner (ms)": plan_s * 1e3,
         "AMCL build (s)": amcl_build_s,
         "AMCL update (ms)": 1e3 * statistics.median(times[1:] or times),
-        "map PNG (MB)": len(png) / 1e6,
+        "map overview PNG (MB)": len(png) / 1e6,
     }
 
 
 def stack_figures(path, x, y, hold, timeout):
+    """Cold and warm starts (RSS without the GUI, as the issue's table), then a warm start with
+    the operator GUI whose page first paint is timed in headless Chromium."""
     home = tempfile.mkdtemp(prefix="birs_large_floor_")
     cold = startup.probe_run(path, x, y, home, timeout, hold)
     warm = startup.probe_run(path, x, y, home, timeout, hold)
-    return cold, warm
+    gui = startup.probe_run(path, x, y, home, timeout, 0.0, gui=True)
+    return cold, warm, gui
 
 
 def main():
@@ -184,6 +213,11 @@ def main():
                     continue
                 print(f"| {node} | {a.get(node, 0):.0f} | {b.get(node, 0):.0f} |")
             print(f"| total | {sum(a.values()):.0f} | {sum(b.values()):.0f} | (target: {target})")
+        print("\noperator page, warm stack, headless Chromium (target on the large floor: < 3 s, < 5 MB):")
+        print("| building | first paint (s) | transferred (MB) | rooms drawn |\n|---|---|---|---|")
+        for name in stack:
+            seconds, size, rooms = stack[name][2]["first_paint"]
+            print(f"| {name} | {seconds:.2f} | {size / 1e6:.2f} | {rooms} |")
         cold_peak = stack["large floor"][0]["rss_start"]
         print(f"\ncold start, large floor, peak RSS until ready (MiB): {startup.format_mib(cold_peak)}")
     return 0

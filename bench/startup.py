@@ -48,7 +48,7 @@ def probe(args):
     log = open(os.path.join(os.environ["ROS_HOME"], "roslaunch.log"), "w")
     t0 = time.monotonic()
     launch = launch_stack([f"building:={args.building}", f"x:={args.x}", f"y:={args.y}", "anchors:=",
-                           "now:=2026-12-01"], log)
+                           "now:=2026-12-01"] + (["gui:=true", "gui_port:=0"] if args.gui else []), log)
     rss = RssWatch(launch.pid)
 
     def alive():
@@ -105,10 +105,49 @@ def probe(args):
             time.sleep(args.hold)
             print(f"rss_steady {format_mib(rss.latest)}", flush=True)
             print(f"rss_hold_peak {format_mib(rss.peak)}", flush=True)
+        if args.gui:
+            print("first_paint " + first_paint(rospy), flush=True)
         print(f"ready {ready:.3f}", flush=True)
     finally:
         rss.stop()
         stop_stack(launch)
+
+
+def first_paint(rospy, timeout=60.0):
+    """'<seconds> <bytes> <rooms>': the operator page opened in headless Chromium, from the
+    navigation's start to the first frame after the map picture arrived and every room of the
+    storey is drawn, and the bytes transferred by then (page, API answers, pictures)."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.support.ui import WebDriverWait
+    deadline = time.monotonic() + timeout
+    while not rospy.has_param("/operator_gui/url"):
+        if time.monotonic() > deadline:
+            raise SystemExit("operator_gui never set /operator_gui/url")
+        time.sleep(0.1)
+    url = rospy.get_param("/operator_gui/url")
+    options = webdriver.ChromeOptions()
+    options.binary_location = "/usr/bin/chromium"
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1280,1000"):
+        options.add_argument(arg)
+    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    try:
+        driver.get(url)
+        WebDriverWait(driver, timeout, poll_frequency=0.02).until(lambda d: d.execute_script("""
+            const img = document.getElementById('map-image');  // a resource entry once it has arrived
+            return Boolean(img) && performance.getEntriesByName(new URL(img.getAttribute('href'), location.href).href)
+              .length > 0 && document.querySelectorAll('#rooms-layer .room').length > 0;"""))
+        seconds, size, rooms = driver.execute_async_script("""
+            const done = arguments[arguments.length - 1];
+            requestAnimationFrame(() => {
+              const t = performance.now() / 1000;
+              const entries = [...performance.getEntriesByType('navigation'), ...performance.getEntriesByType('resource')];
+              done([t, entries.reduce((s, e) => s + (e.transferSize || e.encodedBodySize || 0), 0),
+                    document.querySelectorAll('#rooms-layer .room').length]);
+            });""")
+    finally:
+        driver.quit()
+    return f"{seconds:.3f} {int(size)} {rooms}"
 
 
 def node_processes(root_pid):
@@ -197,13 +236,14 @@ def timed(cmd, env=None):
     return time.monotonic() - t0, r.stdout
 
 
-def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0):
+def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0, gui=False):
     """One stack start in a probe process: {"ready": s, "parts": text, "cpu": text,
     "rss_start": {node: peak MiB until ready}, and with ``hold`` s more "rss_steady" (MiB at the
-    end) and "rss_hold_peak"}."""
+    end) and "rss_hold_peak"; with ``gui`` the operator GUI too, and "first_paint": (s, bytes,
+    rooms drawn) of its page}."""
     env = dict(os.environ, ROS_HOME=ros_home)
     _, out = timed([sys.executable, os.path.abspath(__file__), "--probe", "--building", building, "--x", str(x),
-                    "--y", str(y), "--timeout", str(timeout), "--hold", str(hold)], env)
+                    "--y", str(y), "--timeout", str(timeout), "--hold", str(hold)] + (["--gui"] if gui else []), env)
     lines = {line.split(" ", 1)[0]: line.split(" ", 1)[1] if " " in line else "" for line in out.splitlines()}
 
     def mib(text):
@@ -213,6 +253,9 @@ def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0):
     for key in ("rss_steady", "rss_hold_peak"):
         if key in lines:
             result[key] = mib(lines[key])
+    if "first_paint" in lines:
+        seconds, size, rooms = lines["first_paint"].split()
+        result["first_paint"] = (float(seconds), int(size), int(rooms))
     return result
 
 
@@ -248,6 +291,7 @@ def main():
     p.add_argument("--timeout", type=float, default=120.0)
     p.add_argument("--hold", type=float, default=0.0, help=argparse.SUPPRESS)  # probe: s to stay up after ready
     p.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)  # probe: operator GUI first paint
     args = p.parse_args()
     args.building = os.path.abspath(args.building)  # the nodes run in ROS_HOME
     if not os.path.exists(args.building):
