@@ -9,6 +9,7 @@ import pytest
 from bim_map_merge import change_detection as cd
 from bim_map_merge import change_tracker as ct
 from bim_map_merge import snapshot, synthetic
+from bim_map_merge.log_odds import LogOddsParams
 from bim_map_merge.merged_map import MergedMap
 
 ANGLES = np.linspace(-math.pi, math.pi, 360, endpoint=False)
@@ -125,3 +126,21 @@ def test_counts_stop_at_their_maximum_instead_of_wrapping(world):
     for _ in range(3):
         m.apply(cells, np.zeros(0, dtype=np.int64))
     assert m.hits.flat[3] == COUNT_MAX and m.hits.flat[4] == 3
+
+
+def test_the_prior_is_cached_by_content_and_scans_never_touch_the_cache(tmp_path):
+    world = synthetic.floor(width=6.0, height=4.0)
+    built = MergedMap(world, cache_dir=tmp_path)
+    files = list(tmp_path.glob("merger_prior_v1_*.npy"))
+    assert len(files) == 1
+    cached = np.load(files[0])
+    np.testing.assert_array_equal(built.log_odds, MergedMap(world).log_odds)
+    loaded = MergedMap(world, cache_dir=tmp_path)
+    assert isinstance(loaded.log_odds, np.memmap) and loaded.log_odds.flags.writeable
+    loaded.integrate_scan((3.0, 2.0, 0.0), np.linspace(-1.5, 1.5, 90), np.full(90, 1.5), 8.0)
+    assert not np.array_equal(loaded.log_odds, cached), "the scan changed the map"
+    np.testing.assert_array_equal(np.load(files[0]), cached)  # ... not the cache file
+    np.testing.assert_array_equal(MergedMap(world, cache_dir=tmp_path).log_odds, cached)
+    other = MergedMap(world, LogOddsParams(prior_free=0.3), cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("merger_prior_v1_*.npy"))) == 2
+    assert not np.array_equal(other.log_odds, cached)

@@ -8,8 +8,11 @@
 Besides the log-odds, the map counts per cell how many scans hit it and how many crossed it
 (at most one of either per scan); change detection uses those counts as evidence thresholds.
 """
+from dataclasses import astuple
+
 import numpy as np
 
+from birs_planner.cache_files import cached_array, key_of
 from birs_planner.gridmap import GridMap
 
 from . import inverse_sensor_model as ism
@@ -19,19 +22,29 @@ from .log_odds import LogOddsParams, prior_log_odds, probability, to_occupancy
 #: Hits and misses per cell are uint16 counts that stop at this (2 bytes a cell each: the
 #: detectors only ask for a few, or for none at all).
 COUNT_MAX = np.iinfo(np.uint16).max
+#: Disk cache of BIM priors (log-odds grids), the most recent few kept.
+PRIOR_FORMAT = "merger_prior_v1"
+KEEP_CACHED_PRIORS = 4
 
 
 class MergedMap:
-    """Log-odds occupancy over a BIM grid (same geometry, classes and class names)."""
+    """Log-odds occupancy over a BIM grid (same geometry, classes and class names).
 
-    def __init__(self, prior_grid, log_odds_params=LogOddsParams(), sensor_params=ism.SensorModelParams()):
+    ``cache_dir``: the prior log-odds grid is kept there, keyed by the grid's content and the
+    log-odds parameters, and mapped copy-on-write (scans change this map's pages only)."""
+
+    def __init__(self, prior_grid, log_odds_params=LogOddsParams(), sensor_params=ism.SensorModelParams(),
+                 cache_dir=None):
         self.prior = prior_grid
         self.params = log_odds_params
         self.sensor = sensor_params
         self.resolution = float(prior_grid.resolution)
         self.origin = tuple(prior_grid.origin)
         self.shape = prior_grid.occupancy.shape
-        self.log_odds = prior_log_odds(prior_grid.occupancy, log_odds_params)
+        key = key_of(PRIOR_FORMAT, prior_grid.digest(), astuple(log_odds_params)) if cache_dir else ""
+        self.log_odds = cached_array(cache_dir, PRIOR_FORMAT, key,
+                                     lambda: prior_log_odds(prior_grid.occupancy, log_odds_params), self.shape,
+                                     np.float32, KEEP_CACHED_PRIORS, mapped="c")
         self.hits = np.zeros(self.shape, dtype=np.uint16)
         self.misses = np.zeros(self.shape, dtype=np.uint16)
         names = list(prior_grid.class_names)

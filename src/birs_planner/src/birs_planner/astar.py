@@ -23,12 +23,11 @@ the grid's content and the cost parameters, and memory-mapped: a warm start buil
 """
 import ctypes
 from dataclasses import astuple, dataclass
-import hashlib
 import math
 
 import numpy as np
 
-from .cache_files import cached_array
+from .cache_files import cached_array, key_of
 from .gridmap import bounded_distance
 from .native import load_library
 
@@ -70,22 +69,16 @@ class CostParams:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
-def content_key(grid, params):
-    """Hex digest of everything a Costmap depends on: the grid's cells, classes and geometry and
-    the cost parameters (~0.1 s for 12 M cells)."""
-    h = hashlib.blake2b(digest_size=16)
-    h.update(repr((grid.occupancy.shape, str(grid.occupancy.dtype), float(grid.resolution), tuple(map(float, grid.origin)),
-                   tuple(grid.class_names), astuple(params))).encode())
-    h.update(np.ascontiguousarray(grid.occupancy).data)
-    h.update(np.ascontiguousarray(grid.classes).data)
-    return h.hexdigest()
+def costmap_key(grid, params):
+    """Key of everything a Costmap depends on: the grid's content and the cost parameters."""
+    return key_of(COSTMAP_FORMAT, grid.digest(), astuple(params))
 
 
 class Costmap:
     """Lethal mask and per-cell cost factor of a GridMap.
 
     ``cache_dir``: the two float32 layers (factor, distance to obstacles) are memory-mapped from
-    a file keyed by ``content_key`` (built and written the first time)."""
+    a file keyed by ``costmap_key`` (built and written the first time)."""
 
     def __init__(self, grid, params=CostParams(), cache_dir=None):
         self.grid = grid
@@ -95,7 +88,7 @@ class Costmap:
         if not params.allow_unknown:
             obstacle = obstacle | (occ < 0)
         self.obstacle = obstacle
-        self.key = content_key(grid, params) if cache_dir else ""
+        self.key = costmap_key(grid, params) if cache_dir else ""
         layers = cached_array(cache_dir, COSTMAP_FORMAT, self.key, lambda: self._layers(obstacle),
                               (2,) + occ.shape, np.float32, KEEP_CACHED)
         self.factor = layers[0]  # float32: 4 bytes a cell (the kernel reads float); inf = lethal

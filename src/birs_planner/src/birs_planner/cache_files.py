@@ -3,6 +3,7 @@ recently used entries are kept, the rest dropped.
 
 Readers ``os.utime`` an entry when they use it, so its mtime says when it was last wanted.
 """
+import hashlib
 import os
 
 import numpy as np
@@ -27,13 +28,14 @@ def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
     (written atomically; an unreadable, stale or foreign file is rebuilt and replaced; a
     read-only cache directory only costs the rebuild next time).
 
-    ``mapped``: the file is memory-mapped read-only instead of read, also right after it was
-    written (the built copy is then freed). Files are only ever replaced (a new inode), never
-    rewritten in place, so a process mapping the old one keeps its bytes."""
+    ``mapped``: the file is memory-mapped read-only instead of read (``"c"``: copy-on-write, an
+    array the caller may change without touching the file), also right after it was written
+    (the built copy is then freed). Files are only ever replaced (a new inode), never rewritten
+    in place, so a process mapping the old one keeps its bytes."""
     if not cache_dir:
         return builder()
     path = os.path.join(cache_dir, path_key + ".npy")
-    mode = "r" if mapped else None
+    mode = mapped if mapped in ("r", "c") else ("r" if mapped else None)
     try:
         value = np.load(path, mmap_mode=mode, allow_pickle=False)
         if value.shape == shape and value.dtype == dtype and value.flags.c_contiguous:
@@ -45,9 +47,15 @@ def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
         os.makedirs(cache_dir, exist_ok=True)
         with replacing(path) as f:
             np.save(f, value, allow_pickle=False)
-        return np.load(path, mmap_mode="r", allow_pickle=False) if mapped else value
+        return np.load(path, mmap_mode=mode, allow_pickle=False) if mode else value
     except (OSError, ValueError):
         return value
+
+
+def key_of(*parts):
+    """A cache entry's key: a short hex digest of the parts' reprs (e.g. a GridMap.digest() and
+    the parameters a table is built with)."""
+    return hashlib.blake2b(repr(parts).encode(), digest_size=16).hexdigest()
 
 
 def cached_array(cache_dir, family, key, builder, shape, dtype, keep, mapped=True):
