@@ -219,6 +219,32 @@ def test_costmap_and_landmarks_are_cached_by_content(tmp_path):
     np.testing.assert_array_equal(Costmap(grid, PARAMS, cache_dir=tmp_path).factor, loaded_cm.factor)
 
 
+def test_an_updated_costmap_equals_a_full_build():
+    """Costmap.updated recomputes only around the changed cells (a merged map a few scans on)."""
+    grid = corridor(glass=True)
+    grid.occupancy = grid.occupancy.copy()
+    grid.occupancy[:, 60] = 100  # a wall across, with a door
+    grid.occupancy[15:25, 60] = 0
+    base = Costmap(grid)
+    rng = np.random.default_rng(2)
+    for trial in range(4):
+        changed = grid.copy()
+        changed.occupancy = grid.occupancy.copy()
+        r, c = rng.integers(0, 40), rng.integers(0, 120)
+        changed.occupancy[r:r + 3, c:c + 2] = 100 if trial % 2 == 0 else 0  # a new obstacle, or a wall gone
+        changed.occupancy[20, 60] = 100 if trial == 3 else 0  # the door closing
+        full, incremental = Costmap(changed), base.updated(changed)
+        np.testing.assert_array_equal(incremental.factor, full.factor)
+        np.testing.assert_array_equal(incremental.d_obstacle, full.d_obstacle)
+        np.testing.assert_array_equal(incremental.lethal, full.lethal)
+        assert incremental.grid is changed
+    np.testing.assert_array_equal(base.factor, Costmap(grid).factor)  # the old one is untouched
+    same = base.updated(grid.copy())
+    assert same.factor is base.factor  # nothing changed: the layers are shared
+    other = gridmap.GridMap(np.zeros((10, 10), np.int8), 0.05, (0.0, 0.0))
+    np.testing.assert_array_equal(base.updated(other).factor, Costmap(other).factor)  # another shape: built anew
+
+
 def test_missing_kernel_is_reported_clearly(monkeypatch, tmp_path):
     from birs_planner import astar
     monkeypatch.setattr(astar, "_KERNEL_NAME", "libbirs_astar_missing.so")

@@ -69,6 +69,39 @@ class CostParams:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
+def obstacles(grid, params):
+    """Cells that are obstacles for the costmap: occupied, and unknown unless allow_unknown."""
+    obstacle = grid.occupancy >= params.occupied_threshold
+    return obstacle if params.allow_unknown else obstacle | (grid.occupancy < 0)
+
+
+def distance_bound(params, resolution):
+    """Cells up to which obstacle distances matter (the farthest any costmap rule looks)."""
+    return max(params.inflation_radius, params.robot_radius, params.glass_radius,
+               params.glass_inflation_radius) / resolution + 1.0
+
+
+def cost_layers(obstacle, classes, class_names, resolution, params):
+    """(2, H, W) float32: the cost factor (inf = lethal) and the distance to obstacles (m)."""
+    glass_ids = [i for i, n in enumerate(class_names) if n == "glass"]
+    glass = obstacle & np.isin(classes, glass_ids) if glass_ids else np.zeros_like(obstacle)
+    bound = distance_bound(params, resolution)
+    layers = np.empty((2,) + obstacle.shape, dtype=np.float32)
+    factor, d_obstacle = layers
+    d_obstacle[...] = bounded_distance(obstacle, bound) * np.float32(resolution)
+    d_glass = bounded_distance(glass, bound) * np.float32(resolution)
+    lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
+    factor.fill(1.0)
+    near = d_obstacle < params.inflation_radius
+    factor[near] += params.wall_cost * np.exp(-params.cost_scaling * np.maximum(
+        0.0, d_obstacle[near] - params.robot_radius))
+    near_glass = d_glass < params.glass_inflation_radius
+    factor[near_glass] += params.glass_cost * np.exp(-params.cost_scaling * np.maximum(
+        0.0, d_glass[near_glass] - params.glass_radius))
+    factor[lethal] = np.inf
+    return layers
+
+
 def costmap_key(grid, params):
     """Key of everything a Costmap depends on: the grid's content and the cost parameters."""
     return key_of(COSTMAP_FORMAT, grid.digest(), astuple(params))
@@ -83,40 +116,49 @@ class Costmap:
     def __init__(self, grid, params=CostParams(), cache_dir=None):
         self.grid = grid
         self.params = params
-        occ = grid.occupancy
-        obstacle = occ >= params.occupied_threshold
-        if not params.allow_unknown:
-            obstacle = obstacle | (occ < 0)
-        self.obstacle = obstacle
+        self.obstacle = obstacles(grid, params)
         self.key = costmap_key(grid, params) if cache_dir else ""
-        layers = cached_array(cache_dir, COSTMAP_FORMAT, self.key, lambda: self._layers(obstacle),
-                              (2,) + occ.shape, np.float32, KEEP_CACHED)
+        layers = cached_array(cache_dir, COSTMAP_FORMAT, self.key,
+                              lambda: cost_layers(self.obstacle, grid.classes, grid.class_names, grid.resolution,
+                                                  params),
+                              (2,) + grid.occupancy.shape, np.float32, KEEP_CACHED)
+        self._set_layers(layers)
+
+    def _set_layers(self, layers):
         self.factor = layers[0]  # float32: 4 bytes a cell (the kernel reads float); inf = lethal
-        self.d_obstacle = layers[1]  # m, exact up to the largest radius below
+        self.d_obstacle = layers[1]  # m, exact up to the largest radius of the parameters
         self.lethal = ~np.isfinite(self.factor)
 
-    def _layers(self, obstacle):
-        grid, params = self.grid, self.params
-        res = grid.resolution
-        glass_ids = [i for i, n in enumerate(grid.class_names) if n == "glass"]
-        glass = obstacle & np.isin(grid.classes, glass_ids) if glass_ids else np.zeros_like(obstacle)
-        # metres, exact up to the farthest distance any rule below looks at
-        bound = max(params.inflation_radius, params.robot_radius, params.glass_radius,
-                    params.glass_inflation_radius) / res + 1.0
-        layers = np.empty((2,) + obstacle.shape, dtype=np.float32)
-        factor, d_obstacle = layers
-        d_obstacle[...] = bounded_distance(obstacle, bound) * np.float32(res)
-        d_glass = bounded_distance(glass, bound) * np.float32(res)
-        lethal = obstacle | (d_obstacle < params.robot_radius) | (d_glass < params.glass_radius)
-        factor.fill(1.0)
-        near = d_obstacle < params.inflation_radius
-        factor[near] += params.wall_cost * np.exp(-params.cost_scaling * np.maximum(
-            0.0, d_obstacle[near] - params.robot_radius))
-        near_glass = d_glass < params.glass_inflation_radius
-        factor[near_glass] += params.glass_cost * np.exp(-params.cost_scaling * np.maximum(
-            0.0, d_glass[near_glass] - params.glass_radius))
-        factor[lethal] = np.inf
-        return layers
+    def updated(self, grid):
+        """The costmap of ``grid``, a grid of this one's geometry and classes that differs in a
+        few cells (a merged map a few scans later): the layers are recomputed only within reach
+        of the changed cells, with the same result as a full build (distances matter only up to
+        the largest radius). A new Costmap; this one is left as it is (planners may be using it)."""
+        old = self.grid
+        if (grid.occupancy.shape != old.occupancy.shape or list(grid.class_names) != list(old.class_names)
+                or grid.resolution != old.resolution):
+            return Costmap(grid, self.params)
+        new = object.__new__(Costmap)
+        new.grid, new.params, new.key = grid, self.params, ""
+        new.obstacle = obstacles(grid, self.params)
+        changed = (new.obstacle != self.obstacle) | (grid.classes != old.classes)
+        rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+        if not rows.size:
+            new.factor, new.d_obstacle, new.lethal = self.factor, self.d_obstacle, self.lethal
+            return new
+        h, w = changed.shape
+        reach = int(math.ceil(distance_bound(self.params, grid.resolution))) + 1
+        inner = (max(0, rows[0] - reach), min(h, rows[-1] + 1 + reach), max(0, cols[0] - reach),
+                 min(w, cols[-1] + 1 + reach))
+        outer = (max(0, inner[0] - reach), min(h, inner[1] + reach), max(0, inner[2] - reach),
+                 min(w, inner[3] + reach))
+        window = (slice(outer[0], outer[1]), slice(outer[2], outer[3]))
+        part = cost_layers(new.obstacle[window], grid.classes[window], grid.class_names, grid.resolution, self.params)
+        layers = np.stack([self.factor, self.d_obstacle])
+        layers[:, inner[0]:inner[1], inner[2]:inner[3]] = part[:, inner[0] - outer[0]:inner[1] - outer[0],
+                                                               inner[2] - outer[2]:inner[3] - outer[2]]
+        new._set_layers(layers)
+        return new
 
     def is_free(self, col, row):
         return self.grid.inside(col, row) and not self.lethal[row, col]
