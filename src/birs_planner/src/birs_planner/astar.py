@@ -136,7 +136,7 @@ class Costmap:
         the largest radius). A new Costmap; this one is left as it is (planners may be using it)."""
         old = self.grid
         if (grid.occupancy.shape != old.occupancy.shape or list(grid.class_names) != list(old.class_names)
-                or grid.resolution != old.resolution):
+                or grid.resolution != old.resolution or tuple(grid.origin) != tuple(old.origin)):
             return Costmap(grid, self.params)
         new = object.__new__(Costmap)
         new.grid, new.params, new.key = grid, self.params, ""
