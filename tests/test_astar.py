@@ -326,16 +326,18 @@ def test_a_room_whose_centre_holds_a_table_is_reached_at_its_nearest_free_point(
     assert planner.free_point_near(centre, 3.0, lambda x, y: False) is None
 
 
-@pytest.mark.parametrize("band_rows", [3, 7, 256])
-def test_bounded_distance_is_scipys_transform_clipped_at_the_bound(band_rows):
+@pytest.mark.parametrize("shape, density", [((40, 31), 0.01), ((1, 50), 0.05), ((60, 1), 0.05), ((120, 90), 0.2)])
+def test_bounded_distance_is_scipys_transform_clipped_at_the_bound(shape, density):
     from scipy.ndimage import distance_transform_edt
-    from birs_planner.gridmap import bounded_distance
+    from birs_planner.astar import bounded_distance
     rng = np.random.default_rng(5)
-    blocked = rng.random((40, 31)) < 0.01
-    blocked[15:25] = False  # bands with no obstacle at all
+    blocked = rng.random(shape) < density
+    blocked[shape[0] // 3:shape[0] // 2] = False  # rows with no obstacle at all
+    blocked.flat[0] = True
     exact = distance_transform_edt(~blocked)
-    for bound in (2.5, 6.0, 100.0):
-        d = bounded_distance(blocked, bound, band_rows=band_rows)
+    for bound in (0.0, 1.0, 2.5, 6.0, 100.0):
+        d = bounded_distance(blocked, bound)
         assert d.dtype == np.float32
-        np.testing.assert_allclose(d, np.minimum(exact, bound), rtol=1e-6)
+        np.testing.assert_array_equal(d, np.minimum(exact, bound).astype(np.float32))
     assert (bounded_distance(np.zeros((5, 4), dtype=bool), 3.0) == 3.0).all()
+    assert (bounded_distance(np.ones((3, 3), dtype=bool), 3.0) == 0.0).all()

@@ -223,3 +223,82 @@ done:
     free(heap.pos);
     return rc;
 }
+
+/* Exact Euclidean distance transform clipped at ``bound`` (Felzenszwalb & Huttenlocher, "Distance
+ * Transforms of Sampled Functions", 2012): out[r * width + c] = min(bound, distance in cells from
+ * (r, c) to the centre of the nearest cell with blocked != 0; bound when there is none).
+ *
+ * Pass 1 (row by row, cache-friendly): the distance along the column to the nearest blocked cell,
+ * above then below, kept squared in ``out``; one farther than ``bound`` can only give a 2-D
+ * distance farther than it, so it is dropped. Pass 2 (each row): the lower envelope of the
+ * parabolas (x - q)^2 + f(q) over the remaining q. Working memory is a few rows, not the map. */
+int birs_distance_transform(int32_t height, int32_t width, const unsigned char *blocked, double bound, float *out)
+{
+    if (height <= 0 || width <= 0 || !(bound >= 0))
+        return BIRS_BAD_ARGUMENT;
+    const double far = INFINITY;
+    int32_t *run = malloc(width * sizeof(int32_t)), *v = malloc(width * sizeof(int32_t));
+    double *f = malloc(width * sizeof(double)), *z = malloc((width + 1) * sizeof(double));
+    if (!run || !v || !f || !z) {
+        free(run); free(v); free(f); free(z);
+        return BIRS_NO_MEMORY;
+    }
+    const int32_t cap = (int32_t)ceil(bound) + 1; /* column runs are counted up to this */
+    for (int32_t c = 0; c < width; c++)
+        run[c] = cap;
+    for (int32_t r = 0; r < height; r++) { /* nearest blocked cell at or above, in the column */
+        const unsigned char *b = blocked + (int64_t)r * width;
+        float *o = out + (int64_t)r * width;
+        for (int32_t c = 0; c < width; c++) {
+            run[c] = b[c] ? 0 : (run[c] < cap ? run[c] + 1 : cap);
+            o[c] = (float)run[c];
+        }
+    }
+    for (int32_t c = 0; c < width; c++)
+        run[c] = cap;
+    for (int32_t r = height - 1; r >= 0; r--) { /* ... or below; squared, or far */
+        const unsigned char *b = blocked + (int64_t)r * width;
+        float *o = out + (int64_t)r * width;
+        for (int32_t c = 0; c < width; c++) {
+            run[c] = b[c] ? 0 : (run[c] < cap ? run[c] + 1 : cap);
+            double d = o[c] < run[c] ? o[c] : run[c];
+            o[c] = d > bound ? (float)far : (float)(d * d);
+        }
+    }
+    for (int32_t r = 0; r < height; r++) {
+        float *o = out + (int64_t)r * width;
+        int32_t k = -1;
+        for (int32_t q = 0; q < width; q++) {
+            f[q] = o[q];
+            if (!isfinite(f[q]))
+                continue;
+            double s = -INFINITY;
+            while (k >= 0) {
+                int32_t p = v[k];
+                s = ((f[q] + (double)q * q) - (f[p] + (double)p * p)) / (2.0 * (q - p));
+                if (s > z[k])
+                    break;
+                k--;
+            }
+            k++;
+            v[k] = q;
+            z[k] = k == 0 ? -INFINITY : s;
+            z[k + 1] = INFINITY;
+        }
+        if (k < 0) {
+            for (int32_t q = 0; q < width; q++)
+                o[q] = (float)bound;
+            continue;
+        }
+        int32_t j = 0;
+        for (int32_t q = 0; q < width; q++) {
+            while (z[j + 1] < q)
+                j++;
+            double dq = q - v[j];
+            double d = sqrt(dq * dq + f[v[j]]);
+            o[q] = (float)(d < bound ? d : bound);
+        }
+    }
+    free(run); free(v); free(f); free(z);
+    return BIRS_OK;
+}

@@ -1,8 +1,8 @@
 """A* on the BIM grid: 8-connected, inflated by the robot radius, kept away from walls and
 further from glass (the lidar barely sees it, so the robot should not rely on it).
 
-Costmap (like ROS costmap_2d's inflation layer, computed with banded distance transforms,
-``gridmap.bounded_distance``: distances matter only up to the largest inflation radius):
+Costmap (like ROS costmap_2d's inflation layer, computed with exact distance transforms clipped
+at the largest radius, ``bounded_distance``, in the same C library as the search):
 
 * lethal: occupied (and unknown, unless ``allow_unknown``) cells, cells closer than
   ``robot_radius`` to any obstacle, and cells closer than ``glass_radius`` (> robot_radius)
@@ -28,7 +28,6 @@ import math
 import numpy as np
 
 from .cache_files import cached_array, key_of
-from .gridmap import bounded_distance
 from .native import load_library
 
 #: File families (and format versions) of the disk cache; the most recent few of each are kept.
@@ -67,6 +66,23 @@ class CostParams:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+def bounded_distance(blocked, bound_cells):
+    """Euclidean distance (cells, float32) from each cell to the nearest True cell of
+    ``blocked``: exact up to ``bound_cells``, and ``bound_cells`` wherever the nearest is
+    farther (or there is none). The C kernel (Felzenszwalb & Huttenlocher's transform) works on
+    a few rows at a time: no transient the size of the map, and no scipy in the nodes."""
+    blocked = np.ascontiguousarray(blocked, dtype=np.uint8)
+    if blocked.ndim != 2:
+        raise ValueError(f"bounded_distance needs a 2-D mask, got shape {blocked.shape}")
+    out = np.empty(blocked.shape, dtype=np.float32)
+    if blocked.size:
+        rc = _kernel().birs_distance_transform(blocked.shape[0], blocked.shape[1], blocked.ctypes.data,
+                                               float(bound_cells), out.ctypes.data)
+        if rc != _OK:
+            raise RuntimeError(f"distance kernel failed with code {rc} ({_KERNEL_ERRORS.get(rc, 'unknown')})")
+    return out
 
 
 def obstacles(grid, params):
@@ -365,6 +381,9 @@ def _declare(lib):
         ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_int32, ctypes.c_int32,
         ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p, ctypes.c_void_p,
         ctypes.POINTER(ctypes.c_int64), ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int64)]
+    lib.birs_distance_transform.restype = ctypes.c_int
+    lib.birs_distance_transform.argtypes = [ctypes.c_int32, ctypes.c_int32, ctypes.c_void_p, ctypes.c_double,
+                                            ctypes.c_void_p]
 
 
 def _kernel():

@@ -108,32 +108,6 @@ class GridMap:
 
 
 # -- map_server files ------------------------------------------------------------------------------
-def bounded_distance(blocked, bound_cells, band_rows=256):
-    """Euclidean distance (cells, float32) from each cell to the nearest True cell of
-    ``blocked``: exact up to ``bound_cells``, and ``bound_cells`` wherever the nearest is
-    farther (or there is none).
-
-    scipy's transform is run on bands of rows, each with a margin of the bound above and below:
-    an obstacle beyond the margin is farther than the bound anyway. Its transient memory (a
-    float64 result and int32 feature indices, ~16 bytes a cell) then follows the band, not the
-    map: ~20 MB on a 12 M cell floor instead of ~400."""
-    from scipy.ndimage import distance_transform_edt  # here: importers of gridmap need no scipy
-    blocked = np.asarray(blocked, dtype=bool)
-    h, w = blocked.shape
-    out = np.empty((h, w), dtype=np.float32)
-    margin = int(math.ceil(bound_cells)) + 1
-    for r0 in range(0, h, band_rows):
-        r1 = min(h, r0 + band_rows)
-        a0, a1 = max(0, r0 - margin), min(h, r1 + margin)
-        piece = blocked[a0:a1]
-        if piece.any():
-            np.minimum(distance_transform_edt(~piece)[r0 - a0:r1 - a0], bound_cells, out=out[r0:r1],
-                       casting="unsafe")
-        else:
-            out[r0:r1] = bound_cells
-    return out
-
-
 def _read_image(path):
     from PIL import Image
     try:
