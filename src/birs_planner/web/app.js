@@ -306,7 +306,7 @@ function drawMapImage() {
   layer.replaceChildren();
   const m = state.mapMeta;
   if (!m || !state.bounds || !onActiveStorey()) { updateTiles(); return; }  // the grid is of the active storey only
-  const ov = m.overview || { scale: 1, width: m.width, height: m.height };
+  const ov = m.overview;
   const w = ov.width * ov.scale * m.resolution, h = ov.height * ov.scale * m.resolution;
   svg("image", { id: "map-image", href: m.image, x: X(m.origin[0]), y: Y(m.origin[1] + h), width: w, height: h,
                  preserveAspectRatio: "none", opacity: 0.8 }, layer);
@@ -322,7 +322,7 @@ function updateTiles() {
   if (t && state.view && onActiveStorey() && pxPerMetre > 1.2 * overviewPxPerMetre) {
     const size = t.cells * m.resolution, v = state.view;
     const x0 = v.x - m.origin[0], x1 = x0 + v.w;
-    const y1 = state.bounds.maxy - v.y - m.origin[1], y0 = y1 - v.h;  // world y of the view's bottom and top
+    const y1 = state.bounds.maxy - v.y - m.origin[1], y0 = y1 - v.h;  // view's top and bottom, world y from the origin
     for (let row = Math.max(0, Math.floor(y0 / size)); row <= Math.min(t.rows - 1, Math.floor(y1 / size)); row++) {
       for (let col = Math.max(0, Math.floor(x0 / size)); col <= Math.min(t.cols - 1, Math.floor(x1 / size)); col++) {
         const key = `${t.url}&row=${row}&col=${col}`;

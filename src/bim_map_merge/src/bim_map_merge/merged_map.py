@@ -44,7 +44,7 @@ class MergedMap:
         key = key_of(PRIOR_FORMAT, prior_grid.digest(), astuple(log_odds_params)) if cache_dir else ""
         self.log_odds = cached_array(cache_dir, PRIOR_FORMAT, key,
                                      lambda: prior_log_odds(prior_grid.occupancy, log_odds_params), self.shape,
-                                     np.float32, KEEP_CACHED_PRIORS, mapped="c")
+                                     np.float32, KEEP_CACHED_PRIORS, mmap_mode="c")
         self.hits = np.zeros(self.shape, dtype=np.uint16)
         self.misses = np.zeros(self.shape, dtype=np.uint16)
         names = list(prior_grid.class_names)

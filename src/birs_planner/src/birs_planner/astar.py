@@ -41,9 +41,6 @@ MOVES = ((0, 1, 1.0), (0, -1, 1.0), (1, 0, 1.0), (-1, 0, 1.0),
          (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2))
 
 
-_OWN = object()  # AStar._run's default: the planner's own landmarks
-
-
 class PathError(Exception):
     """No path: the message says why (goal occupied, outside the map, unreachable...)."""
 
@@ -246,7 +243,7 @@ class AStar:
         nearest = np.full(free.size, np.inf)
         pick = free[int(np.argmin(rows.astype(np.int64) ** 2 + cols.astype(np.int64) ** 2))]
         for k in range(count):
-            self._run(int(pick), -1, g_out=g, landmarks=None)
+            self._run(int(pick), -1, g_out=g)  # a full Dijkstra: the kernel uses no landmarks
             dist[k] = g
             np.minimum(nearest, g[free], out=nearest)
             reached = np.isfinite(nearest)
@@ -339,10 +336,10 @@ class AStar:
             return GridPath([tuple(start), tuple(goal)], 0.0, [s], 0)
         return self._search(start, goal, s, g, si, gi)
 
-    def _run(self, si, gi, g_out=None, landmarks=_OWN):
+    def _run(self, si, gi, g_out=None):
         """One kernel call; returns (cells, cost in cells x factor, nodes expanded)."""
         h, w = self.shape
-        lm = self.landmark_dist if landmarks is _OWN else landmarks
+        lm = self.landmark_dist
         path = np.empty(h * w if gi >= 0 else 0, dtype=np.int32)
         path_len, cost, expanded = ctypes.c_int64(path.size), ctypes.c_double(), ctypes.c_int64()
         rc = self._kernel.birs_astar(

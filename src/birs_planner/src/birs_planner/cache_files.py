@@ -23,21 +23,20 @@ def prune_least_recent(directory, prefix, suffix, keep):
             pass
 
 
-def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
+def load_or_build(path_key, builder, cache_dir, shape, dtype, mmap_mode=None):
     """``builder()``, an array of ``shape`` and ``dtype``, cached as ``cache_dir/path_key.npy``
     (written atomically; an unreadable, stale or foreign file is rebuilt and replaced; a
     read-only cache directory only costs the rebuild next time).
 
-    ``mapped``: the file is memory-mapped read-only instead of read (``"c"``: copy-on-write, an
-    array the caller may change without touching the file), also right after it was written
+    ``mmap_mode``: "r", the file is memory-mapped read-only instead of read; "c", copy-on-write
+    (an array the caller may change without touching the file); also right after it was written
     (the built copy is then freed). Files are only ever replaced (a new inode), never rewritten
     in place, so a process mapping the old one keeps its bytes."""
     if not cache_dir:
         return builder()
     path = os.path.join(cache_dir, path_key + ".npy")
-    mode = mapped if mapped in ("r", "c") else ("r" if mapped else None)
     try:
-        value = np.load(path, mmap_mode=mode, allow_pickle=False)
+        value = np.load(path, mmap_mode=mmap_mode, allow_pickle=False)
         if value.shape == shape and value.dtype == dtype and value.flags.c_contiguous:
             return value
     except (OSError, ValueError):
@@ -47,7 +46,7 @@ def load_or_build(path_key, builder, cache_dir, shape, dtype, mapped=False):
         os.makedirs(cache_dir, exist_ok=True)
         with replacing(path) as f:
             np.save(f, value, allow_pickle=False)
-        return np.load(path, mmap_mode=mode, allow_pickle=False) if mode else value
+        return np.load(path, mmap_mode=mmap_mode, allow_pickle=False) if mmap_mode else value
     except (OSError, ValueError):
         return value
 
@@ -58,13 +57,13 @@ def key_of(*parts):
     return hashlib.blake2b(repr(parts).encode(), digest_size=16).hexdigest()
 
 
-def cached_array(cache_dir, family, key, builder, shape, dtype, keep, mapped=True):
+def cached_array(cache_dir, family, key, builder, shape, dtype, keep, mmap_mode="r"):
     """``load_or_build`` of ``cache_dir/family_key.npy``, marked as just used, keeping the
     ``keep`` most recently used files of that family (no cache_dir or key: just ``builder()``)."""
     if not cache_dir or not key:
         return builder()
     name = f"{family}_{key}"
-    value = load_or_build(name, builder, cache_dir, shape, dtype, mapped=mapped)
+    value = load_or_build(name, builder, cache_dir, shape, dtype, mmap_mode)
     try:
         os.utime(os.path.join(cache_dir, name + ".npy"))  # most recently used: kept by the pruning
         prune_least_recent(cache_dir, family + "_", ".npy", keep)

@@ -53,7 +53,7 @@ def cluster_labels(poses, bin_xy=0.5, bin_yaw=math.radians(10.0)):
     ix = (uniq >> 28) & ((1 << 21) - 1)
     iy = (uniq >> 7) & ((1 << 21) - 1)
     ia = uniq & 127
-    src, dst = [np.arange(uniq.size)], [np.arange(uniq.size)]
+    src, dst = [], []  # connected_components adds each bin's own edge
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for da in (-1, 0, 1):
