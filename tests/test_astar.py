@@ -235,9 +235,20 @@ def test_an_updated_costmap_equals_a_full_build():
         changed.occupancy[20, 60] = 100 if trial == 3 else 0  # the door closing
         full, incremental = Costmap(changed), base.updated(changed)
         np.testing.assert_array_equal(incremental.factor, full.factor)
-        np.testing.assert_array_equal(incremental.d_obstacle, full.d_obstacle)
         np.testing.assert_array_equal(incremental.lethal, full.lethal)
         assert incremental.grid is changed
+        # no distance layer of its own: clearance() gives the full build's distances, for the
+        # whole grid and for a few cells (computed in their window only)
+        assert incremental.d_obstacle is None or incremental.factor is base.factor  # (unless unchanged)
+        rows, cols = np.indices(full.factor.shape).reshape(2, -1)
+        np.testing.assert_array_equal(incremental.clearance(rows, cols), full.d_obstacle.ravel())
+        pick = rng.integers(0, rows.size, 5)
+        np.testing.assert_array_equal(incremental.clearance(rows[pick], cols[pick]), full.d_obstacle.ravel()[pick])
+        # and an update of an update (the follower's chain) still equals a full build
+        again = changed.copy()
+        again.occupancy = changed.occupancy.copy()
+        again.occupancy[2:4, 100:103] = 100
+        np.testing.assert_array_equal(incremental.updated(again).factor, Costmap(again).factor)
     np.testing.assert_array_equal(base.factor, Costmap(grid).factor)  # the old one is untouched
     same = base.updated(grid.copy())
     assert same.factor is base.factor  # nothing changed: the layers are shared

@@ -184,3 +184,22 @@ def test_birs_rasterize_draws_the_storey_asked(tmp_path):
     assert (tmp_path / "preview.png").stat().st_size > 10_000
     bad = run_script("birs_planner", "birs_rasterize", path, "--storey", "Level 9", "-o", tmp_path)
     assert bad.returncode == 2 and "unknown storey 'Level 9'" in bad.stderr
+
+
+def test_rasterize_file_reads_in_a_child_and_gives_the_same_grid(tmp_path, sample_building):
+    """The map server's path: the model is read and rasterized in a child, the grid comes back."""
+    from birs_planner import bim
+    grid, storey = bim_grid.rasterize_file(SAMPLE_IFC, "", str(tmp_path), resolution=0.1, closed_doors=("all",))
+    expected = bim_grid.rasterize(sample_building, resolution=0.1, storey=storey, closed_doors=("all",))
+    assert storey == sample_building.storey_name("")
+    np.testing.assert_array_equal(grid.occupancy, expected.occupancy)
+    np.testing.assert_array_equal(grid.classes, expected.classes)
+    assert (grid.resolution, tuple(grid.origin), grid.class_names) == (
+        expected.resolution, tuple(expected.origin), expected.class_names)
+    # the caller's input errors come back as BuildingErrors naming the file, not tracebacks
+    with pytest.raises(bim.BuildingError, match=r"sample_floor\.ifc: .*unknown storey 'Roof'"):
+        bim_grid.rasterize_file(SAMPLE_IFC, "Roof", str(tmp_path))
+    with pytest.raises(bim.BuildingError, match=r"closed_doors: unknown door\(s\) nope"):
+        bim_grid.rasterize_file(SAMPLE_IFC, "", str(tmp_path), closed_doors=("nope",))
+    with pytest.raises(bim.BuildingError, match="no such file"):
+        bim_grid.rasterize_file(str(tmp_path / "missing.ifc"))

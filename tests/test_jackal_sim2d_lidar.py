@@ -163,3 +163,21 @@ def test_a_stair_on_the_scan_plane_is_seen_as_the_map_has_it(shared_ifc):
     assert all(v[:, 2].min() < 0.3 < v[:, 2].max() for v, _ in kept)
     on_storey = [e for e in duplex.elements_on("Level 1") if e.category == "other" and e.mesh is not None]
     assert 0 < len(kept) < len(on_storey), "some 'other' elements (slabs) lie off the scan plane"
+
+
+def test_triangles_read_in_a_child_build_the_same_world(sample_building, tmp_path):
+    """The simulator node's path (world.read_triangles): the same bodies and scans as from the model."""
+    from birs_planner import bim
+    from conftest import SAMPLE_IFC
+    cfg, _ = config.from_params({"x": 30.0, "y": 28.0, "closed_doors": "all"})
+    triangles = world.read_triangles(SAMPLE_IFC, cfg.closed_doors, cfg.storey, cfg.lidar.height, str(tmp_path))
+    direct = world.BuildingTriangles.of(sample_building, cfg.closed_doors, storey=cfg.storey,
+                                        scan_height=cfg.lidar.height)
+    assert triangles.storey == direct.storey and triangles.closed_doors == direct.closed_doors
+    assert sorted(triangles.pieces) == sorted(direct.pieces)
+    with Simulation(triangles, cfg) as from_child, Simulation(sample_building, cfg) as from_model:
+        np.testing.assert_array_equal(from_child.lidar.true_ranges(from_child.true_pose),
+                                      from_model.lidar.true_ranges(from_model.true_pose))
+        assert from_child.world.closed_doors == from_model.world.closed_doors
+    with pytest.raises(bim.BuildingError, match=r"sample_floor\.ifc: closed_doors: unknown door 'nope'"):
+        world.read_triangles(SAMPLE_IFC, ("nope",), cache_dir=str(tmp_path))

@@ -127,21 +127,3 @@ def test_free_space_sampler():
     assert poses[:, 2].min() < -3 and poses[:, 2].max() > 3
     with pytest.raises(FreeSpaceError):
         FreeSpaceSampler(GridMap(np.full((5, 5), 100, dtype=np.int8), 0.1)).sample(3, np.random.default_rng(0))
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_connected_components_number_components_as_scipy_does(seed):
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components as scipy_components
-    from semantic_amcl.pf.estimate import connected_components
-    rng = np.random.default_rng(seed)
-    n = 300
-    src, dst = rng.integers(0, n, 200), rng.integers(0, n, 200)  # sparse: many components, some chains
-    chain = np.arange(100, 160)
-    src, dst = np.concatenate([src, chain[:-1]]), np.concatenate([dst, chain[1:]])
-    labels, count = connected_components(n, src, dst)
-    graph = coo_matrix((np.ones(src.size), (src, dst)), shape=(n, n))
-    expected_count, expected = scipy_components(graph, directed=False)
-    assert count == expected_count
-    np.testing.assert_array_equal(labels, expected)
-    assert connected_components(0, [], [])[1] == 0

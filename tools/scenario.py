@@ -100,6 +100,26 @@ def master_online():
         return False
 
 
+def node_rss_mib(caller):
+    """{node: resident MiB} of every node registered with the master (each asked for its pid
+    over its own XML-RPC API; read from /proc), ``caller`` (this client's node name) excepted.
+    The master and roslaunch are not nodes: they are not in it."""
+    import xmlrpc.client
+    import rosgraph
+    master = rosgraph.Master(caller)
+    publishers, subscribers, services = master.getSystemState()
+    nodes = {n for _, names in publishers + subscribers + services for n in names} - {caller}
+    rss = {}
+    for node in sorted(nodes):
+        try:
+            _, _, pid = xmlrpc.client.ServerProxy(master.lookupNode(node)).getPid(caller)
+            with open(f"/proc/{pid}/statm") as f:
+                rss[node] = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+        except (OSError, rosgraph.MasterError, xmlrpc.client.Error, ValueError):
+            continue
+    return rss
+
+
 class StackClient:
     def __init__(self):
         import actionlib

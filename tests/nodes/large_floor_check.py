@@ -3,16 +3,14 @@
 import os
 import sys
 import unittest
-import xmlrpc.client
 
-import rosgraph
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
-from scenario import StackClient  # noqa: E402
+from scenario import StackClient, node_rss_mib  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import ros_convert as rc  # noqa: E402
@@ -20,23 +18,6 @@ from birs_planner import ros_convert as rc  # noqa: E402
 GOAL = "V22"  #: the N-S corridor west of the atrium, 70 m away
 MAX_TOTAL_MIB = 2048  #: issue 19: every node together
 MAX_NODE_MIB = 1024  #: issue 19: any one node
-
-
-def node_rss_mib():
-    """{node: resident MiB} of every node registered with the master (asked for its pid over
-    the node's own XML-RPC API), this test excepted."""
-    master = rosgraph.Master(rospy.get_name())
-    publishers, subscribers, services = master.getSystemState()
-    nodes = {n for _, names in publishers + subscribers + services for n in names} - {rospy.get_name()}
-    rss = {}
-    for node in sorted(nodes):
-        try:
-            _, _, pid = xmlrpc.client.ServerProxy(master.lookupNode(node)).getPid(rospy.get_name())
-            with open(f"/proc/{pid}/statm") as f:
-                rss[node] = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
-        except (OSError, rosgraph.MasterError, xmlrpc.client.Error, ValueError):
-            continue
-    return rss
 
 
 class LargeFloor(unittest.TestCase):
@@ -63,7 +44,7 @@ class LargeFloor(unittest.TestCase):
         stats = self.stack.localization_stats(samples)
         rospy.loginfo("large_floor: %s; rooms crossed %d", stats, len(result.rooms_crossed))
         self.assertLess(stats["mean_error_m"], 0.3, f"AMCL lost the robot: {stats}")
-        rss = node_rss_mib()
+        rss = node_rss_mib(rospy.get_name())
         rospy.loginfo("large_floor: RSS (MiB) %s", {k: round(v) for k, v in rss.items()})
         self.assertTrue({"/amcl", "/map_server", "/merger", "/waypoint_follower"} <= set(rss), rss)
         self.assertLess(sum(rss.values()), MAX_TOTAL_MIB, rss)

@@ -10,13 +10,17 @@ from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
-from scenario import StackClient  # noqa: E402
+from scenario import StackClient, node_rss_mib  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import bim, ros_convert as rc  # noqa: E402
 
 #: Behind door M_Single-Flush ...184835 from corridor 121.
 ROOM_BEHIND_A_DOOR = "115"
+#: Issue 19: RSS of the nodes on Office_A when the issue was filed (MB = 10^6 bytes; the master
+#: and roslaunch, 109 MB then, are not nodes and are left out here); the stack must hold half.
+ISSUE_19_NODE_RSS_MB = {"map_server": 257, "simulator": 258, "planner_server": 240, "amcl": 140,
+                        "waypoint_follower": 133, "merger": 117, "locator": 98}
 
 
 class OfficeALevel1(unittest.TestCase):
@@ -74,6 +78,13 @@ class OfficeALevel1(unittest.TestCase):
         scanned_above = [r.name for r in stored.rooms if r.storey != "Level 1" and r.last_scan is not None]
         self.assertEqual(scanned_above, [], "a drive on Level 1 marked rooms of another storey scanned")
         self.assertIsNotNone(stored.room("101").last_scan)
+
+    def test_5_after_the_drives_the_nodes_hold_half_the_memory_they_did(self):
+        rss = node_rss_mib(rospy.get_name())
+        rospy.loginfo("office_a: RSS (MiB) %s, total %.0f", {k: round(v) for k, v in rss.items()}, sum(rss.values()))
+        self.assertTrue({"/" + name for name in ISSUE_19_NODE_RSS_MB} <= set(rss), rss)
+        total_mb = sum(rss.values()) * 2 ** 20 / 1e6  # rosout (11 MiB) included
+        self.assertLessEqual(total_mb, sum(ISSUE_19_NODE_RSS_MB.values()) / 2, rss)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ Two kinds (``bim.CHANGE_KINDS``):
   all the time) and transparent cells (never updated) are not counted.
 
 Evidence cells of one kind are grouped into connected regions (8-connectivity, after joining
-cells closer than ``merge_distance``, scipy.ndimage.label). New-obstacle evidence is also joined
+cells closer than ``merge_distance``; birs_planner.morphology, as scipy.ndimage would). New-obstacle evidence is also joined
 across up to ``bridge_unseen`` of BIM-free cells that no beam has crossed: the lidar sees only an
 object's faces, and a box passed quickly (or while scans were skipped) may show two end faces
 with its interior and a weak side in between; free space seen between two pieces keeps them
@@ -32,6 +32,8 @@ import math
 from typing import Tuple
 
 import numpy as np
+
+from birs_planner import morphology
 
 from .log_odds import logit
 
@@ -134,7 +136,6 @@ def _bim_free(prior):
 
 def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
     """(new_obstacle, missing_element) bool masks over ``window`` = (row0, row1, col0, col1)."""
-    from scipy import ndimage  # here, not at the top: the merger node starts without scipy
     r0, r1, c0, c1 = window if window is not None else (0, merged.shape[0], 0, merged.shape[1])
     sl = (slice(r0, r1), slice(c0, c1))
     L = merged.log_odds[sl]
@@ -146,7 +147,7 @@ def evidence_masks(merged, params=ChangeDetectionParams(), window=None):
         # BIM occupancy around the window too, so walls just outside it count
         R0, R1 = max(r0 - tol, 0), min(r1 + tol, merged.shape[0])
         C0, C1 = max(c0 - tol, 0), min(c1 + tol, merged.shape[1])
-        near = ndimage.binary_dilation(merged.prior.occupancy[R0:R1, C0:C1] >= 50, structure=_disk(tol))
+        near = morphology.dilate(merged.prior.occupancy[R0:R1, C0:C1] >= 50, _disk(tol))
         new &= ~near[r0 - R0:r0 - R0 + (r1 - r0), c0 - C0:c0 - C0 + (c1 - c0)]
     # missing elements: over the window grown by a wall thickness, so cross-sections crossing
     # the window's border are seen whole
@@ -172,7 +173,6 @@ def _bridged(mask, labels, n, bridgeable, reach):
     ``bridgeable`` cells: each piece grows (4-connected) through those cells and the other
     pieces, within its own bounding window only, and takes the label of every piece it reaches.
     The cost follows the pieces' size, not the map's."""
-    from scipy import ndimage
     parent = np.arange(n + 1)
 
     def root(i):
@@ -181,13 +181,13 @@ def _bridged(mask, labels, n, bridgeable, reach):
         return i
     H, W = mask.shape
     passable = bridgeable | mask
-    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+    for i, sl in enumerate(morphology.find_objects(labels, n), start=1):
         if sl is None:
             continue
         win = (slice(max(sl[0].start - reach, 0), min(sl[0].stop + reach, H)),
                slice(max(sl[1].start - reach, 0), min(sl[1].stop + reach, W)))
         piece = mask[win] & (labels[win] == i)
-        reached = ndimage.binary_dilation(piece, iterations=reach, mask=passable[win])
+        reached = morphology.dilate(piece, iterations=reach, within=passable[win])
         for j in np.unique(labels[win][reached & mask[win]]):
             a, b = root(i), root(int(j))
             if a != b:
@@ -201,18 +201,16 @@ def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), o
 
     ``bridgeable``: cells (same shape as ``mask``) across which pieces up to
     ``params.bridge_unseen`` apart are one region."""
-    from scipy import ndimage
     if not mask.any():
         return []
     join = int(math.ceil(params.merge_distance / resolution - 1e-9))
-    eight = np.ones((3, 3), dtype=bool)
-    grown = ndimage.binary_dilation(mask, structure=_disk(join)) if join > 0 else mask
-    labels, n = ndimage.label(grown, structure=eight)
+    grown = morphology.dilate(mask, _disk(join)) if join > 0 else mask
+    labels, n = morphology.label(grown, connectivity=8)
     reach = int(math.ceil(params.bridge_unseen / resolution - 1e-9))
     if n > 1 and bridgeable is not None and reach > 0:
         labels = _bridged(mask, labels, n, bridgeable, reach)
     out = []
-    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+    for i, sl in enumerate(morphology.find_objects(labels), start=1):
         if sl is None:
             continue
         own = mask[sl] & (labels[sl] == i)
@@ -220,7 +218,7 @@ def regions_of(mask, kind, resolution, origin, params=ChangeDetectionParams(), o
         if rows.size == 0:
             continue
         box = own[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
-        filled = int(ndimage.binary_fill_holes(box).sum())
+        filled = int(morphology.fill_holes(box).sum())
         row0 = sl[0].start + int(rows.min()) + offset[0]
         col0 = sl[1].start + int(cols.min()) + offset[1]
         h, w = box.shape

@@ -124,7 +124,9 @@ class Costmap:
     """Lethal mask and per-cell cost factor of a GridMap.
 
     ``cache_dir``: the two float32 layers (factor, distance to obstacles) are memory-mapped from
-    a file keyed by ``costmap_key`` (built and written the first time)."""
+    a file keyed by ``costmap_key`` (built and written the first time). A costmap made by
+    :meth:`updated` keeps the factor only (4 bytes a cell less: 47 MiB on a 12 M cell floor);
+    :meth:`clearance` works on either."""
 
     def __init__(self, grid, params=CostParams(), cache_dir=None):
         self.grid = grid
@@ -135,12 +137,29 @@ class Costmap:
                               lambda: cost_layers(self.obstacle, grid.classes, grid.class_names, grid.resolution,
                                                   params),
                               (2,) + grid.occupancy.shape, np.float32, KEEP_CACHED)
-        self._set_layers(layers)
+        self._set_layers(layers[0], layers[1])
 
-    def _set_layers(self, layers):
-        self.factor = layers[0]  # float32: 4 bytes a cell (the kernel reads float); inf = lethal
-        self.d_obstacle = layers[1]  # m, exact up to the largest radius of the parameters
+    def _set_layers(self, factor, d_obstacle):
+        self.factor = factor  # float32: 4 bytes a cell (the kernel reads float); inf = lethal
+        self.d_obstacle = d_obstacle  # m, exact up to the largest radius of the parameters; or None
         self.lethal = ~np.isfinite(self.factor)
+
+    def clearance(self, rows, cols):
+        """Distance (m, float32) from cells (rows, cols) to the nearest obstacle, exact up to the
+        largest radius of the parameters (and that radius beyond it). Without a distance layer
+        it is computed in the window around those cells only."""
+        rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+        if self.d_obstacle is not None:
+            return self.d_obstacle[rows, cols]
+        if not rows.size:
+            return np.zeros(0, dtype=np.float32)
+        bound = distance_bound(self.params, self.grid.resolution)
+        reach = int(math.ceil(bound)) + 1  # every obstacle within the bound of a cell is in the window
+        h, w = self.obstacle.shape
+        r0, r1 = max(0, int(rows.min()) - reach), min(h, int(rows.max()) + 1 + reach)
+        c0, c1 = max(0, int(cols.min()) - reach), min(w, int(cols.max()) + 1 + reach)
+        window = bounded_distance(self.obstacle[r0:r1, c0:c1], bound) * np.float32(self.grid.resolution)
+        return window[rows - r0, cols - c0]
 
     def updated(self, grid):
         """The costmap of ``grid``, a grid of this one's geometry and classes that differs in a
@@ -167,10 +186,10 @@ class Costmap:
                  min(w, inner[3] + reach))
         window = (slice(outer[0], outer[1]), slice(outer[2], outer[3]))
         part = cost_layers(new.obstacle[window], grid.classes[window], grid.class_names, grid.resolution, self.params)
-        layers = np.stack([self.factor, self.d_obstacle])
-        layers[:, inner[0]:inner[1], inner[2]:inner[3]] = part[:, inner[0] - outer[0]:inner[1] - outer[0],
-                                                               inner[2] - outer[2]:inner[3] - outer[2]]
-        new._set_layers(layers)
+        factor = self.factor.copy()  # the distance layer is not carried: clearance() computes it
+        factor[inner[0]:inner[1], inner[2]:inner[3]] = part[0, inner[0] - outer[0]:inner[1] - outer[0],
+                                                             inner[2] - outer[2]:inner[3] - outer[2]]
+        new._set_layers(factor, None)
         return new
 
     def is_free(self, col, row):

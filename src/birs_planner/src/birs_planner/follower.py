@@ -190,4 +190,4 @@ def backup_is_clear(costmap, pose, distance, half_width):
     inside = costmap.grid.inside(col, row)
     if not inside.all():
         return False
-    return bool(np.all(costmap.d_obstacle[row, col] >= half_width))
+    return bool(np.all(costmap.clearance(row, col) >= half_width))

@@ -32,3 +32,24 @@ def load_library(filename, env_var, configure):
             return lib
     raise RuntimeError(f"C kernel {filename} not found (looked in: {', '.join(candidates) or 'nothing'}); "
                        f"build the workspace with 'make setup' (catkin_make) or set {env_var}")
+
+
+def release_free_heap():
+    """Give the free pages of the C heap back to the system (glibc's ``malloc_trim``); returns
+    whether any were.
+
+    A node's start-up leaves tens of MiB freed but still resident: libxml2's parse of the
+    model, pybullet's set-up, numpy's temporaries while a grid or a costmap is built. glibc
+    returns only the top of its heap by itself, so a node calls this once such work is done
+    (a few ms). A no-op where the C library has no malloc_trim."""
+    global _libc
+    if _libc is None:
+        try:
+            _libc = ctypes.CDLL(None)
+            _libc.malloc_trim.argtypes, _libc.malloc_trim.restype = [ctypes.c_size_t], ctypes.c_int
+        except (OSError, AttributeError):
+            _libc = False
+    return bool(_libc and _libc.malloc_trim(0))
+
+
+_libc = None  # the C library with malloc_trim, False without, None until first asked

@@ -20,7 +20,7 @@ from .lidar import Lidar
 from .odometry import Odometry, compose, inverse
 from .robot import DiffDriveRobot
 from .uwb import UwbRanger
-from .world import build_world
+from .world import BuildingTriangles, build_world
 
 
 @dataclass
@@ -42,11 +42,16 @@ class StepResult:
 
 class Simulation:
     def __init__(self, building, config, anchors=(), obstacles=()):
+        """``building``: the model (bim.Building), or the triangles of its storey already taken
+        with this config's storey, closed doors and lidar height (world.read_triangles)."""
         self.config = config
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
-            self.world = build_world(self.client, building, obstacles, config.closed_doors, storey=config.storey,
-                                     scan_height=config.lidar.height)
+            if not isinstance(building, BuildingTriangles):
+                building = BuildingTriangles.of(building, config.closed_doors, storey=config.storey,
+                                                scan_height=config.lidar.height)
+            self.world = build_world(self.client, building, obstacles)
+            self.storey = building.storey
             spawn = (config.spawn_x, config.spawn_y, config.spawn_yaw)
             self.robot = DiffDriveRobot(self.world, config.robot, spawn)
         except Exception:

@@ -33,6 +33,7 @@ import numpy as np
 import pybullet
 
 from birs_planner import bim
+from birs_planner.bim import isolated
 
 GROUP_OPAQUE = 1
 GROUP_GLASS = 2
@@ -130,34 +131,75 @@ def door_slab(door, leaf=None):
     return box_mesh(center[0], center[1], yaw, size_along, size_across, z0, z1)
 
 
+@dataclass
+class BuildingTriangles:
+    """The triangles of one storey of a building that become static bodies, without the model.
+
+    ``pieces``: material class -> list of (vertices, faces), moved down so the storey's floor is
+    z = 0; ``closed_doors``: names of the doors closed by a slab; ``storey``: the storey's name."""
+
+    pieces: Dict[str, list]
+    closed_doors: List[str]
+    storey: str
+
+    @classmethod
+    def of(cls, building, closed_doors=(), categories=BODY_CATEGORIES, storey="", scan_height=None):
+        """The triangles of ``building``'s storey ``storey`` (name or GlobalId; "" = the one with
+        the most rooms). ``scan_height`` (m above that floor): elements of PLANE_CATEGORIES whose
+        height range contains it are kept too (None: none of them)."""
+        level = building.storey(storey)
+        name, floor = (level.name, level.elevation) if level is not None else ("", 0.0)
+        lift = np.array([0.0, 0.0, floor])
+        pieces = {}
+        elements = building.elements_on(name)
+        for element in elements:
+            if element.mesh is None or not len(element.mesh.faces):
+                continue
+            if element.category in categories or (
+                    element.category in PLANE_CATEGORIES and scan_height is not None
+                    and element.mesh.crosses_height(floor + scan_height)):
+                pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift,
+                                                                      element.mesh.faces))
+        leaves = {e.id: e for e in elements if e.category == "door"}
+        doors = [d for d in select_doors(building, closed_doors) if bim.on_storey(d.storey, name)]
+        for door in doors:
+            vertices, faces = door_slab(door, leaves.get(door.id))
+            pieces.setdefault("door", []).append((vertices - lift, faces))
+        return cls(pieces, [d.name for d in doors], name)
+
+
+def read_triangles(path, closed_doors=(), storey="", scan_height=None, cache_dir=None):
+    """``BuildingTriangles.of`` the building file ``path``, read in a child process
+    (bim.isolated): the simulator then never holds the model, whose parse would leave its heap
+    fragmented (about 10 MiB on Office_A). Errors (an unknown door or storey too) are
+    BuildingErrors naming the file."""
+    return isolated.run(str(path), _read_triangles, closed_doors=tuple(closed_doors), storey=storey,
+                        scan_height=scan_height, cache_dir=cache_dir)
+
+
+def _read_triangles(path, progress=None, closed_doors=(), storey="", scan_height=None, cache_dir=None):
+    """read_triangles' child."""
+    try:
+        building = bim.read(path, progress=progress, cache_dir=cache_dir)
+        return BuildingTriangles.of(building, closed_doors, storey=storey, scan_height=scan_height)
+    except (ValueError, OSError) as exc:
+        raise bim.BuildingError(f"{path}: {exc}") from None
+
+
 def collect_triangles(building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey="",
                       scan_height=None):
-    """material class -> list of (vertices, faces) pieces, and the names of the closed doors.
+    """material class -> list of (vertices, faces) pieces, and the names of the closed doors:
+    ``BuildingTriangles.of(building, ...)`` plus the extra obstacles' boxes."""
+    triangles = BuildingTriangles.of(building, closed_doors, categories, storey, scan_height)
+    return with_obstacles(triangles.pieces, obstacles), triangles.closed_doors
 
-    ``storey``: the storey (name or GlobalId; "" = the one with the most rooms) whose floor
-    becomes z = 0; only its elements are kept. ``scan_height`` (m above that floor): elements of
-    PLANE_CATEGORIES whose height range contains it are kept too (None: none of them).
-    """
-    level = building.storey(storey)
-    name, floor = (level.name, level.elevation) if level is not None else ("", 0.0)
-    lift = np.array([0.0, 0.0, floor])
-    pieces = {}
-    elements = building.elements_on(name)
-    for element in elements:
-        if element.mesh is None or not len(element.mesh.faces):
-            continue
-        if element.category in categories or (
-                element.category in PLANE_CATEGORIES and scan_height is not None
-                and element.mesh.crosses_height(floor + scan_height)):
-            pieces.setdefault(element.material_class, []).append((element.mesh.vertices - lift, element.mesh.faces))
-    leaves = {e.id: e for e in elements if e.category == "door"}
-    doors = [d for d in select_doors(building, closed_doors) if bim.on_storey(d.storey, name)]
-    for door in doors:
-        vertices, faces = door_slab(door, leaves.get(door.id))
-        pieces.setdefault("door", []).append((vertices - lift, faces))
+
+def with_obstacles(pieces, obstacles):
+    """A copy of ``pieces`` with the boxes of extra obstacles (config.Obstacle) added."""
+    out = {material: list(parts) for material, parts in pieces.items()}
     for ob in obstacles:
-        pieces.setdefault(ob.material, []).append(box_mesh(ob.x, ob.y, ob.yaw, ob.size_x, ob.size_y, 0.0, ob.height))
-    return pieces, [d.name for d in doors]
+        out.setdefault(ob.material, []).append(box_mesh(ob.x, ob.y, ob.yaw, ob.size_x, ob.size_y, 0.0, ob.height))
+    return out
 
 
 def merge(pieces):
@@ -189,11 +231,11 @@ def static_trimesh_body(client, vertices, faces, group, mask=0xFFFF):
     return body
 
 
-def build_world(client, building, obstacles=(), closed_doors=(), categories=BODY_CATEGORIES, storey="",
-                scan_height=None):
-    """Add the static bodies of ``building``'s storey ``storey`` (+ obstacles) to pybullet client ``client``."""
-    pieces, closed = collect_triangles(building, obstacles, closed_doors, categories, storey, scan_height)
-    world = World(client=client, closed_doors=closed)
+def build_world(client, triangles, obstacles=()):
+    """Add the static bodies of ``triangles`` (BuildingTriangles) and of the extra obstacles to
+    pybullet client ``client``."""
+    pieces = with_obstacles(triangles.pieces, obstacles)
+    world = World(client=client, closed_doors=list(triangles.closed_doors))
     for material in sorted(pieces):
         vertices, faces = merge(pieces[material])
         group = GROUP_GLASS if material == "glass" else GROUP_OPAQUE

@@ -8,9 +8,9 @@
 (nodes pass :func:`default_cache_dir`), an IFC is imported once per content and then loaded
 from the model cache (:mod:`birs_planner.bim.cache`).
 """
+import importlib
 import os
 
-from . import xml
 from .cache import default_cache_dir
 from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, PASSAGE_KINDS, Building,
                     BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey, format_time,
@@ -21,6 +21,19 @@ __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element"
            "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
            "is_database", "default_cache_dir", "on_storey", "start_reading"]
+
+
+def __getattr__(name):
+    """``bim.xml`` on first use: lxml costs a node that never reads a database (AMCL, the
+    follower, the locator) about 4 MiB."""
+    if name == "xml":
+        return _xml()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _xml():
+    # import_module, not "from . import xml": that asks this module's __getattr__ first
+    return importlib.import_module(__name__ + ".xml")
 
 
 def _sniff(path):
@@ -50,7 +63,7 @@ def read(path, progress=None, passage_params=None, cache_dir=None):
     """
     path = str(path)
     if _sniff(path) == "xml":
-        return xml.read(path)
+        return _xml().read(path)
     if cache_dir:
         from . import cache
         return cache.read_ifc(path, cache_dir, passage_params, progress, import_ifc=_import_ifc)
@@ -98,4 +111,4 @@ def _import_ifc(path, progress, passage_params, cache_dir=None):
 
 def save(building, path):
     """Write the BIRS XML database atomically; returns the absolute path."""
-    return xml.write(building, path)
+    return _xml().write(building, path)

@@ -54,6 +54,16 @@ def _signal_name(number):
 _fork_lock = threading.Lock()  # one import child at a time per process: forks stay simple
 
 
+def _fresh_lock_in_child():
+    # a child forked while this process held the lock (run() in a run() child: the map
+    # server's rasterize_file importing an IFC) must not inherit it locked
+    global _fork_lock
+    _fork_lock = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_fresh_lock_in_child)
+
+
 def run(path, function, progress=None, **kwargs):
     """``function(path, progress=..., **kwargs)`` in a child process; its result, or the
     BuildingError it raised, here. A child killed by a signal becomes a BuildingError naming

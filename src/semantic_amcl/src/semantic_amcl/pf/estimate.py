@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from birs_planner.morphology import connected_components
+
 from .kld import bin_keys
 
 
@@ -66,36 +68,6 @@ def cluster_labels(poses, bin_xy=0.5, bin_yaw=math.radians(10.0)):
                 dst.append(pos[found])
     bin_label, n = connected_components(uniq.size, np.concatenate(src), np.concatenate(dst))
     return bin_label[inverse], n
-
-
-def connected_components(n, src, dst):
-    """(labels (n,), count) of the undirected graph on nodes 0..n-1 with edges src[i]-dst[i],
-    components numbered by their smallest node, as scipy.sparse.csgraph numbers them.
-
-    Each node takes the smallest label among its neighbours (one sorted ``minimum.reduceat``
-    pass), then follows its label's label (pointer jumping), until nothing changes: a few numpy
-    passes for a particle histogram, and no scipy in the localizer."""
-    label = np.arange(n)
-    if n == 0:
-        return label, 0
-    src, dst = np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64)
-    src, dst = np.concatenate([src, dst, label]), np.concatenate([dst, src, label])  # both ways, and itself
-    order = np.argsort(src, kind="stable")
-    src, dst = src[order], dst[order]
-    starts = np.flatnonzero(np.r_[True, src[1:] != src[:-1]])  # every node has its own edge
-    while True:
-        smallest = np.minimum.reduceat(label[dst], starts)
-        new = np.minimum(label, smallest)
-        while True:
-            jumped = new[new]
-            if np.array_equal(jumped, new):
-                break
-            new = jumped
-        if np.array_equal(new, label):
-            break
-        label = new
-    roots, numbered = np.unique(label, return_inverse=True)
-    return numbered, int(roots.size)
 
 
 def estimate_pose(poses, weights, estimate_from="best_cluster", bin_xy=0.5, bin_yaw=math.radians(10.0)):
