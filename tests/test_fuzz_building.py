@@ -7,6 +7,7 @@ import os
 import re
 import shutil
 
+import numpy as np
 import pytest
 
 import fuzz_building
@@ -51,6 +52,25 @@ def test_reader_errors_and_results_cross_the_process_boundary(tmp_path):
     with pytest.raises(bim.BuildingError, match=r"^x\.ifc: line 3: bad$"):
         isolated.run("x.ifc", _fails)
     assert isolated.run("x.ifc", lambda path, progress=None: {"rooms": [path] * 3}) == {"rooms": ["x.ifc"] * 3}
+
+
+def _large(path, progress=None):
+    for i in range(3):
+        progress(f"step {i}")
+    return np.arange(4_000_000, dtype=np.int64), path  # 32 MB: hundreds of pipe reads
+
+
+def _nested(path, progress=None):
+    # a child that runs a child itself (the map server's rasterize_file importing an IFC)
+    return isolated.run(path, lambda p, progress=None: p.upper())
+
+
+def test_large_results_and_nested_children_cross_the_process_boundary():
+    seen = []
+    array, path = isolated.run("big.ifc", _large, progress=seen.append)
+    assert seen == ["step 0", "step 1", "step 2"] and path == "big.ifc"
+    np.testing.assert_array_equal(array, np.arange(4_000_000, dtype=np.int64))
+    assert isolated.run("x.ifc", _nested) == "X.IFC"  # the fork lock is not inherited held
 
 
 @pytest.mark.skipif(not os.path.exists(DUPLEX), reason=f"shared data not available: {DUPLEX}")

@@ -29,19 +29,25 @@ def _send(fd, message):
 
 
 def _receive(fd):
-    """Messages from the child until it closes the pipe (a partial message at a crash is dropped)."""
-    buffer = b""
+    """Messages from the child until it closes the pipe (a partial message at a crash is dropped).
+
+    A pipe gives at most 64 kB a read: the buffer grows in place and is cut once per read, so a
+    large result (a 12 M cell grid, 25 MB) costs linear time, not a copy of it per read."""
+    buffer = bytearray()
     while True:
         chunk = os.read(fd, 1 << 20)
         if not chunk:
             return
         buffer += chunk
-        while len(buffer) >= _HEADER.size:
-            (size,) = _HEADER.unpack_from(buffer)
-            if len(buffer) < _HEADER.size + size:
+        start = 0
+        while len(buffer) - start >= _HEADER.size:
+            (size,) = _HEADER.unpack_from(buffer, start)
+            end = start + _HEADER.size + size
+            if len(buffer) < end:
                 break
-            yield pickle.loads(buffer[_HEADER.size:_HEADER.size + size])
-            buffer = buffer[_HEADER.size + size:]
+            yield pickle.loads(buffer[start + _HEADER.size:end])
+            start = end
+        del buffer[:start]
 
 
 def _signal_name(number):
