@@ -231,3 +231,42 @@ def rasterize_main(argv=None):
           f"{occupied} occupied ({glass} glass)")
     print(f"wrote {yaml_path}, {os.path.join(args.output, 'classes.yaml')}, {preview}")
     return 0
+
+
+def _writable_output(path, what):
+    """``path`` if a file can be written there (checked before any work: no partial outputs)."""
+    directory = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise ValueError(f"{what} {path}: is a directory, expected a file name")
+    if not os.path.isdir(directory):
+        raise ValueError(f"{what} {path}: directory {directory} does not exist")
+    if not os.access(directory, os.W_OK):
+        raise ValueError(f"{what} {path}: directory {directory} is not writable")
+    return path
+
+
+def export_main(argv=None):
+    from . import bcf_export
+    p = argparse.ArgumentParser(
+        prog="birs_export",
+        description="Export what the robot found (map changes, located equipment) from a BIRS database for the "
+                    "BIM team: a BCF file with one topic per finding (viewpoint and snapshot included), which "
+                    "BIM tools (Solibri, BIMcollab, Revit, Bonsai, Navisworks) open. Exporting again gives the "
+                    "same topic GUIDs, so a tool updates its topics instead of duplicating them.")
+    p.add_argument("database", help="BIRS XML database (e.g. $ROS_HOME/birs.birs.xml after a mission)")
+    p.add_argument("--bcf", metavar="OUT.bcfzip", help="write the BCF file here")
+    p.add_argument("--bcf-version", choices=bcf_export.BCF_VERSIONS, default="2.1", help="BCF-XML version (default 2.1)")
+    p.add_argument("--author", default=bcf_export.DEFAULT_AUTHOR,
+                   help=f"CreationAuthor of the topics, an e-mail address (default {bcf_export.DEFAULT_AUTHOR})")
+    args = p.parse_args(argv)
+    if not args.bcf:
+        p.error("nothing to export: give --bcf OUT.bcfzip")
+    _writable_output(args.bcf, "--bcf")
+    building = bim.read(args.database)
+    count = bcf_export.write_bcf(building, args.bcf, args.bcf_version, args.author)
+    kinds = {}
+    for finding in bcf_export.findings(building):
+        kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
+    detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
+    print(f"wrote {args.bcf}: BCF {args.bcf_version}, {_plural(count, 'topic')} ({detail})")
+    return 0
