@@ -246,27 +246,43 @@ def _writable_output(path, what):
 
 
 def export_main(argv=None):
-    from . import bcf_export
+    from . import as_found, bcf_export
     p = argparse.ArgumentParser(
         prog="birs_export",
-        description="Export what the robot found (map changes, located equipment) from a BIRS database for the "
-                    "BIM team: a BCF file with one topic per finding (viewpoint and snapshot included), which "
-                    "BIM tools (Solibri, BIMcollab, Revit, Bonsai, Navisworks) open. Exporting again gives the "
-                    "same topic GUIDs, so a tool updates its topics instead of duplicating them.")
+        description="Export what the robot found (map changes, located equipment, scan dates) from a BIRS "
+                    "database for the BIM team: a BCF file with one topic per finding (viewpoint and snapshot "
+                    "included) and an as-found IFC (a copy of the source IFC with the findings in it), which BIM "
+                    "tools (Solibri, BIMcollab, Revit, Bonsai, Navisworks) open. Exporting again gives the same "
+                    "topic GUIDs, so a tool updates its topics instead of duplicating them. Nothing is written "
+                    "unless every output can be.")
     p.add_argument("database", help="BIRS XML database (e.g. $ROS_HOME/birs.birs.xml after a mission)")
     p.add_argument("--bcf", metavar="OUT.bcfzip", help="write the BCF file here")
     p.add_argument("--bcf-version", choices=bcf_export.BCF_VERSIONS, default="2.1", help="BCF-XML version (default 2.1)")
     p.add_argument("--author", default=bcf_export.DEFAULT_AUTHOR,
                    help=f"CreationAuthor of the topics, an e-mail address (default {bcf_export.DEFAULT_AUTHOR})")
+    p.add_argument("--as-found", metavar="OUT.ifc", help="write the as-found IFC here")
+    p.add_argument("--ifc", metavar="SOURCE.ifc",
+                   help="the source IFC the as-found IFC copies (default: the one the database was made from)")
     args = p.parse_args(argv)
-    if not args.bcf:
-        p.error("nothing to export: give --bcf OUT.bcfzip")
-    _writable_output(args.bcf, "--bcf")
+    if not (args.bcf or args.as_found):
+        p.error("nothing to export: give --bcf OUT.bcfzip and/or --as-found OUT.ifc")
+    for option, path in (("--bcf", args.bcf), ("--as-found", args.as_found)):
+        if path:
+            _writable_output(path, option)
     building = bim.read(args.database)
-    count = bcf_export.write_bcf(building, args.bcf, args.bcf_version, args.author)
-    kinds = {}
-    for finding in bcf_export.findings(building):
-        kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
-    detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
-    print(f"wrote {args.bcf}: BCF {args.bcf_version}, {_plural(count, 'topic')} ({detail})")
+    source = as_found.source_ifc(building, args.ifc) if args.as_found else None  # before anything is written
+    model = as_found.build_as_found(building, source) if args.as_found else None
+    if args.bcf:
+        count = bcf_export.write_bcf(building, args.bcf, args.bcf_version, args.author)
+        kinds = {}
+        for finding in bcf_export.findings(building):
+            kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
+        detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
+        print(f"wrote {args.bcf}: BCF {args.bcf_version}, {_plural(count, 'topic')} ({detail})")
+    if model is not None:
+        as_found.write_model(model, args.as_found)
+        scanned = sum(1 for r in building.rooms if r.last_scan is not None)
+        print(f"wrote {args.as_found}: {model.schema} copy of {source} with "
+              f"{_plural(len(building.equipment), 'equipment item')}, {_plural(len(building.changes), 'map change')}, "
+              f"{scanned} scan dates")
     return 0
