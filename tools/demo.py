@@ -9,7 +9,8 @@ Phases (one progress line each):
   4. report the unmapped obstacle the merger found (a pallet in the north corridor);
   5. survey the goal room and register the two UWB-tagged items;
   6. plan and drive back east -> west, through rooms not just visited;
-  7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots).
+  7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots),
+     and the findings for the BIM team: findings.bcfzip and as_found.ifc (birs_planner.export).
 Exit code 0 only when every phase succeeded.
 """
 import argparse
@@ -184,6 +185,10 @@ def run(args, database, launch):
     write_plot(args.out, building, samples, report)
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
+    from birs_planner import export
+    for line in export.export(building, os.path.join(args.out, export.BCF_FILE),
+                              os.path.join(args.out, export.AS_FOUND_FILE), SAMPLE):
+        progress(7, line)
     if problems:
         print(f"demo: the final database is wrong ({len(problems)} problem(s), see {args.out}/report.md)",
               file=sys.stderr)

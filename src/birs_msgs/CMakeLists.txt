@@ -8,7 +8,8 @@ add_message_files(FILES
   MapChange.msg Weights.msg Passage.msg LocalizationStatus.msg)
 add_service_files(FILES
   PlanSemanticPath.srv GetBuilding.srv GetWeights.srv SetWeights.srv SetRoomAttributes.srv
-  RegisterEquipment.srv MarkVisited.srv GetMapChanges.srv SetMapChanges.srv SaveMap.srv StartSurvey.srv Screenshot.srv Teleport.srv)
+  RegisterEquipment.srv MarkVisited.srv GetMapChanges.srv SetMapChanges.srv SaveMap.srv StartSurvey.srv Screenshot.srv Teleport.srv
+  Export.srv)
 add_action_files(FILES NavigateToRoom.action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs actionlib_msgs)
 

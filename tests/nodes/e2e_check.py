@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenario_truth  # noqa: E402
 
 from birs_msgs.msg import LocalizationStatus  # noqa: E402
-from birs_msgs.srv import GetBuilding  # noqa: E402
+from birs_msgs.srv import Export, GetBuilding  # noqa: E402
 from birs_planner import bim, ros_convert as rc  # noqa: E402
 
 
@@ -116,6 +116,30 @@ class PaperScenario(unittest.TestCase):
         for e in items:
             rospy.loginfo("e2e: database %s", e)
         self.assertEqual(problems, [], "the final database is wrong")
+        self.assert_findings_exported(pallet, anchors, building)
+
+    def assert_findings_exported(self, pallet, anchors, building):
+        """The export service's BCF has a topic on the pallet and one per UWB item; its as-found
+        IFC holds both items in the goal room (issue 20)."""
+        from bcf.bcfxml import load
+        r = rospy.ServiceProxy("/birs/export", Export)(name="e2e", bcf_version="")
+        self.assertTrue(r.success, r.message)
+        rospy.loginfo("e2e: export %s", r.message.replace("\n", "; "))
+        with load(os.path.join(r.directory, "findings.bcfzip")) as bcf:
+            views = []
+            for handler in bcf.topics.values():
+                (viewpoint,) = handler.viewpoints.values()
+                at = viewpoint.visualization_info.orthogonal_camera.camera_view_point
+                views.append((handler.topic.topic_type, "equipment" in handler.topic.labels, at.x, at.y))
+        on_pallet = [v for v in views if not v[1] and math.hypot(v[2] - pallet["x"], v[3] - pallet["y"]) < 0.3]
+        self.assertEqual(len(on_pallet), 1, f"no single BCF topic on the pallet: {views}")
+        for aid, a in anchors.items():
+            near = [v for v in views if v[1] and math.hypot(v[2] - a["x"], v[3] - a["y"]) < 0.3]
+            self.assertEqual(len(near), 1, f"no single BCF topic on {aid}: {views}")
+        self.assertEqual(sum(1 for v in views if v[1]), len(anchors))
+        as_found = bim.read(os.path.join(r.directory, "as_found.ifc"))
+        goal = building.room(GOAL_ROOM)
+        self.assertEqual({q.id: q.room_id for q in as_found.equipment}, {aid: goal.id for aid in anchors})
 
     def assert_cpu_hog_burns_a_core(self):
         pid = rospy.get_param("/cpu_hog/pid")

@@ -8,7 +8,7 @@ import rospy
 import rostest
 
 from birs_msgs.msg import Equipment, MapChange
-from birs_msgs.srv import (GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RegisterEquipment,
+from birs_msgs.srv import (Export, GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RegisterEquipment,
                            SetMapChanges, SetRoomAttributes, SetWeights)
 from birs_planner import bim
 
@@ -30,6 +30,7 @@ class PlannerServices(unittest.TestCase):
         cls.mark_visited = proxy("mark_visited", MarkVisited)
         cls.register = proxy("register_equipment", RegisterEquipment)
         cls.set_changes = proxy("set_map_changes", SetMapChanges)
+        cls.export = proxy("export", Export)
         cls.database = rospy.get_param("~database")
 
     def names(self, response):
@@ -135,6 +136,30 @@ class PlannerServices(unittest.TestCase):
         c.kind = 9
         self.assertFalse(self.set_changes(changes=[c]).success)
         self.assertEqual(len(bim.read(self.database).changes), 1)
+
+
+    def test_09_export_writes_the_findings_inside_the_export_directory(self):
+        """After test_07 and test_08: one item and one change, so two BCF topics and an as-found IFC."""
+        import os
+        from bcf.bcfxml import load
+        r = self.export(name="mission-1", bcf_version="3.0")
+        self.assertTrue(r.success, r.message)
+        self.assertEqual(sorted(os.path.basename(f) for f in r.files), ["as_found.ifc", "findings.bcfzip"])
+        self.assertEqual(os.path.basename(r.directory), "mission-1")
+        with load(os.path.join(r.directory, "findings.bcfzip")) as bcf:
+            self.assertEqual(bcf.version.version_id, "3.0")
+            self.assertEqual(len(bcf.topics), 2)
+        again = bim.read(os.path.join(r.directory, "as_found.ifc"))
+        self.assertEqual([(q.id, again.room_by_id(q.room_id).name) for q in again.equipment], [("id34", "M103")])
+        self.assertEqual([c.id for c in again.changes], ["c1"])
+        # a name that leaves the export directory, or a bad version: refused, nothing written
+        for name, version in (("../escape", ""), ("/tmp/x", ""), (".hidden", ""), ("ok", "4.0")):
+            bad = self.export(name=name, bcf_version=version)
+            self.assertFalse(bad.success, name)
+            self.assertTrue(bad.message.startswith("export: "), bad.message)
+        parent = os.path.dirname(r.directory)
+        self.assertFalse(os.path.exists(os.path.join(parent, "ok")), "a refused export made its directory")
+        self.assertFalse(os.path.exists(os.path.join(os.path.dirname(parent), "escape")))
 
 
 if __name__ == "__main__":

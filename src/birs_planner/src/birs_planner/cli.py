@@ -233,20 +233,8 @@ def rasterize_main(argv=None):
     return 0
 
 
-def _writable_output(path, what):
-    """``path`` if a file can be written there (checked before any work: no partial outputs)."""
-    directory = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise ValueError(f"{what} {path}: is a directory, expected a file name")
-    if not os.path.isdir(directory):
-        raise ValueError(f"{what} {path}: directory {directory} does not exist")
-    if not os.access(directory, os.W_OK):
-        raise ValueError(f"{what} {path}: directory {directory} is not writable")
-    return path
-
-
 def export_main(argv=None):
-    from . import as_found, bcf_export
+    from . import bcf_export, export
     p = argparse.ArgumentParser(
         prog="birs_export",
         description="Export what the robot found (map changes, located equipment, scan dates) from a BIRS "
@@ -266,23 +254,10 @@ def export_main(argv=None):
     args = p.parse_args(argv)
     if not (args.bcf or args.as_found):
         p.error("nothing to export: give --bcf OUT.bcfzip and/or --as-found OUT.ifc")
-    for option, path in (("--bcf", args.bcf), ("--as-found", args.as_found)):
+    for what, path in (("--bcf", args.bcf), ("--as-found", args.as_found)):
         if path:
-            _writable_output(path, option)
+            export.writable_output(path, what)  # before the database is read: a typo fails fast
     building = bim.read(args.database)
-    source = as_found.source_ifc(building, args.ifc) if args.as_found else None  # before anything is written
-    model = as_found.build_as_found(building, source) if args.as_found else None
-    if args.bcf:
-        count = bcf_export.write_bcf(building, args.bcf, args.bcf_version, args.author)
-        kinds = {}
-        for finding in bcf_export.findings(building):
-            kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
-        detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
-        print(f"wrote {args.bcf}: BCF {args.bcf_version}, {_plural(count, 'topic')} ({detail})")
-    if model is not None:
-        as_found.write_model(model, args.as_found)
-        scanned = sum(1 for r in building.rooms if r.last_scan is not None)
-        print(f"wrote {args.as_found}: {model.schema} copy of {source} with "
-              f"{_plural(len(building.equipment), 'equipment item')}, {_plural(len(building.changes), 'map change')}, "
-              f"{scanned} scan dates")
+    for line in export.export(building, args.bcf, args.as_found, args.ifc, args.bcf_version, args.author):
+        print(line)
     return 0

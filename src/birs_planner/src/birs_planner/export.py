@@ -1,0 +1,89 @@
+"""Findings for the BIM team, all or nothing: the BCF file and the as-found IFC of a building.
+
+Used by ``birs_export`` (explicit paths) and the planner server's ``export`` service (files in
+a directory under its export root). Every asked output is checked (its directory writable, the
+source IFC there) and built in memory before the first file is written, so bad input leaves
+no partial set of files; each file itself is written atomically.
+"""
+import datetime as _dt
+import os
+import re
+
+from . import as_found, bcf_export, bim
+
+BCF_FILE, AS_FOUND_FILE = "findings.bcfzip", "as_found.ifc"
+#: names of export directories the service accepts (one path component, no "..")
+EXPORT_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+
+
+def writable_output(path, what):
+    """``path`` if a file can be written there; ValueError naming ``what`` otherwise."""
+    directory = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise ValueError(f"{what} {path}: is a directory, expected a file name")
+    if not os.path.isdir(directory):
+        raise ValueError(f"{what} {path}: directory {directory} does not exist")
+    if not os.access(directory, os.W_OK):
+        raise ValueError(f"{what} {path}: directory {directory} is not writable")
+    return path
+
+
+def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="2.1",
+           author=bcf_export.DEFAULT_AUTHOR):
+    """Write the asked outputs of ``building`` (a path each, or None); returns one line per file
+    written, for people. Raises ValueError / BuildingError / OSError before writing anything
+    when an output cannot be made."""
+    if not (bcf or as_found_ifc):
+        raise ValueError("nothing to export: ask for the BCF file and/or the as-found IFC")
+    _check_version(bcf_version)
+    for what, path in (("BCF file", bcf), ("as-found IFC", as_found_ifc)):
+        if path:
+            writable_output(path, what)
+    model = as_found.build_as_found(building, source_ifc) if as_found_ifc else None
+    lines = []
+    if bcf:
+        count = bcf_export.write_bcf(building, bcf, bcf_version, author)
+        kinds = {}
+        for finding in bcf_export.findings(building):
+            kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
+        detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
+        lines.append(f"wrote {bcf}: BCF {bcf_version}, {count} topic{'' if count == 1 else 's'} ({detail})")
+    if model is not None:
+        as_found.write_model(model, as_found_ifc)
+        scanned = sum(1 for r in building.rooms if r.last_scan is not None)
+        lines.append(f"wrote {as_found_ifc}: {model.schema} copy of {as_found.source_ifc(building, source_ifc)} "
+                     f"with {len(building.equipment)} equipment item(s), {len(building.changes)} map change(s), "
+                     f"{scanned} scan date(s)")
+    return lines
+
+
+def _check_version(bcf_version):
+    if bcf_version not in bcf_export.BCF_VERSIONS:
+        raise ValueError(f"BCF version must be one of {', '.join(bcf_export.BCF_VERSIONS)}, got {bcf_version!r}")
+
+
+def export_directory(root, name="", now=None):
+    """The directory of one export under ``root``: ``name`` (checked: one plain path component)
+    or, when empty, the time of the export (``now``, UTC) as YYYYmmdd-HHMMSS."""
+    name = name.strip() or (now or _dt.datetime.now(_dt.timezone.utc)).strftime("%Y%m%d-%H%M%S")
+    if not EXPORT_NAME.match(name):
+        raise ValueError(f"export name {name!r}: use 1-64 letters, digits, '.', '_' or '-', not starting with "
+                         "'.' (it is one directory under the export root)")
+    return os.path.join(root, name)
+
+
+def export_to_directory(building, root, name="", bcf_version="2.1", author=bcf_export.DEFAULT_AUTHOR, now=None):
+    """The export service's work: BCF_FILE and, when ``building`` names its source IFC,
+    AS_FOUND_FILE in ``export_directory(root, name)`` (created). Returns (directory, files, lines)."""
+    directory = export_directory(root, name, now)
+    _check_version(bcf_version)  # before the directory is made
+    try:
+        source = as_found.source_ifc(building)
+    except bim.BuildingError as exc:
+        source, why = None, str(exc)
+    os.makedirs(directory, mode=0o755, exist_ok=True)
+    bcf, ifc = os.path.join(directory, BCF_FILE), os.path.join(directory, AS_FOUND_FILE) if source else None
+    lines = export(building, bcf, ifc, source, bcf_version, author)
+    if source is None:
+        lines.append(f"no as-found IFC: {why}")
+    return directory, [p for p in (bcf, ifc) if p], lines
