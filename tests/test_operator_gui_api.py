@@ -738,3 +738,46 @@ def test_polling_reuses_one_connection_and_a_post_closes_its_own(fake):
     response.read()
     assert response.status == 415 and response.getheader("Connection") == "close"
     conn.close()
+
+
+def test_export_gives_download_links_to_the_files_the_stack_wrote_and_nothing_else(tmp_path):
+    class Exporting(FakeBackend):
+        def export(self):
+            self.calls.append(("export",))
+            bcf, ifc = tmp_path / "findings.bcfzip", tmp_path / "as_found.ifc"
+            bcf.write_bytes(b"PK\x03\x04 a bcf")
+            ifc.write_text("ISO-10303-21;")
+            return "wrote findings.bcfzip\nwrote as_found.ifc", [str(bcf), str(ifc)]
+    backend = Exporting()
+    server = start_server(backend)
+    try:
+        status, r, _ = request(server, "POST", "/api/export", {})
+        assert status == 200 and backend.calls == [("export",)]
+        assert [f["name"] for f in r["files"]] == ["as_found.ifc", "findings.bcfzip"]
+        bcf_url = next(f["url"] for f in r["files"] if f["name"] == "findings.bcfzip")
+        status, data, kind = request(server, "GET", bcf_url)
+        assert (status, data, kind) == (200, b"PK\x03\x04 a bcf", "application/zip")
+        with urllib.request.urlopen(f"http://127.0.0.1:{server.port}{bcf_url}", timeout=10) as resp:
+            assert resp.headers["Content-Disposition"] == 'attachment; filename="findings.bcfzip"'
+        # the URL is a capability of this export: another id, another name or a path is refused
+        export_id = bcf_url.split("/")[3]
+        (tmp_path / "secret.txt").write_text("no")
+        for bad in (f"/api/export/{'0' * 32}/findings.bcfzip", f"/api/export/{export_id}/secret.txt",
+                    f"/api/export/{export_id}/..%2Fsecret.txt", f"/api/export/{export_id}/findings.bcfzip/x"):
+            status, body, _ = request(server, "GET", bad)
+            assert status == 404 and "no such export file" in body["error"], bad
+        assert request(server, "POST", "/api/export", {"name": "x"})[0] == 400  # no fields expected
+    finally:
+        server.shutdown()
+
+
+def test_export_refused_by_the_stack_is_a_400_with_its_reason():
+    class Refusing(FakeBackend):
+        def export(self):
+            raise gui.RequestError("export: the BCF file /x: directory /x does not exist")
+    server = start_server(Refusing())
+    try:
+        status, body, _ = request(server, "POST", "/api/export", {})
+        assert status == 400 and "does not exist" in body["error"]
+    finally:
+        server.shutdown()

@@ -446,6 +446,26 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.wait(lambda: not self.driver.find_elements(By.CSS_SELECTOR, "#map-tiles-layer image"), 10,
                   "the tiles stayed after zooming out")
 
+    def test_9x_export_findings_downloads_the_bcf_and_the_as_found_ifc(self):  # after test_9 (names sort)
+        """On the token-protected LAN page (cookie of test_7): the button lists both files, and
+        each link downloads what the planner's export service wrote."""
+        self.driver.get(rospy.get_param("/operator_gui_lan/url"))
+        self.wait(lambda: self.driver.find_elements(By.ID, "map-image"), 30, "the page never loaded")
+        self.el("export").click()
+        self.wait(lambda: len(self.driver.find_elements(By.CSS_SELECTOR, "#export-files a")) == 2, 30,
+                  f"no download links (message: {self.text('message')!r})")
+        self.assertIn("findings.bcfzip", self.text("message"))
+        for link in self.driver.find_elements(By.CSS_SELECTOR, "#export-files a"):
+            got = self.driver.execute_async_script(
+                "const done = arguments[arguments.length - 1];"
+                "fetch(arguments[0]).then(async (r) => done([r.status, r.headers.get('Content-Disposition'),"
+                "new Uint8Array(await r.arrayBuffer()).slice(0, 4).join(',')]));", link.get_attribute("href"))
+            name = link.text
+            self.assertEqual(got[:2], [200, f'attachment; filename="{name}"'], name)
+            magic = "80,75,3,4" if name.endswith(".bcfzip") else "73,83,79,45"  # "PK\3\4", "ISO-"
+            self.assertEqual(got[2], magic, name)
+        self.shot("12_export.png")
+
 
 #: Served from another origin: what a malicious page in the supervisor's browser could try.
 ATTACK_PAGE = """<!doctype html><html><body>

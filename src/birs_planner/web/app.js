@@ -1,6 +1,6 @@
 // BIRS operator GUI (vanilla JS, no external assets). Talks to the JSON API of the
 // operator_gui node: /api/building, /api/map, /api/weights, /api/plan, /api/navigate,
-// /api/cancel, /api/status (polled at 4 Hz).
+// /api/cancel, /api/status (polled at 4 Hz), /api/export (the Findings panel).
 // One storey at a time: the storey selector picks the rooms, doors and passages shown. The
 // robot and the BIM grid are on the stack's active storey only; other storeys show outlines.
 "use strict";
@@ -662,6 +662,27 @@ async function cancelGoal() {
   }
 }
 
+async function exportFindings() {
+  const list = $("export-files");
+  list.replaceChildren();
+  try {
+    showMessage("exporting the findings…", "info");
+    const r = await api("POST", "/api/export", {});
+    for (const f of r.files) {  // links the supervisor clicks: each one downloads its file
+      const a = document.createElement("a");
+      a.href = f.url;
+      a.download = f.name;
+      a.textContent = f.name;
+      const li = document.createElement("li");
+      li.appendChild(a);
+      list.appendChild(li);
+    }
+    showMessage(r.message.split("\n").join("; "), "info");
+  } catch (e) {
+    showMessage(e.message);
+  }
+}
+
 function modalOpen() { return !$("hazard-modal").hidden; }
 
 function openHazardModal(goal, route) {
@@ -779,6 +800,7 @@ function init() {
   $("replan").addEventListener("click", guarded(planRoute));
   $("move").addEventListener("click", guarded(moveRobot));
   $("cancel").addEventListener("click", guarded(cancelGoal));
+  $("export").addEventListener("click", guarded(exportFindings));
   $("save-weights").addEventListener("click", guarded(saveWeights));
   $("reload-weights").addEventListener("click", guarded(async () => {
     if (await loadWeights()) showMessage("weights reloaded from the planner", "info");

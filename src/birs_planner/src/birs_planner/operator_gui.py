@@ -24,6 +24,10 @@ API::
     POST /api/navigate   {"room": room, "confirm_hazard": bool}      -> NavigateToRoom goal
     POST /api/cancel     {}                                          -> cancels the goal
     GET  /api/status     robot pose and room, navigation progress, live route, equipment, changes
+    POST /api/export     {}                                          -> the planner's export: the BCF
+                         file and the as-found IFC; answers {message, files: [{name, url}]}
+    GET  /api/export/ID/NAME   one of those files, as an attachment (only files an export
+                         of this server returned: the URL names no path)
 """
 from dataclasses import dataclass
 import http.server
@@ -35,6 +39,7 @@ import struct
 import threading
 import traceback
 import urllib.parse
+import uuid
 import zlib
 
 import numpy as np
@@ -44,6 +49,10 @@ from .weights import Weights
 
 DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
 MAX_BODY_BYTES = 64 * 1024
+#: exports whose files the page may still download (older ones: export again)
+MAX_EXPORTS = 8
+EXPORT_TYPES = {".bcfzip": "application/zip", ".ifc": "application/x-step", ".json": "application/json",
+                ".html": "text/html; charset=utf-8"}
 #: Fixed here because mimetypes depends on the host's /etc/mime.types (browsers refuse a
 #: stylesheet served with the wrong type).
 CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
@@ -151,6 +160,11 @@ class Backend:
         """{"pose": {x, y, yaw} or None, "pose_error", "room" (label of the robot's room on the
         active storey, "" if none), "navigation": {state, goal, message, feedback}, "route":
         [[x, y]], "equipment": [...], "changes": [...], "stack": {"ok", "message"}}."""
+        raise NotImplementedError
+
+    def export(self):
+        """Export the findings for the BIM team (the planner's export service); returns
+        (message, [absolute paths of the files written])."""
         raise NotImplementedError
 
 
@@ -340,6 +354,8 @@ class OperatorGuiServer:
         self.overview_max_px = overview_max_px
         self._pictures = None  # MapPictures of the latest grid
         self._pictures_lock = threading.Lock()
+        self._exports = {}  # export id -> {file name: path}: what /api/export/ID/NAME may serve
+        self._exports_lock = threading.Lock()
         self.httpd = _HttpServer((host, port), self._handler_class())
         self._thread = None
 
@@ -416,12 +432,39 @@ class OperatorGuiServer:
     def api_status(self):
         return self.backend.status()
 
+    def api_export(self, body):
+        check_keys(body)
+        message, paths = self.backend.export()
+        export_id = uuid.uuid4().hex  # unguessable: the download URL is the capability
+        files = {os.path.basename(p): p for p in paths}
+        with self._exports_lock:
+            self._exports[export_id] = files
+            while len(self._exports) > MAX_EXPORTS:  # the oldest first (dicts keep insertion order)
+                self._exports.pop(next(iter(self._exports)))
+        return {"message": message,
+                "files": [{"name": n, "url": f"/api/export/{export_id}/{n}"} for n in sorted(files)]}
+
+    def export_file(self, path):
+        """(file name, bytes) of ``/api/export/ID/NAME``; RequestError when it names no file an
+        export returned."""
+        parts = path.split("/")
+        with self._exports_lock:
+            files = self._exports.get(parts[3]) if len(parts) == 5 else None
+        if not files or parts[4] not in files:
+            raise RequestError(f"no such export file: {path} (export again)")
+        try:
+            with open(files[parts[4]], "rb") as f:
+                return parts[4], f.read()
+        except OSError as exc:
+            raise RequestError(f"export file {parts[4]} is gone: {exc.strerror}") from None
+
     def _handler_class(self):
         server = self
         get_routes = {"/api/building": server.api_building, "/api/map": server.api_map,
                       "/api/weights": server.api_weights, "/api/status": server.api_status}
         post_routes = {"/api/weights": server.api_set_weights, "/api/plan": server.api_plan,
-                       "/api/navigate": server.api_navigate, "/api/cancel": server.api_cancel}
+                       "/api/navigate": server.api_navigate, "/api/cancel": server.api_cancel,
+                       "/api/export": server.api_export}
 
         class Handler(http.server.BaseHTTPRequestHandler):
             server_version = "BIRSOperatorGUI/1.0"
@@ -453,11 +496,14 @@ class OperatorGuiServer:
                 self.end_headers()
                 self.wfile.write(data)
 
-            def send_bytes(self, data, content_type):
+            def send_bytes(self, data, content_type, headers=()):
                 self.send_response(200)
                 self.send_header("Content-Type", content_type)
                 self.send_header("Content-Length", str(len(data)))
-                self.send_header("Cache-Control", "no-cache")
+                headers = dict(headers)
+                self.send_header("Cache-Control", headers.pop("Cache-Control", "no-cache"))
+                for name, value in headers.items():
+                    self.send_header(name, value)
                 self.end_headers()
                 self.wfile.write(data)
 
@@ -552,6 +598,14 @@ class OperatorGuiServer:
                         return self.send_json(400, {"error": str(exc)})
                     except BackendUnavailable as exc:
                         return self.send_json(503, {"error": str(exc)})
+                if path.startswith("/api/export/"):
+                    try:
+                        name, data = server.export_file(path)
+                    except RequestError as exc:
+                        return self.send_json(404, {"error": str(exc)})
+                    kind = EXPORT_TYPES.get(os.path.splitext(name)[1], "application/octet-stream")
+                    return self.send_bytes(data, kind, {"Content-Disposition": f'attachment; filename="{name}"',
+                                                        "Cache-Control": "no-store"})
                 if path.startswith("/api/"):
                     return self.send_json(404 if path not in post_routes else 405,
                                           {"error": f"no such API endpoint: GET {path}"})
