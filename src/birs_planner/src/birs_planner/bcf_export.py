@@ -298,7 +298,6 @@ def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None):
             topic = mdl.Topic(labels=mdl.TopicLabels(label=list(finding.labels)), **fields)
         handler = TopicHandler(topic_dir=Path(guid))
         handler.markup = mdl.Markup(topic=topic)
-        handler._viewpoints = {}  # a new topic: nothing to load from a file
         width = view_width(finding)
         camera = dict(camera_view_point=mdl.Point(x=finding.center[0], y=finding.center[1],
                                                   z=finding.floor_z + VIEW_HEIGHT),
