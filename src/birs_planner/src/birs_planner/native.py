@@ -38,7 +38,7 @@ def release_free_heap():
     """Give the free pages of the C heap back to the system (glibc's ``malloc_trim``); returns
     whether any were.
 
-    A node's start-up leaves tens of MiB freed but still resident: libxml2's parse of the
+    A node's start-up leaves several MiB freed but still resident: libxml2's parse of the
     model, pybullet's set-up, numpy's temporaries while a grid or a costmap is built. glibc
     returns only the top of its heap by itself, so a node calls this once such work is done
     (a few ms). A no-op where the C library has no malloc_trim."""
