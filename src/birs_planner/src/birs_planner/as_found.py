@@ -94,7 +94,7 @@ def _proxy(model, name, x, y, z, storey, space):
 def _set_pset(model, product, name, properties):
     import ifcopenshell.api.pset
     import ifcopenshell.util.element as ue
-    existing = ue.get_pset(model.by_id(product.id()), name)
+    existing = ue.get_pset(product, name)  # a space's Pset_BIRS from the source model is edited, not doubled
     pset = model.by_id(existing["id"]) if existing else ifcopenshell.api.pset.add_pset(model, product=product,
                                                                                     name=name)
     ifcopenshell.api.pset.edit_pset(model, pset=pset, properties={k: v for k, v in properties.items()
