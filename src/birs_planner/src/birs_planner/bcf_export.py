@@ -244,21 +244,26 @@ def _rectangle(picture, left, top, right, bottom, thickness=2, fill=False):
 
 
 # -- the BCF file -------------------------------------------------------------------------------
+def check_version(version):
+    """ValueError unless ``version`` is one of BCF_VERSIONS."""
+    if version not in BCF_VERSIONS:
+        raise ValueError(f"BCF version must be one of {', '.join(BCF_VERSIONS)}, got {version!r}")
+
+
 def _library(version):
     """(model module, BcfXml, TopicHandler, VisualizationInfoHandler, build_components) of a
     BCF version."""
+    check_version(version)
     if version == "2.1":
         import bcf.v2.model as mdl
         from bcf.v2.bcfxml import BcfXml
         from bcf.v2.topic import TopicHandler
         from bcf.v2.visinfo import VisualizationInfoHandler, build_components
-    elif version == "3.0":
+    else:
         import bcf.v3.model as mdl
         from bcf.v3.bcfxml import BcfXml
         from bcf.v3.topic import TopicHandler
         from bcf.v3.visinfo import VisualizationInfoHandler, build_components
-    else:
-        raise ValueError(f"BCF version must be one of {', '.join(BCF_VERSIONS)}, got {version!r}")
     return mdl, BcfXml, TopicHandler, VisualizationInfoHandler, build_components
 
 
@@ -270,10 +275,11 @@ def _xml_date(date):
     return XmlDateTime.from_datetime(date.astimezone(_dt.timezone.utc).replace(microsecond=0))
 
 
-def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None):
-    """The BcfXml object (of ``version``'s library) with a topic per finding of ``building``."""
+def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None, found=None):
+    """The BcfXml object (of ``version``'s library) with a topic per finding of ``building``
+    (``found``: its ``findings``, when the caller has them already)."""
     mdl, BcfXml, TopicHandler, VisualizationInfoHandler, build_components = _library(version)
-    found = findings(building)
+    found = findings(building) if found is None else found
     project_id = str(uuid.uuid5(_NAMESPACE, f"{building.name}/project"))
     project_name = f"BIRS findings: {building.name or os.path.basename(building.source) or 'building'}"
     if version == "2.1":
@@ -315,11 +321,11 @@ def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None):
     return bcf
 
 
-def write_bcf(building, path, version="2.1", author=DEFAULT_AUTHOR, snapshots=None):
-    """Write the BCF of ``building``'s findings to ``path`` (atomically: a failed export leaves
-    no file); returns the number of topics."""
+def write_bcf(building, path, version="2.1", author=DEFAULT_AUTHOR, snapshots=None, found=None):
+    """Write the BCF of ``building``'s findings (``found``, see build_bcf) to ``path``
+    (atomically: a failed export leaves no file); returns the number of topics."""
     import tempfile
-    bcf = build_bcf(building, version, author, snapshots)
+    bcf = build_bcf(building, version, author, snapshots, found)
     with tempfile.TemporaryDirectory(prefix="birs_bcf_") as work:
         bcf.save(os.path.join(work, "findings.bcfzip"))
         with open(os.path.join(work, "findings.bcfzip"), "rb") as f:

@@ -35,16 +35,17 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
     when an output cannot be made."""
     if not (bcf or as_found_ifc):
         raise ValueError("nothing to export: ask for the BCF file and/or the as-found IFC")
-    _check_version(bcf_version)
+    bcf_export.check_version(bcf_version)
     for what, path in (("BCF file", bcf), ("as-found IFC", as_found_ifc)):
         if path:
             writable_output(path, what)
     model = as_found.build_as_found(building, source_ifc) if as_found_ifc else None
     lines = []
     if bcf:
-        count = bcf_export.write_bcf(building, bcf, bcf_version, author)
+        found = bcf_export.findings(building)
+        count = bcf_export.write_bcf(building, bcf, bcf_version, author, found=found)
         kinds = {}
-        for finding in bcf_export.findings(building):
+        for finding in found:
             kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
         detail = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sorted(kinds.items())) or "nothing found"
         lines.append(f"wrote {bcf}: BCF {bcf_version}, {count} topic{'' if count == 1 else 's'} ({detail})")
@@ -55,11 +56,6 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
                      f"with {len(building.equipment)} equipment item(s), {len(building.changes)} map change(s), "
                      f"{scanned} scan date(s)")
     return lines
-
-
-def _check_version(bcf_version):
-    if bcf_version not in bcf_export.BCF_VERSIONS:
-        raise ValueError(f"BCF version must be one of {', '.join(bcf_export.BCF_VERSIONS)}, got {bcf_version!r}")
 
 
 def export_directory(root, name="", now=None):
@@ -76,7 +72,7 @@ def export_to_directory(building, root, name="", bcf_version="2.1", author=bcf_e
     """The export service's work: BCF_FILE and, when ``building`` names its source IFC,
     AS_FOUND_FILE in ``export_directory(root, name)`` (created). Returns (directory, files, lines)."""
     directory = export_directory(root, name, now)
-    _check_version(bcf_version)  # before the directory is made
+    bcf_export.check_version(bcf_version)  # before the directory is made
     try:
         source = as_found.source_ifc(building)
     except bim.BuildingError as exc:
