@@ -23,13 +23,14 @@ def test_export_to_directory_with_and_without_a_source_ifc(tmp_path, building):
     building.source = str(SAMPLE_IFC)
     building.equipment = [bim.Equipment(id="T1", position=(building.rooms[0].center + (1.0,)))]
     directory, files, lines = export.export_to_directory(building, str(tmp_path), "m1", "2.1", now=NOW)
-    assert sorted(os.path.basename(f) for f in files) == [export.AS_FOUND_FILE, export.BCF_FILE]
-    assert all(os.path.isfile(f) for f in files) and len(lines) == 2
+    assert sorted(os.path.basename(f) for f in files) == sorted([export.AS_FOUND_FILE, export.BCF_FILE,
+                                                                 *export.REPORT_FILES])
+    assert all(os.path.isfile(f) for f in files) and len(lines) == 3
     assert [q.id for q in bim.read(os.path.join(directory, export.AS_FOUND_FILE)).equipment] == ["T1"]
     # a database not made from an IFC: the BCF only, and the reply says why
     building.source = ""
     directory, files, lines = export.export_to_directory(building, str(tmp_path), "m2", "3.0", now=NOW)
-    assert [os.path.basename(f) for f in files] == [export.BCF_FILE]
+    assert [os.path.basename(f) for f in files] == [export.BCF_FILE, *export.REPORT_FILES]
     assert "no as-found IFC" in lines[-1] and "names none" in lines[-1]
     # a bad version is refused before the directory is made
     with pytest.raises(ValueError, match="BCF version"):

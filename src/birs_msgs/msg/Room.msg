@@ -13,3 +13,4 @@ string last_scan                 # ISO 8601 (UTC); empty = never scanned
 string hazard_level              # "none", "low" or "high"
 string construction_activity     # free text, empty = none
 string[] equipment_ids           # equipment registered in this room
+float64 coverage                 # fraction (0-1) of its free area the lidar observed over all missions; -1 = never measured

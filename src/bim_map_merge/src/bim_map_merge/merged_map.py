@@ -7,6 +7,8 @@
 
 Besides the log-odds, the map counts per cell how many scans hit it and how many crossed it
 (at most one of either per scan); change detection uses those counts as evidence thresholds.
+It also keeps when each cell was last observed (hit or crossed), so the laser coverage of a
+room since any moment (a mission's start) can be asked for (bim_map_merge.coverage).
 """
 from dataclasses import astuple
 
@@ -25,6 +27,10 @@ COUNT_MAX = np.iinfo(np.uint16).max
 #: Disk cache of BIM priors (log-odds grids), the most recent few kept.
 PRIOR_FORMAT = "merger_prior_v1"
 KEEP_CACHED_PRIORS = 4
+#: The arrays a snapshot keeps (MergedMap.state).
+STATE_ARRAYS = ("log_odds", "hits", "misses", "observed_at")
+#: ``observed_at`` of a cell no scan has reached.
+NEVER = np.float32(-1.0)
 
 
 class MergedMap:
@@ -47,6 +53,11 @@ class MergedMap:
                                      np.float32, KEEP_CACHED_PRIORS, mmap_mode="c")
         self.hits = np.zeros(self.shape, dtype=np.uint16)
         self.misses = np.zeros(self.shape, dtype=np.uint16)
+        #: Seconds from ``time_base`` (the first stamped scan) to the last scan that observed each
+        #: cell; NEVER where none did. float32: 1 s steps only after 190 days of merging.
+        self.observed_at = np.full(self.shape, NEVER, dtype=np.float32)
+        self.time_base = None
+        self.observed_latest = 0.0  #: the latest scan's time on that scale
         names = list(prior_grid.class_names)
         unknown = [c for c in sensor_params.transparent_classes if c not in names]
         if unknown:
@@ -71,19 +82,33 @@ class MergedMap:
         return fn(self.shape, self.origin, self.resolution, pose, angles, ranges, range_max,
                   self.sensor, self.updatable, **kwargs)
 
-    def integrate_scan(self, pose, angles, ranges, range_max, method="fast"):
+    def integrate_scan(self, pose, angles, ranges, range_max, method="fast", stamp=None):
         """L <- clamp(L + l_hit) at hit cells, clamp(L + l_miss) at miss cells. Returns (n_hits, n_misses).
 
         ``pose`` is the laser's (x, y, yaw) in the map frame; ``angles`` the beam angles in the
-        laser frame (radians), ``ranges`` metres. Raises ValueError for mismatched or non-finite
-        pose input; individual bad readings are ignored (see inverse_sensor_model).
+        laser frame (radians), ``ranges`` metres; ``stamp`` the scan's time (s; None: that of the
+        previous scan). Raises ValueError for mismatched or non-finite pose input; individual bad
+        readings are ignored (see inverse_sensor_model).
         """
         hits, misses = self.scan_cells(pose, angles, ranges, range_max, method)
-        self.apply(hits, misses)
+        self.apply(hits, misses, stamp)
         return hits.size, misses.size
 
-    def apply(self, hits, misses):
-        """Apply one scan's unique hit and miss cells (flat indices)."""
+    def seconds_since_base(self, stamp):
+        """``stamp`` (s) on the ``observed_at`` scale; the first stamp seen becomes its zero."""
+        if stamp is None:
+            return 0.0 if self.time_base is None else float(self.observed_latest)
+        if self.time_base is None:
+            self.time_base = float(stamp)
+        return max(0.0, float(stamp) - self.time_base)
+
+    def apply(self, hits, misses, stamp=None):
+        """Apply one scan's unique hit and miss cells (flat indices), observed at ``stamp`` (s)."""
+        t = self.seconds_since_base(stamp)
+        self.observed_latest = max(self.observed_latest, t)
+        seen = self.observed_at.reshape(-1)
+        seen[hits] = t
+        seen[misses] = t
         L = self.log_odds.reshape(-1)
         if hits.size:
             L[hits] = np.minimum(L[hits] + self._l_hit, self._l_max)
@@ -112,7 +137,14 @@ class MergedMap:
 
     def observed(self):
         """Cells some scan has hit or crossed."""
-        return (self.hits > 0) | (self.misses > 0)
+        return self.observed_at >= 0
+
+    def observed_since_threshold(self, since):
+        """The ``observed_at`` value from which a cell was observed at or after time ``since`` (s;
+        None = ever)."""
+        if since is None or self.time_base is None:
+            return 0.0
+        return max(0.0, float(since) - self.time_base)
 
     def to_gridmap(self):
         """The merged map as a GridMap: merged occupancy; BIM classes, set to 0 ("free"/unidentified)
@@ -131,29 +163,39 @@ class MergedMap:
         ``out``: an earlier state() to copy into (its arrays are reused when their shapes fit), so
         periodic snapshots do not allocate three map-sized arrays each time."""
         arrays = {}
-        for name in ("log_odds", "hits", "misses"):
+        for name in STATE_ARRAYS:
             mine, buf = getattr(self, name), (out or {}).get(name)
             if isinstance(buf, np.ndarray) and buf.shape == mine.shape and buf.dtype == mine.dtype:
                 np.copyto(buf, mine)
                 arrays[name] = buf
             else:
                 arrays[name] = mine.copy()
-        return {**arrays, "scans": self.scans, "touched": self.touched}
+        return {**arrays, "scans": self.scans, "touched": self.touched, "time_base": self.time_base,
+                "observed_latest": self.observed_latest}
 
     def restore(self, state):
         """Continue from :meth:`state` of a map over the same prior. ValueError if it does not fit."""
-        for name in ("log_odds", "hits", "misses"):
+        if "observed_at" not in state:  # a snapshot from before observation times: all at time 0
+            state = {**state, "observed_at": np.where((np.asarray(state["hits"]) > 0)
+                                                      | (np.asarray(state["misses"]) > 0), 0.0, NEVER)
+                     .astype(np.float32), "time_base": None}
+        for name in STATE_ARRAYS:
             value = np.asarray(state[name])
             mine = getattr(self, name)
             # counts of any unsigned width (snapshots before uint16 counts hold uint32)
-            fits = value.dtype == mine.dtype or (name != "log_odds" and value.dtype.kind == "u")
+            fits = value.dtype == mine.dtype or (name in ("hits", "misses") and value.dtype.kind == "u")
             if value.shape != mine.shape or not fits:
                 raise ValueError(f"snapshot {name} is {value.dtype} {value.shape}, the map {mine.dtype} {mine.shape}")
-        if not np.isfinite(state["log_odds"]).all():
-            raise ValueError("snapshot log-odds are not all finite")
+        for name in ("log_odds", "observed_at"):
+            if not np.isfinite(state[name]).all():
+                raise ValueError(f"snapshot {name} are not all finite")
         self.log_odds[...] = np.clip(state["log_odds"], self._l_min, self._l_max)
         self.hits[...] = np.minimum(state["hits"], COUNT_MAX)
         self.misses[...] = np.minimum(state["misses"], COUNT_MAX)
+        self.observed_at[...] = np.maximum(state["observed_at"], NEVER)
+        base = state.get("time_base")
+        self.time_base = None if base is None else float(base)
+        self.observed_latest = float(state.get("observed_latest") or 0.0)
         self.scans = int(state["scans"])
         touched = state["touched"]
         self.touched = None if touched is None else tuple(int(v) for v in touched)
@@ -163,6 +205,9 @@ class MergedMap:
         self.log_odds[...] = prior_log_odds(self.prior.occupancy, self.params)  # not kept: 4 bytes a cell
         self.hits[...] = 0
         self.misses[...] = 0
+        self.observed_at[...] = NEVER
+        self.time_base = None
+        self.observed_latest = 0.0
         self.scans = 0
         self.touched = None
 

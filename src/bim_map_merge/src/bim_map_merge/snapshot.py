@@ -4,8 +4,8 @@
     snapshot.write(snap, path)                                     # outside it: compress, atomic write
     why_not = snapshot.restore(path, merged, tracker, map_digest, session)
 
-A snapshot holds the merged map's log-odds and hit/miss counts (numpy, compressed) and the
-tracker's changes and cleared ids (JSON). It is restored only into a map over the same prior
+A snapshot holds the merged map's log-odds, hit/miss counts and observation times (numpy,
+compressed) and the tracker's changes and cleared ids (JSON). It is restored only into a map over the same prior
 (``map_digest``) and only within the same ``session``: the node keeps its session id on the
 parameter server, which outlives a respawned node but not the ROS master, as ROS amcl keeps its
 saved pose. A new launch therefore starts from the BIM prior and the database, not from the
@@ -18,6 +18,8 @@ import numpy as np
 
 from birs_planner import bim
 from birs_planner.atomic_file import replacing
+
+from .merged_map import STATE_ARRAYS
 
 FORMAT = 1
 _CHANGE_TIMES = ("first_seen", "last_seen")
@@ -56,10 +58,11 @@ def write(snap, path):
     the file rather than building the compressed bytes in memory."""
     meta = {"format": FORMAT, "map_digest": snap.map_digest, "session": snap.session,
             "scans": int(snap.state["scans"]), "touched": snap.state["touched"],
+            "time_base": snap.state["time_base"], "observed_latest": snap.state["observed_latest"],
             "changes": [_change_to_json(c) for c in snap.changes], "cleared_ids": list(snap.cleared_ids)}
     with replacing(path, mode=0o600) as f:
-        np.savez_compressed(f, log_odds=snap.state["log_odds"], hits=snap.state["hits"],
-                            misses=snap.state["misses"], meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+        np.savez_compressed(f, **{name: snap.state[name] for name in STATE_ARRAYS},
+                            meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
 
 
 def read(path):
@@ -67,7 +70,8 @@ def read(path):
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(bytes(z["meta"]).decode())
-            state = {"log_odds": z["log_odds"], "hits": z["hits"], "misses": z["misses"]}
+            # observed_at is absent from snapshots written before it existed (MergedMap.restore)
+            state = {name: z[name] for name in STATE_ARRAYS if name in z.files or name != "observed_at"}
     except FileNotFoundError:
         raise
     except Exception as exc:  # OSError, KeyError, zipfile.BadZipFile, EOFError...: a damaged file
@@ -78,6 +82,8 @@ def read(path):
     try:
         state["scans"] = int(meta["scans"])
         state["touched"] = meta["touched"]
+        state["time_base"] = meta.get("time_base")
+        state["observed_latest"] = meta.get("observed_latest", 0.0)
         changes = [_change_from_json(d) for d in meta["changes"]]
         cleared = [str(i) for i in meta["cleared_ids"]]
         return Snapshot(state, changes, cleared, str(meta["map_digest"]), str(meta["session"]))

@@ -237,12 +237,13 @@ def export_main(argv=None):
     from . import bcf_export, export
     p = argparse.ArgumentParser(
         prog="birs_export",
-        description="Export what the robot found (map changes, located equipment, scan dates) from a BIRS "
-                    "database for the BIM team: a BCF file with one topic per finding (viewpoint and snapshot "
+        description="Export what the robot found (map changes, located equipment, scan dates, missions) from a "
+                    "BIRS database for the BIM team: a BCF file with one topic per finding (viewpoint and snapshot "
                     "included) and an as-found IFC (a copy of the source IFC with the findings in it), which BIM "
-                    "tools (Solibri, BIMcollab, Revit, Bonsai, Navisworks) open. Exporting again gives the same "
-                    "topic GUIDs, so a tool updates its topics instead of duplicating them. Nothing is written "
-                    "unless every output can be.")
+                    "tools (Solibri, BIMcollab, Revit, Bonsai, Navisworks) open, and a mission report (rooms "
+                    "visited, laser coverage per room, distance, time, localization quality, findings) as "
+                    "report.html and report.json. Exporting again gives the same topic GUIDs, so a tool updates "
+                    "its topics instead of duplicating them. Nothing is written unless every output can be.")
     p.add_argument("database", help="BIRS XML database (e.g. $ROS_HOME/birs.birs.xml after a mission)")
     p.add_argument("--bcf", metavar="OUT.bcfzip", help="write the BCF file here")
     p.add_argument("--bcf-version", choices=bcf_export.BCF_VERSIONS, default="2.1", help="BCF-XML version (default 2.1)")
@@ -251,13 +252,17 @@ def export_main(argv=None):
     p.add_argument("--as-found", metavar="OUT.ifc", help="write the as-found IFC here")
     p.add_argument("--ifc", metavar="SOURCE.ifc",
                    help="the source IFC the as-found IFC copies (default: the one the database was made from)")
+    p.add_argument("--report", metavar="OUT_DIR", help="write the mission report (report.html, report.json) here")
     args = p.parse_args(argv)
-    if not (args.bcf or args.as_found):
-        p.error("nothing to export: give --bcf OUT.bcfzip and/or --as-found OUT.ifc")
+    if not (args.bcf or args.as_found or args.report):
+        p.error("nothing to export: give --bcf OUT.bcfzip, --as-found OUT.ifc and/or --report OUT_DIR")
     for what, path in (("--bcf", args.bcf), ("--as-found", args.as_found)):
         if path:
             export.writable_output(path, what)  # before the database is read: a typo fails fast
+    if args.report:
+        export.writable_directory(args.report, "--report")
     building = bim.read(args.database)
-    for line in export.export(building, args.bcf, args.as_found, args.ifc, args.bcf_version, args.author):
+    for line in export.export(building, args.bcf, args.as_found, args.ifc, args.bcf_version, args.author,
+                              report_dir=args.report):
         print(line)
     return 0

@@ -1,4 +1,5 @@
-"""Findings for the BIM team, all or nothing: the BCF file and the as-found IFC of a building.
+"""Findings for the BIM team, all or nothing: the BCF file, the as-found IFC and the mission
+report of a building.
 
 Used by ``birs_export`` (explicit paths) and the planner server's ``export`` service (files in
 a directory under its export root). Every asked output is checked (its directory writable, the
@@ -9,9 +10,11 @@ import datetime as _dt
 import os
 import re
 
-from . import as_found, bcf_export, bim
+from . import as_found, bcf_export, bim, report
+from .atomic_file import write_bytes
 
 BCF_FILE, AS_FOUND_FILE = "findings.bcfzip", "as_found.ifc"
+REPORT_FILES = (report.HTML_FILE, report.JSON_FILE)
 #: names of export directories the service accepts (one path component, no "..")
 EXPORT_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
@@ -28,18 +31,38 @@ def writable_output(path, what):
     return path
 
 
+def writable_directory(path, what):
+    """``path`` if it is (or can be made) a writable directory; ValueError naming ``what`` otherwise."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"{what} {path}: is a file, expected a directory")
+    if os.path.isdir(path):
+        if not os.access(path, os.W_OK):
+            raise ValueError(f"{what} {path}: directory is not writable")
+        return path
+    writable_output(path, what)  # to be made: its parent must be there and writable
+    return path
+
+
 def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="2.1",
-           author=bcf_export.DEFAULT_AUTHOR):
-    """Write the asked outputs of ``building`` (a path each, or None); returns one line per file
-    written, for people. Raises ValueError / BuildingError / OSError before writing anything
-    when an output cannot be made."""
-    if not (bcf or as_found_ifc):
-        raise ValueError("nothing to export: ask for the BCF file and/or the as-found IFC")
+           author=bcf_export.DEFAULT_AUTHOR, report_dir=None, now=None, pictures=()):
+    """Write the asked outputs of ``building`` (a path each, or None; ``report_dir`` a directory
+    for report.html and report.json, with ``pictures`` [(caption, PNG bytes)] appended); returns
+    one line per output written, for people. Raises ValueError / BuildingError / OSError before
+    writing anything when an output cannot be made."""
+    if not (bcf or as_found_ifc or report_dir):
+        raise ValueError("nothing to export: ask for the BCF file, the as-found IFC and/or the mission report")
+    if not building.rooms:
+        raise ValueError(f"the database of {building.name or 'the building'} has no rooms: nothing to export "
+                         "(is it a BIRS database made from the building's IFC?)")
     bcf_export.check_version(bcf_version)
     for what, path in (("BCF file", bcf), ("as-found IFC", as_found_ifc)):
         if path:
             writable_output(path, what)
+    if report_dir:
+        writable_directory(report_dir, "report directory")
     model = as_found.build_as_found(building, source_ifc) if as_found_ifc else None
+    report_files = report.report_files(building, now, pictures, cache_dir=bim.default_cache_dir()) \
+        if report_dir else None
     lines = []
     if bcf:
         found = bcf_export.findings(building)
@@ -55,6 +78,13 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
         lines.append(f"wrote {as_found_ifc}: {model.schema} copy of {as_found.source_ifc(building, source_ifc)} "
                      f"with {len(building.equipment)} equipment item(s), {len(building.changes)} map change(s), "
                      f"{scanned} scan date(s)")
+    if report_files is not None:
+        os.makedirs(report_dir, exist_ok=True)
+        for name, data in report_files.items():
+            write_bytes(os.path.join(report_dir, name), data)
+        lines.append(f"wrote {os.path.join(report_dir, report.HTML_FILE)} and {report.JSON_FILE}: "
+                     f"{len(building.missions)} mission(s), "
+                     f"{sum(1 for r in building.rooms if r.coverage is not None)} room(s) with coverage")
     return lines
 
 
@@ -69,8 +99,9 @@ def export_directory(root, name="", now=None):
 
 
 def export_to_directory(building, root, name="", bcf_version="2.1", author=bcf_export.DEFAULT_AUTHOR, now=None):
-    """The export service's work: BCF_FILE and, when ``building`` names its source IFC,
-    AS_FOUND_FILE in ``export_directory(root, name)`` (created). Returns (directory, files, lines)."""
+    """The export service's work: BCF_FILE, the report (REPORT_FILES) and, when ``building`` names
+    its source IFC, AS_FOUND_FILE in ``export_directory(root, name)`` (created). Returns
+    (directory, files, lines)."""
     directory = export_directory(root, name, now)
     bcf_export.check_version(bcf_version)  # before the directory is made
     try:
@@ -79,7 +110,7 @@ def export_to_directory(building, root, name="", bcf_version="2.1", author=bcf_e
         source, why = None, str(exc)
     os.makedirs(directory, mode=0o755, exist_ok=True)
     bcf, ifc = os.path.join(directory, BCF_FILE), os.path.join(directory, AS_FOUND_FILE) if source else None
-    lines = export(building, bcf, ifc, source, bcf_version, author)
+    lines = export(building, bcf, ifc, source, bcf_version, author, report_dir=directory, now=now)
     if source is None:
         lines.append(f"no as-found IFC: {why}")
-    return directory, [p for p in (bcf, ifc) if p], lines
+    return directory, [p for p in (bcf, ifc) if p] + [os.path.join(directory, f) for f in REPORT_FILES], lines

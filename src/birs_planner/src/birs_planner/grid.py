@@ -140,6 +140,25 @@ def _fill_polygon(mask, polygon, grid):
     return _fill_segments(mask, np.stack([pts, np.roll(pts, -1, axis=0)], axis=1), grid)
 
 
+def polygon_cells(polygon, grid):
+    """(row0, col0, mask): the cells of ``grid`` whose centre lies inside a polygon [(x, y), ...],
+    as a boolean mask of the window of the polygon's bounding box starting at (row0, col0); None
+    when the polygon lies outside the grid. The work follows the polygon's size, not the map's."""
+    pts = np.asarray(polygon, dtype=float)
+    if len(pts) < 3:
+        return None
+    res, (ox, oy) = grid.resolution, grid.origin
+    c0, r0 = (max(0, int(math.floor((v - o) / res)) - 1) for v, o in ((pts[:, 0].min(), ox), (pts[:, 1].min(), oy)))
+    c1 = min(grid.width, int(math.ceil((pts[:, 0].max() - ox) / res)) + 1)
+    r1 = min(grid.height, int(math.ceil((pts[:, 1].max() - oy) / res)) + 1)
+    if r0 >= r1 or c0 >= c1:
+        return None
+    window = GridMap(np.zeros((r1 - r0, c1 - c0), dtype=np.int8), res, (ox + c0 * res, oy + r0 * res))
+    mask = np.zeros(window.occupancy.shape, dtype=bool)
+    _fill_polygon(mask, pts, window)
+    return r0, c0, mask
+
+
 def _polygon_mask(polygon, grid):
     """Cells whose centre lies inside a polygon [(x, y), ...]."""
     mask = np.zeros(grid.occupancy.shape, dtype=bool)

@@ -12,6 +12,9 @@ from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 from birs_msgs.msg import Door as DoorMsg
 from birs_msgs.msg import Equipment as EquipmentMsg
 from birs_msgs.msg import MapChange as MapChangeMsg
+from birs_msgs.msg import Mission as MissionMsg
+from birs_msgs.msg import RoomCoverage as RoomCoverageMsg
+from birs_msgs.msg import RoomVisit as RoomVisitMsg
 from birs_msgs.msg import Passage as PassageMsg
 from birs_msgs.msg import Room as RoomMsg
 from birs_msgs.msg import SemanticMap, SemanticStep
@@ -132,7 +135,8 @@ def room_to_msg(building, room, curtain_wall_ids=None):
         wall_ids=list(room.wall_ids), wall_materials=building.wall_materials(room),
         has_curtain_wall=building.has_curtain_wall(room, curtain_wall_ids),
         last_scan=bim.format_time(room.last_scan), hazard_level=room.hazard_level,
-        construction_activity=room.construction_activity, equipment_ids=list(room.equipment_ids))
+        construction_activity=room.construction_activity, equipment_ids=list(room.equipment_ids),
+        coverage=_or_unmeasured(room.coverage))
 
 
 def door_to_msg(door):
@@ -167,7 +171,7 @@ def building_from_get_building(response):
             area_m2=m.area_m2, wall_ids=list(m.wall_ids),
             last_scan=bim.parse_time(m.last_scan, "last_scan") if m.last_scan else None,
             hazard_level=m.hazard_level or "none", construction_activity=m.construction_activity,
-            equipment_ids=list(m.equipment_ids)))
+            equipment_ids=list(m.equipment_ids), coverage=_measured(m.coverage)))
     for m in response.doors:
         b.doors.append(bim.Door(
             id=m.id, name=m.name, storey=m.storey, center=(m.center.x, m.center.y, m.center.z),
@@ -271,3 +275,56 @@ def route_to_msgs(route, frame_id="map", stamp=None):
         ps.header = path.header
         path.poses.append(ps)
     return steps, path
+
+
+# -- missions ---------------------------------------------------------------------------------------
+#: A float field's value for "not measured" (None in the model).
+UNMEASURED = -1.0
+_MISSION_QUALITY = ("position_std_mean", "position_std_max", "error_mean", "error_max")
+
+
+def _or_unmeasured(value):
+    return UNMEASURED if value is None else float(value)
+
+
+def _measured(value):
+    return None if value < 0 or not math.isfinite(value) else float(value)
+
+
+def _opt_time_text(text, what):
+    return bim.parse_time(text, what) if text else None
+
+
+def mission_to_msg(mission):
+    return MissionMsg(
+        id=mission.id, kind=mission.kind, goal=mission.goal, outcome=mission.outcome, message=mission.message,
+        started=bim.format_time(mission.started), ended=bim.format_time(mission.ended),
+        distance_m=mission.distance_m,
+        visits=[RoomVisitMsg(v.room_id, bim.format_time(v.entered), bim.format_time(v.exited))
+                for v in mission.visits],
+        coverage=[RoomCoverageMsg(c.room_id, c.mission, c.total) for c in mission.coverage],
+        **{k: _or_unmeasured(getattr(mission, k)) for k in _MISSION_QUALITY})
+
+
+def mission_from_msg(msg):
+    """bim.Mission from a birs_msgs/Mission; ValueError (naming the field) for a bad one."""
+    if msg.kind not in bim.MISSION_KINDS:
+        raise ValueError(f"mission kind {msg.kind!r} is not one of {', '.join(bim.MISSION_KINDS)}")
+    if msg.outcome not in bim.MISSION_OUTCOMES:
+        raise ValueError(f"mission outcome {msg.outcome!r} is not one of {', '.join(bim.MISSION_OUTCOMES)}")
+    if not msg.id.strip() or any(c.isspace() for c in msg.id):
+        raise ValueError(f"mission id {msg.id!r} must be a non-empty word")
+    for c in msg.coverage:
+        if not (0.0 <= c.mission <= 1.0 and 0.0 <= c.total <= 1.0):
+            raise ValueError(f"coverage of room {c.room_id!r} must be fractions in [0, 1], got "
+                             f"{c.mission} / {c.total}")
+    if not (msg.distance_m >= 0 and math.isfinite(msg.distance_m)):
+        raise ValueError(f"mission distance_m must be finite and >= 0, got {msg.distance_m}")
+    return bim.Mission(
+        id=msg.id, kind=msg.kind, goal=msg.goal, outcome=msg.outcome, message=msg.message,
+        started=_opt_time_text(msg.started, "started"), ended=_opt_time_text(msg.ended, "ended"),
+        distance_m=msg.distance_m,
+        visits=[bim.RoomVisit(v.room_id, _opt_time_text(v.entered, "entered"), _opt_time_text(v.exited, "exited"))
+                for v in msg.visits],
+        coverage=[bim.RoomCoverage(c.room_id, c.mission, c.total) for c in msg.coverage],
+        **{k: _measured(getattr(msg, k)) for k in _MISSION_QUALITY})

@@ -206,3 +206,27 @@ class BuildingStore:
             def undo():
                 self.building.changes = old
             self._commit(undo)
+
+    def record_mission(self, mission):
+        """Append a finished mission (bim.Mission; one of the same id is replaced) and raise each
+        room's stored coverage to the mission's total where that is larger (a new merge starts
+        from nothing, so the stored value is the best any merge saw). Returns the rooms raised."""
+        with self.lock:
+            b = self.building
+            rooms = {r.id: r for r in b.rooms}
+            old_missions = list(b.missions)
+            old_coverage = [(r, r.coverage) for r in b.rooms]
+            b.missions = [m for m in b.missions if m.id != mission.id] + [mission]
+            raised = []
+            for c in mission.coverage:
+                r = rooms.get(c.room_id)
+                if r is not None and (r.coverage is None or c.total > r.coverage):
+                    r.coverage = c.total
+                    raised.append(r)
+
+            def undo():
+                b.missions = old_missions
+                for r, value in old_coverage:
+                    r.coverage = value
+            self._commit(undo)
+            return raised

@@ -12,11 +12,13 @@ import importlib
 import os
 
 from .cache import default_cache_dir
-from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, OUTSIDE, PASSAGE_KINDS, Building,
-                    BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey, format_time,
+from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
+                    OUTSIDE, PASSAGE_KINDS, Building, BuildingError, Door, Element, Equipment, MapChange, Mesh,
+                    Mission, Passage, Room, RoomCoverage, RoomVisit, Storey, format_time,
                     now_utc, on_storey, parse_time, point_in_polygon, polygon_area)
 
 __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element", "Equipment", "MapChange",
+           "Mission", "RoomVisit", "RoomCoverage", "MISSION_KINDS", "MISSION_OUTCOMES",
            "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES",
            "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",

@@ -136,6 +136,9 @@ class Room:
     hazard_level: str = "none"
     construction_activity: str = ""
     equipment_ids: List[str] = field(default_factory=list)
+    #: Fraction (0-1) of the room's free area the lidar has observed, over every mission so far
+    #: (the largest a mission reported: bim_map_merge.coverage); None = never measured.
+    coverage: Optional[float] = None
 
     @property
     def label(self):
@@ -264,6 +267,57 @@ class MapChange:
     last_seen: Optional[_dt.datetime] = None
 
 
+MISSION_KINDS = ("navigate", "survey")
+MISSION_OUTCOMES = ("succeeded", "failed", "aborted")
+
+
+@dataclass
+class RoomVisit:
+    """The robot was in ``room_id`` from ``entered`` to ``exited`` (None: still there at the end)."""
+
+    room_id: str
+    entered: Optional[_dt.datetime] = None
+    exited: Optional[_dt.datetime] = None
+
+
+@dataclass
+class RoomCoverage:
+    """Fractions (0-1) of a room's free area the lidar observed during a mission, and in total
+    at its end (this merge's scans; see bim_map_merge.coverage)."""
+
+    room_id: str
+    mission: float = 0.0
+    total: float = 0.0
+
+
+@dataclass
+class Mission:
+    """One NavigateToRoom goal or one survey, as birs_planner.mission recorded it."""
+
+    id: str
+    kind: str  #: one of MISSION_KINDS
+    goal: str  #: the room asked for, as the operator named it
+    outcome: str  #: one of MISSION_OUTCOMES
+    message: str = ""
+    started: Optional[_dt.datetime] = None
+    ended: Optional[_dt.datetime] = None
+    distance_m: float = 0.0  #: driven, from the localized pose
+    visits: List[RoomVisit] = field(default_factory=list)  #: in order; a room entered twice is listed twice
+    coverage: List[RoomCoverage] = field(default_factory=list)  #: rooms the lidar saw during the mission
+    #: Localization quality: AMCL's largest position standard deviation (m), mean and worst over
+    #: the mission, and in simulation the error against the true pose (m); None = not measured.
+    position_std_mean: Optional[float] = None
+    position_std_max: Optional[float] = None
+    error_mean: Optional[float] = None
+    error_max: Optional[float] = None
+
+    @property
+    def duration_s(self):
+        if self.started is None or self.ended is None:
+            return 0.0
+        return max(0.0, (self.ended - self.started).total_seconds())
+
+
 @dataclass
 class Building:
     name: str
@@ -279,6 +333,7 @@ class Building:
     elements: List[Element] = field(default_factory=list)
     equipment: List[Equipment] = field(default_factory=list)
     changes: List[MapChange] = field(default_factory=list)
+    missions: List[Mission] = field(default_factory=list)
     weights: Weights = field(default_factory=Weights)
     #: Non-fatal import notes for people (not persisted, not compared).
     warnings: List[str] = field(default_factory=list, repr=False)
@@ -287,7 +342,7 @@ class Building:
         if not isinstance(other, Building):
             return NotImplemented
         keys = ("name", "schema", "storeys", "rooms", "doors", "passages", "passage_params", "elements",
-                "equipment", "changes", "weights")
+                "equipment", "changes", "missions", "weights")
         return all(getattr(self, k) == getattr(other, k) for k in keys)
 
     # -- lookups -------------------------------------------------------------

@@ -12,8 +12,8 @@ from lxml import etree
 import numpy as np
 
 from ..weights import Weights
-from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Passage, Room, Storey,
-                    check_model, format_time, parse_time)
+from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
+                    RoomCoverage, RoomVisit, Storey, check_model, format_time, parse_time)
 
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
 FORMAT_VERSION = "1"
@@ -41,6 +41,15 @@ def _opt_time(text):
     return parse_time(text) if text else None
 
 
+def _opt_float(text):
+    return float(text) if text is not None else None
+
+
+def _optional_attributes(**values):
+    """repr() of the values that are not None (attributes absent = not measured)."""
+    return {k: repr(float(v)) for k, v in values.items() if v is not None}
+
+
 # -- model -> XML -----------------------------------------------------------------------
 def to_element_tree(building):
     root = etree.Element("birs", version=FORMAT_VERSION, name=building.name, schema=building.schema,
@@ -61,6 +70,8 @@ def to_element_tree(building):
             etree.SubElement(e, "construction_activity").text = r.construction_activity
         if r.equipment_ids:
             etree.SubElement(e, "equipment").text = " ".join(r.equipment_ids)
+        if r.coverage is not None:
+            e.set("coverage", repr(float(r.coverage)))
     doors = etree.SubElement(root, "doors")
     for d in building.doors:
         etree.SubElement(doors, "door", id=d.id, name=d.name, storey=d.storey,
@@ -100,6 +111,23 @@ def to_element_tree(building):
                          y=repr(float(c.center[1])), size_x=repr(float(c.size[0])),
                          size_y=repr(float(c.size[1])), room_id=c.room_id, cells=str(int(c.cells)),
                          first_seen=format_time(c.first_seen), last_seen=format_time(c.last_seen))
+    if building.missions:
+        missions = etree.SubElement(root, "missions")
+        for m in building.missions:
+            e = etree.SubElement(missions, "mission", id=m.id, kind=m.kind, goal=m.goal, outcome=m.outcome,
+                                 started=format_time(m.started), ended=format_time(m.ended),
+                                 distance_m=repr(float(m.distance_m)),
+                                 **_optional_attributes(position_std_mean=m.position_std_mean,
+                                                        position_std_max=m.position_std_max,
+                                                        error_mean=m.error_mean, error_max=m.error_max))
+            if m.message:
+                etree.SubElement(e, "message").text = m.message
+            for v in m.visits:
+                etree.SubElement(e, "visit", room_id=v.room_id, entered=format_time(v.entered),
+                                 exited=format_time(v.exited))
+            for c in m.coverage:
+                etree.SubElement(e, "coverage", room_id=c.room_id, mission=repr(float(c.mission)),
+                                 total=repr(float(c.total)))
     return etree.ElementTree(root)
 
 
@@ -210,7 +238,7 @@ def from_element_tree(tree):
             wall_ids=(e.findtext("walls") or "").split(), last_scan=_opt_time(e.get("last_scan")),
             hazard_level=e.get("hazard_level"),
             construction_activity=e.findtext("construction_activity") or "",
-            equipment_ids=(e.findtext("equipment") or "").split()))
+            equipment_ids=(e.findtext("equipment") or "").split(), coverage=_opt_float(e.get("coverage"))))
     for e in root.find("doors"):
         b.doors.append(Door(
             id=e.get("id"), name=e.get("name"), storey=e.get("storey", ""),
@@ -256,6 +284,17 @@ def from_element_tree(tree):
             size=(float(e.get("size_x")), float(e.get("size_y"))), room_id=e.get("room_id"),
             cells=int(e.get("cells")), first_seen=_opt_time(e.get("first_seen")),
             last_seen=_opt_time(e.get("last_seen"))))
+    for e in root.find("missions") if root.find("missions") is not None else ():
+        b.missions.append(Mission(
+            id=e.get("id"), kind=e.get("kind"), goal=e.get("goal"), outcome=e.get("outcome"),
+            message=e.findtext("message") or "", started=_opt_time(e.get("started")),
+            ended=_opt_time(e.get("ended")), distance_m=float(e.get("distance_m")),
+            visits=[RoomVisit(v.get("room_id"), _opt_time(v.get("entered")), _opt_time(v.get("exited")))
+                    for v in e.findall("visit")],
+            coverage=[RoomCoverage(c.get("room_id"), float(c.get("mission")), float(c.get("total")))
+                      for c in e.findall("coverage")],
+            **{k: _opt_float(e.get(k)) for k in ("position_std_mean", "position_std_max", "error_mean",
+                                                  "error_max")}))
     return b
 
 

@@ -1,0 +1,124 @@
+"""What one mission did: the rooms the robot was in and when, how far it drove, how well it
+was localized. The mission recorder node feeds it; the result is a bim.Mission for the database
+and the mission report (birs_planner.report).
+
+    recorder = MissionRecorder(building, storey)
+    recorder.start("navigate", "S4", "goal-1", when)
+    recorder.add_pose(when, x, y)              # the localized pose, a few times a second
+    recorder.add_localization(position_std)    # AMCL's, per update
+    recorder.add_error(error_m)                # in simulation: localized vs true pose
+    mission = recorder.finish(when, "succeeded", "reached S4", coverage, rooms_crossed)
+
+A mission is a NavigateToRoom goal or a survey (bim.MISSION_KINDS); one runs at a time, so a
+mission started while another runs ends that one as aborted.
+"""
+import math
+import re
+
+from . import bim
+
+#: Movements shorter than this (metres) between pose samples are not driven distance: a robot
+#: standing still has a localized pose that jitters by a few millimetres.
+MIN_STEP = 0.05
+
+
+def mission_id(text):
+    """A database id (one word of letters, digits, . _ -) from an action goal id or similar."""
+    word = re.sub(r"[^A-Za-z0-9._-]+", "-", str(text)).strip("-")
+    return word or "mission"
+
+
+class _Series:
+    """Mean and largest of a stream of non-negative values."""
+
+    def __init__(self):
+        self.n, self.sum, self.max = 0, 0.0, 0.0
+
+    def add(self, value):
+        value = float(value)
+        if math.isfinite(value) and value >= 0:
+            self.n += 1
+            self.sum += value
+            self.max = max(self.max, value)
+
+    def mean_and_max(self):
+        return (self.sum / self.n, self.max) if self.n else (None, None)
+
+
+class MissionRecorder:
+    def __init__(self, building, storey, min_step=MIN_STEP):
+        self.building = building
+        self.storey = storey
+        self.min_step = float(min_step)
+        self.current = None
+
+    @property
+    def active(self):
+        return self.current is not None
+
+    def start(self, kind, goal, identifier, when):
+        """Begin a mission; returns the one it ended (as aborted) when another was running."""
+        if kind not in bim.MISSION_KINDS:
+            raise ValueError(f"mission kind {kind!r} is not one of {', '.join(bim.MISSION_KINDS)}")
+        ended = None
+        if self.current is not None:
+            ended = self.finish(when, "aborted", f"superseded by the {kind} mission to {goal}")
+        self.current = bim.Mission(id=mission_id(identifier), kind=kind, goal=str(goal), outcome="aborted",
+                                   started=when)
+        self._last_xy = None  # the last pose counted into the distance
+        self._std, self._error = _Series(), _Series()
+        return ended
+
+    def add_pose(self, when, x, y):
+        m = self.current
+        if m is None or not (math.isfinite(x) and math.isfinite(y)):
+            return
+        if self._last_xy is None:
+            self._last_xy = (x, y)
+        else:
+            step = math.hypot(x - self._last_xy[0], y - self._last_xy[1])
+            if step >= self.min_step:
+                m.distance_m += step
+                self._last_xy = (x, y)
+        room = self.building.room_at(x, y, self.storey)
+        room_id = room.id if room is not None else ""
+        last = m.visits[-1] if m.visits and m.visits[-1].exited is None else None
+        if last is not None and last.room_id == room_id:
+            return
+        if last is not None:
+            last.exited = when
+        if room_id:
+            m.visits.append(bim.RoomVisit(room_id, entered=when))
+
+    def add_localization(self, position_std):
+        if self.current is not None:
+            self._std.add(position_std)
+
+    def add_error(self, error_m):
+        if self.current is not None:
+            self._error.add(error_m)
+
+    def finish(self, when, outcome, message="", coverage=(), rooms_crossed=()):
+        """End the mission: a bim.Mission. ``coverage``: [(room_id, mission, total)] from the
+        merger (rooms the lidar saw during the mission are kept); ``rooms_crossed``: the rooms the
+        follower reports, any the pose samples missed (a quick pass through a door) are added
+        as visits without times. None when no mission runs."""
+        m = self.current
+        if m is None:
+            return None
+        if outcome not in bim.MISSION_OUTCOMES:
+            raise ValueError(f"mission outcome {outcome!r} is not one of {', '.join(bim.MISSION_OUTCOMES)}")
+        self.current = None
+        m.outcome, m.message, m.ended = outcome, str(message), when
+        if m.visits and m.visits[-1].exited is None:
+            m.visits[-1].exited = when
+        visited = {v.room_id for v in m.visits}
+        for room_id in rooms_crossed:
+            if room_id not in visited:
+                m.visits.append(bim.RoomVisit(room_id))
+                visited.add(room_id)
+        m.coverage = [bim.RoomCoverage(room_id, min(1.0, max(0.0, mission)), min(1.0, max(0.0, total)))
+                      for room_id, mission, total in coverage if mission > 0 or room_id in visited]
+        m.position_std_mean, m.position_std_max = self._std.mean_and_max()
+        m.error_mean, m.error_max = self._error.mean_and_max()
+        return m

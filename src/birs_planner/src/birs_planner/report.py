@@ -1,0 +1,195 @@
+"""The mission report: what the robot saw, for a site supervisor.
+
+    report = build_report(building)                       # a dict: report.json
+    files = write_report(building, "out/report")          # report.html + report.json
+
+For each mission (bim.Mission: a NavigateToRoom goal or a survey) it lists the rooms visited
+with entry and exit times, the laser coverage per room, the distance, the time and the
+localization quality; then the findings (map changes and located equipment, as the BCF export
+has them) and every room's coverage over all missions. ``report.html`` is one self-contained
+file (pictures inline): the storey's map with each room shaded by its coverage and the findings
+marked, then the tables; ``pictures`` (e.g. the demo's rviz screenshots) are appended.
+"""
+import base64
+import datetime as _dt
+import html
+import io
+import json
+import os
+
+from . import bcf_export, bim
+from .atomic_file import write_bytes
+
+HTML_FILE, JSON_FILE = "report.html", "report.json"
+#: Map resolution of the report's picture (m): a 200 m floor stays a few million cells.
+MAP_RESOLUTION = 0.1
+
+
+def _time(t):
+    return bim.format_time(t) if t is not None else ""
+
+
+def _percent(fraction):
+    return "–" if fraction is None else f"{100.0 * fraction:.0f} %"
+
+
+def build_report(building, now=None, storey=None):
+    """The report as plain data (what report.json holds)."""
+    storey = building.storey_name() if storey is None else storey
+    rooms = {r.id: r for r in building.rooms}
+
+    def label(room_id):
+        r = rooms.get(room_id)
+        return r.label if r is not None else room_id
+
+    missions = []
+    for m in building.missions:
+        cover = {c.room_id: c for c in m.coverage}
+        missions.append({
+            "id": m.id, "kind": m.kind, "goal": m.goal, "outcome": m.outcome, "message": m.message,
+            "started": _time(m.started), "ended": _time(m.ended), "duration_s": round(m.duration_s, 1),
+            "distance_m": round(m.distance_m, 2),
+            "localization": {"position_std_mean_m": m.position_std_mean, "position_std_max_m": m.position_std_max,
+                             "error_mean_m": m.error_mean, "error_max_m": m.error_max},
+            "visits": [{"room_id": v.room_id, "room": label(v.room_id), "entered": _time(v.entered),
+                        "exited": _time(v.exited),
+                        "coverage_mission": cover[v.room_id].mission if v.room_id in cover else None,
+                        "coverage_total": cover[v.room_id].total if v.room_id in cover else None}
+                       for v in m.visits],
+            "coverage": [{"room_id": c.room_id, "room": label(c.room_id), "mission": c.mission, "total": c.total}
+                         for c in m.coverage],
+        })
+    findings = [{"bcf_topic_guid": bcf_export.finding_guid(building, f), "kind": f.kind, "title": f.title, "description": f.description,
+                 "x": round(f.center[0], 3), "y": round(f.center[1], 3), "storey": f.storey,
+                 "room": label(f.space_guid) if f.space_guid else "",  # room ids are the IfcSpaces' GlobalIds
+                 "date": _time(f.date)}
+                for f in bcf_export.findings(building)]
+    return {
+        "building": building.name, "storey": storey,
+        "generated": bim.format_time(now or _dt.datetime.now(_dt.timezone.utc)),
+        "rooms": [{"id": r.id, "name": r.name, "label": r.label, "area_m2": round(r.area_m2, 2),
+                   "coverage": r.coverage, "last_scan": _time(r.last_scan)} for r in building.rooms_on(storey)],
+        "missions": missions,
+        "findings": findings,
+    }
+
+
+def map_png(building, storey, cache_dir=None):
+    """PNG bytes: the storey's BIM map, each room shaded by its coverage over all missions (red 0 %
+    to green 100 %, hatched when never measured), labelled with it, the findings marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as PolygonPatch
+    from .grid import class_image, rasterize
+    grid = rasterize(building, resolution=MAP_RESOLUTION, storey=storey, cache_dir=cache_dir)
+    x0, y0 = grid.origin
+    extent = (x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution)
+    aspect = grid.height / max(grid.width, 1)
+    fig, ax = plt.subplots(figsize=(12, max(4.0, 12 * aspect + 1.0)), dpi=100)
+    ax.imshow(class_image(grid), extent=extent, interpolation="nearest")
+    colours = plt.get_cmap("RdYlGn")
+    for r in building.rooms_on(storey):
+        if len(r.footprint) < 3:
+            continue
+        if r.coverage is None:
+            patch = PolygonPatch(r.footprint, closed=True, facecolor="none", edgecolor="grey", hatch="//", lw=0.5)
+        else:
+            patch = PolygonPatch(r.footprint, closed=True, facecolor=colours(r.coverage), alpha=0.45,
+                                 edgecolor="black", lw=0.5)
+        ax.add_patch(patch)
+        ax.text(r.center[0], r.center[1], f"{r.name}\n{_percent(r.coverage)}", ha="center", va="center", fontsize=7)
+    for f in bcf_export.findings(building):
+        if f.storey != storey:
+            continue
+        marker, colour = ("o", "tab:blue") if f.kind == "equipment" else ("X", "red")
+        ax.plot(*f.center, marker=marker, color=colour, markersize=10, markeredgecolor="white")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{building.name}, {storey or 'no storey'}: laser coverage per room; "
+                 "red X = map change, blue dot = equipment")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def _img(png, alt):
+    return (f'<img alt="{html.escape(alt)}" src="data:image/png;base64,'
+            f'{base64.b64encode(png).decode()}" style="max-width:100%">')
+
+
+def _table(headers, rows):
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _metres(value):
+    return "–" if value is None else f"{value:.2f} m"
+
+
+def render_html(report, map_picture=None, pictures=()):
+    """report.html text from :func:`build_report`'s dict; ``pictures``: [(caption, PNG bytes)]."""
+    parts = [f"<h1>Mission report: {html.escape(report['building'])}</h1>",
+             f"<p>Storey {html.escape(report['storey'] or '(none)')}; generated {html.escape(report['generated'])}; "
+             f"{len(report['missions'])} mission(s), {len(report['findings'])} finding(s).</p>"]
+    if map_picture is not None:
+        parts.append(_img(map_picture, "map with coverage per room"))
+    parts.append("<h2>Missions</h2>")
+    if not report["missions"]:
+        parts.append("<p>No mission recorded yet.</p>")
+    for m in report["missions"]:
+        loc = m["localization"]
+        parts.append(f"<h3>{html.escape(m['kind'])} to {html.escape(m['goal'])}: {html.escape(m['outcome'])}</h3>")
+        parts.append(_table(["started", "ended", "time", "distance", "AMCL std mean / max", "error mean / max",
+                             "message"],
+                            [[m["started"], m["ended"], f"{m['duration_s']:.0f} s", f"{m['distance_m']:.1f} m",
+                              f"{_metres(loc['position_std_mean_m'])} / {_metres(loc['position_std_max_m'])}",
+                              f"{_metres(loc['error_mean_m'])} / {_metres(loc['error_max_m'])}", m["message"]]]))
+        parts.append("<p>Rooms visited</p>")
+        parts.append(_table(["room", "entered", "exited", "coverage (mission)", "coverage (total)"],
+                            [[v["room"], v["entered"], v["exited"], _percent(v["coverage_mission"]),
+                              _percent(v["coverage_total"])] for v in m["visits"]]))
+        seen_only = [c for c in m["coverage"] if c["room_id"] not in {v["room_id"] for v in m["visits"]}]
+        if seen_only:
+            parts.append("<p>Also seen (not entered)</p>")
+            parts.append(_table(["room", "coverage (mission)", "coverage (total)"],
+                                [[c["room"], _percent(c["mission"]), _percent(c["total"])] for c in seen_only]))
+    parts.append("<h2>Findings</h2>")
+    parts.append(_table(["kind", "title", "room", "x", "y", "date"],
+                        [[f["kind"].replace("_", " "), f["title"], f["room"], f"{f['x']:.2f}", f"{f['y']:.2f}",
+                          f["date"]] for f in report["findings"]]) if report["findings"] else "<p>None.</p>")
+    parts.append("<h2>Rooms: coverage over all missions</h2>")
+    parts.append(_table(["room", "name", "area", "coverage", "last scan"],
+                        [[r["label"], r["name"], f"{r['area_m2']:.1f} m²", _percent(r["coverage"]), r["last_scan"]]
+                         for r in report["rooms"]]))
+    for caption, png in pictures:
+        parts.append(f"<h2>{html.escape(caption)}</h2>{_img(png, caption)}")
+    style = ("body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;margin:.5em 0}"
+             "td,th{border:1px solid #bbb;padding:2px 8px;text-align:left}th{background:#eee}")
+    return (f"<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>BIRS mission report: "
+            f"{html.escape(report['building'])}</title><style>{style}</style></head><body>"
+            + "\n".join(parts) + "</body></html>\n")
+
+
+def report_files(building, now=None, pictures=(), cache_dir=None):
+    """{file name: bytes} of the report, built in memory (nothing written)."""
+    report = build_report(building, now)
+    picture = map_png(building, report["storey"], cache_dir=cache_dir)
+    return {JSON_FILE: (json.dumps(report, indent=1, ensure_ascii=False) + "\n").encode(),
+            HTML_FILE: render_html(report, picture, pictures).encode()}
+
+
+def write_report(building, directory, now=None, pictures=(), cache_dir=None):
+    """Write report.html and report.json into ``directory`` (created), each atomically; returns
+    their paths."""
+    files = report_files(building, now, pictures, cache_dir)
+    os.makedirs(directory, exist_ok=True)
+    paths = []
+    for name, data in files.items():
+        path = os.path.join(directory, name)
+        write_bytes(path, data)
+        paths.append(path)
+    return paths

@@ -1,0 +1,153 @@
+"""Missions (birs_planner.mission), their place in the database and the mission report."""
+import datetime as dt
+import json
+import os
+
+import pytest
+
+from birs_planner import bim, export, report, ros_convert
+from birs_planner.mission import MissionRecorder, mission_id
+from birs_planner.store import BuildingStore
+from conftest import run_script
+
+T0 = dt.datetime(2026, 12, 1, 9, 0, 0, tzinfo=dt.timezone.utc)
+
+
+def at(seconds):
+    return T0 + dt.timedelta(seconds=seconds)
+
+
+def drive(building, start, goal, samples=40):
+    """Poses in a straight line from room ``start``'s centre to room ``goal``'s, a second apart."""
+    (x0, y0), (x1, y1) = building.room(start).center, building.room(goal).center
+    return [(at(k), x0 + (x1 - x0) * k / (samples - 1), y0 + (y1 - y0) * k / (samples - 1)) for k in range(samples)]
+
+
+def recorded_mission(building, coverage=()):
+    storey = building.storey_name()
+    recorder = MissionRecorder(building, storey)
+    recorder.start("navigate", "CORRIDOR EST", "/operator_gui-1-17.5", at(0))
+    for when, x, y in drive(building, "CORRIDOR OUEST", "CORRIDOR EST"):
+        recorder.add_pose(when, x, y)
+    for std in (0.05, 0.10, 0.15):
+        recorder.add_localization(std)
+    recorder.add_error(0.04)
+    recorder.add_error(0.08)
+    return recorder, recorder.finish(at(45), "succeeded", "reached CORRIDOR EST", coverage)
+
+
+def test_the_recorder_lists_rooms_in_order_with_times_distance_and_localization(building):
+    west, east = building.room("CORRIDOR OUEST"), building.room("CORRIDOR EST")
+    recorder, m = recorded_mission(building, coverage=[(west.id, 0.6, 0.7), (east.id, 0.5, 0.5), ("far", 0.0, 0.2)])
+    assert not recorder.active and m.id == "operator_gui-1-17.5" and m.outcome == "succeeded"
+    rooms = [v.room_id for v in m.visits]
+    assert rooms[0] == west.id and rooms[-1] == east.id and len(rooms) == len(set(rooms))
+    assert all(v.entered is not None and v.exited is not None and v.entered <= v.exited for v in m.visits)
+    assert m.visits[0].entered == at(0) and m.visits[-1].exited == at(45)
+    assert all(a.exited == b.entered for a, b in zip(m.visits, m.visits[1:]))
+    straight = ((east.center[0] - west.center[0]) ** 2 + (east.center[1] - west.center[1]) ** 2) ** 0.5
+    assert m.distance_m == pytest.approx(straight, rel=0.01)
+    assert (m.position_std_mean, m.position_std_max) == (pytest.approx(0.10), pytest.approx(0.15))
+    assert (m.error_mean, m.error_max) == (pytest.approx(0.06), pytest.approx(0.08))
+    # rooms the lidar saw are kept, a room neither seen during the mission nor visited is not
+    assert [c.room_id for c in m.coverage] == [west.id, east.id]
+    assert m.duration_s == 45.0
+
+
+def test_standing_still_is_no_distance_and_missed_rooms_are_added(building):
+    recorder = MissionRecorder(building, building.storey_name())
+    recorder.start("survey", "CORRIDOR EST", "survey 1", at(0))
+    x, y = building.room("CORRIDOR EST").center
+    for k in range(50):
+        recorder.add_pose(at(k), x + 0.001 * (k % 3), y)
+    other = building.room("CORRIDOR OUEST").id
+    m = recorder.finish(at(50), "failed", "no anchor", rooms_crossed=[other])
+    assert m.distance_m == 0.0 and m.id == "survey-1"
+    assert [v.room_id for v in m.visits] == [building.room("CORRIDOR EST").id, other]
+    assert m.visits[1].entered is None and m.position_std_mean is None
+
+
+def test_a_new_mission_ends_the_running_one_as_aborted(building):
+    recorder = MissionRecorder(building, building.storey_name())
+    recorder.start("navigate", "CORRIDOR EST", "a", at(0))
+    ended = recorder.start("survey", "CORRIDOR EST", "b", at(5))
+    assert ended.outcome == "aborted" and "superseded" in ended.message and recorder.current.id == "b"
+    with pytest.raises(ValueError, match="outcome"):
+        recorder.finish(at(6), "done")
+    with pytest.raises(ValueError, match="kind"):
+        recorder.start("patrol", "x", "c", at(7))
+    assert mission_id("  ") == "mission" and mission_id("/a b/c") == "a-b-c"
+
+
+def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_path, building):
+    east = building.room("CORRIDOR EST")
+    _, m = recorded_mission(building, coverage=[(east.id, 0.5, 0.75)])
+    path = str(tmp_path / "site.birs.xml")
+    store = BuildingStore(building, path)
+    assert store.record_mission(m) == [east]
+    assert east.coverage == 0.75
+    # a later merge that saw less keeps the best coverage; the same id replaces the record
+    m2 = bim.Mission(id="m2", kind="survey", goal=east.name, outcome="failed",
+                     coverage=[bim.RoomCoverage(east.id, 0.2, 0.3)])
+    assert store.record_mission(m2) == [] and east.coverage == 0.75
+    again = bim.read(path)
+    assert again.missions == [m, m2] and again.room(east.id).coverage == 0.75
+    assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m)) == m
+    assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m2)) == m2
+    bad = ros_convert.mission_to_msg(m2)
+    bad.coverage[0].total = 1.5
+    with pytest.raises(ValueError, match="fractions"):
+        ros_convert.mission_from_msg(bad)
+
+
+def test_the_report_lists_missions_rooms_findings_and_shades_the_map(tmp_path, building):
+    west, east = building.room("CORRIDOR OUEST"), building.room("CORRIDOR EST")
+    _, m = recorded_mission(building, coverage=[(west.id, 0.6, 0.7), (east.id, 0.5, 0.5)])
+    store = BuildingStore(building, str(tmp_path / "site.birs.xml"))
+    store.record_mission(m)
+    building.changes = [bim.MapChange(id="C1", kind="new_obstacle", center=east.center, size=(1.0, 1.0),
+                                      room_id=east.id, cells=400)]
+    data = report.build_report(building, now=at(100))
+    assert [v["room"] for v in data["missions"][0]["visits"]][::len(m.visits) - 1] == [west.label, east.label]
+    assert data["missions"][0]["visits"][0]["coverage_mission"] == 0.6
+    assert data["missions"][0]["localization"]["error_max_m"] == pytest.approx(0.08)
+    assert [(f["kind"], f["room"]) for f in data["findings"]] == [("new_obstacle", east.label)]
+    assert {r["id"]: r["coverage"] for r in data["rooms"]}[east.id] == 0.5
+    paths = report.write_report(building, str(tmp_path / "r"), now=at(100), pictures=[("follow view", b"\x89PNG")])
+    assert sorted(os.path.basename(p) for p in paths) == [report.HTML_FILE, report.JSON_FILE]
+    html = open(os.path.join(tmp_path, "r", report.HTML_FILE), encoding="utf-8").read()
+    assert html.count("data:image/png;base64,") == 2 and "follow view" in html
+    assert west.label in html and "60 %" in html and "reached CORRIDOR EST" in html
+    assert json.load(open(os.path.join(tmp_path, "r", report.JSON_FILE)))["missions"][0]["id"] == m.id
+    png = report.map_png(building, building.storey_name())
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_birs_export_report_and_its_bad_input(tmp_path, building):
+    _, m = recorded_mission(building)
+    building.missions = [m]
+    database = tmp_path / "site.birs.xml"
+    bim.save(building, str(database))
+    out = tmp_path / "report"
+    r = run_script("birs_planner", "birs_export", database, "--report", out)
+    assert r.returncode == 0, r.stderr
+    assert "1 mission(s)" in r.stdout and sorted(os.listdir(out)) == [report.HTML_FILE, report.JSON_FILE]
+    # a report directory that is a file, and a database without rooms: an error, nothing written
+    (tmp_path / "plain").write_text("x")
+    r = run_script("birs_planner", "birs_export", database, "--report", tmp_path / "plain", "--bcf", tmp_path / "f.bcfzip")
+    assert r.returncode == 2 and "is a file" in r.stderr and "Traceback" not in r.stderr
+    (tmp_path / "empty.birs.xml").write_bytes(b"")
+    r = run_script("birs_planner", "birs_export", tmp_path / "empty.birs.xml", "--report", tmp_path / "r2",
+                   "--bcf", tmp_path / "f.bcfzip")
+    assert r.returncode == 2 and "empty file" in r.stderr
+    assert not (tmp_path / "r2").exists() and not (tmp_path / "f.bcfzip").exists()
+    with pytest.raises(ValueError, match="has no rooms"):
+        export.export(bim.Building(name="empty"), report_dir=str(tmp_path / "r3"))
+    assert not (tmp_path / "r3").exists()
+
+
+def test_the_export_service_directory_has_the_report(tmp_path, building):
+    directory, files, lines = export.export_to_directory(building, str(tmp_path), "m1", now=T0)
+    names = sorted(os.path.basename(f) for f in files)
+    assert names == sorted([export.AS_FOUND_FILE, export.BCF_FILE, report.HTML_FILE, report.JSON_FILE])
+    assert all(os.path.isfile(f) for f in files) and any("report.html" in line for line in lines)
