@@ -91,6 +91,7 @@ def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_
                      coverage=[bim.RoomCoverage(east.id, 0.2, 0.3)])
     assert store.record_mission(m2) == [] and east.coverage == 0.75
     again = bim.read(path)
+    assert store.snapshot().missions == [m, m2]  # what the export service reports from
     assert again.missions == [m, m2] and again.room(east.id).coverage == 0.75
     assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m)) == m
     assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m2)) == m2

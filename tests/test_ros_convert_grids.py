@@ -50,3 +50,34 @@ def test_class_map_marks_only_occupied_cells(grid):
     assert (values[grid.occupancy < 50] == 0).all()
     glass = (grid.occupancy >= 50) & (grid.classes == 2)
     assert (values[glass] == rc.CLASS_MAP_VALUES["glass"]).all()
+
+
+def rviz_costmap_colour(value):
+    """RGB rviz's "costmap" colour scheme gives an int8 cell value (rviz map_display.cpp)."""
+    i = int(value) & 0xFF
+    if i == 0 or i == 255:
+        return None  # transparent
+    if i <= 98:
+        v = 255 * i // 100
+        return (v, 0, 255 - v)
+    if i == 99:
+        return (0, 255, 255)
+    if i == 100:
+        return (255, 0, 255)
+    if i <= 127:
+        return (0, 255, 0)
+    return (255, 255 * (i - 128) // (254 - 128), 0)
+
+
+def test_each_material_has_its_own_rviz_colour_and_none_is_the_room_outlines_magenta():
+    colours = {name: rviz_costmap_colour(v) for name, v in rc.CLASS_MAP_VALUES.items() if name != "free"}
+    assert rviz_costmap_colour(rc.CLASS_MAP_VALUES["free"]) is None
+    assert None not in colours.values() and len(set(colours.values())) == len(colours)
+    assert (255, 0, 255) not in colours.values()
+    assert colours["glass"] == (0, 255, 255)
+    # far apart, so a screenshot tells them apart: every pair differs by >= 100 in some channel
+    names = sorted(colours)
+    for a in names:
+        for b in names:
+            if a < b:
+                assert max(abs(x - y) for x, y in zip(colours[a], colours[b])) >= 100, (a, b)

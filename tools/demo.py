@@ -9,8 +9,10 @@ Phases (one progress line each):
   4. report the unmapped obstacle the merger found (a pallet in the north corridor);
   5. survey the goal room and register the two UWB-tagged items;
   6. plan and drive back east -> west, through rooms not just visited;
-  7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots),
-     and the findings for the BIM team: findings.bcfzip and as_found.ifc (birs_planner.export).
+  7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots:
+     the overview and a view following the robot, side by side), the findings for the BIM team
+     (findings.bcfzip, as_found.ifc: birs_planner.export) and the mission report
+     (mission_report.html + mission_report.json: birs_planner.report, with the screenshots).
 Exit code 0 only when every phase succeeded.
 """
 import argparse
@@ -77,7 +79,7 @@ def run(args, database, launch):
     if not args.no_rviz:
         from birs_planner.screenshot import OffscreenRviz, ScreenshotError
         try:
-            viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out)
+            viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out, follow_width=700)
             atexit.register(viewer.close)
             viewer.wait_until_rendering()
         except ScreenshotError as exc:
@@ -185,15 +187,36 @@ def run(args, database, launch):
     write_plot(args.out, building, samples, report)
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
-    from birs_planner import export
+    from birs_planner import export, report as mission_report
+    building = wait_for_missions(database, 3)  # the merger records each mission just after its end
     for line in export.export(building, os.path.join(args.out, export.BCF_FILE),
                               os.path.join(args.out, export.AS_FOUND_FILE), SAMPLE):
         progress(7, line)
+    pictures = []
+    for name, path in shots.items():
+        with open(path, "rb") as f:
+            pictures.append((f"rviz at {name.replace('_', ' ')}: the building, and the robot 15 m across", f.read()))
+    files = mission_report.report_files(building, pictures=pictures, cache_dir=bim.default_cache_dir())
+    for name, data in files.items():
+        with open(os.path.join(args.out, "mission_" + name), "wb") as f:
+            f.write(data)
+    progress(7, f"wrote {args.out}/mission_report.html and mission_report.json: {len(building.missions)} mission(s)")
     if problems:
         print(f"demo: the final database is wrong ({len(problems)} problem(s), see {args.out}/report.md)",
               file=sys.stderr)
         return 1
     return 0
+
+
+def wait_for_missions(database, count, timeout=30.0):
+    """The database once it holds ``count`` missions (or after ``timeout`` s: as it is)."""
+    from birs_planner import bim
+    deadline = time.time() + timeout
+    building = bim.read(database)
+    while len(building.missions) < count and time.time() < deadline:
+        time.sleep(0.5)
+        building = bim.read(database)
+    return building
 
 
 def write_plot(out, building, samples, report):

@@ -57,6 +57,7 @@ class PaperScenario(unittest.TestCase):
 
         state, result, samples = stack.drive(GOAL_ROOM, 600)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        crossed = [list(result.rooms_crossed)]
         truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10)
         x, y, _ = rc.pose_to_xyyaw(truth.pose)
         self.assertTrue(building.room("E").contains(x, y), f"robot at ({x:.2f}, {y:.2f}) is not in {GOAL_ROOM}")
@@ -91,6 +92,7 @@ class PaperScenario(unittest.TestCase):
         self.assertNotEqual(back_ids[1:-1], out_ids[1:-1][::-1], "the return trip repeats the outbound rooms")
         state, result, back_samples = stack.drive(START_ROOM, 600)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
+        crossed.append(list(result.rooms_crossed))
         whole = stack.localization_stats(stack.samples)
         rospy.loginfo("e2e: localization over the whole scenario %s", whole)
         rospy.loginfo("e2e: amcl updates %s", amcl_update_summary(self.statuses))
@@ -116,11 +118,40 @@ class PaperScenario(unittest.TestCase):
         for e in items:
             rospy.loginfo("e2e: database %s", e)
         self.assertEqual(problems, [], "the final database is wrong")
-        self.assert_findings_exported(pallet, anchors, building)
+        self.wait_for_missions(database, 3)
+        directory = self.assert_findings_exported(pallet, anchors, building)
+        self.assert_report(directory, crossed, building)
+
+    def wait_for_missions(self, database, count, timeout=30.0):
+        """The merger records a mission just after its end: wait until the database has ``count``."""
+        deadline = time.time() + timeout
+        while len(bim.read(database).missions) < count and time.time() < deadline:
+            time.sleep(0.5)
+
+    def assert_report(self, directory, crossed, building):
+        """The mission report lists two drives and the survey; each drive lists every room it
+        crossed, with coverage > 0 during it (issue 20)."""
+        import json
+        with open(os.path.join(directory, "report.json"), encoding="utf-8") as f:
+            report = json.load(f)
+        missions = report["missions"]
+        rospy.loginfo("e2e: report missions %s", [(m["kind"], m["goal"], m["outcome"], m["distance_m"],
+                                                   [(v["room"], v["coverage_mission"]) for v in m["visits"]])
+                                                  for m in missions])
+        self.assertEqual([(m["kind"], m["outcome"]) for m in missions],
+                         [("navigate", "succeeded"), ("survey", "succeeded"), ("navigate", "succeeded")])
+        for m, rooms in zip([missions[0], missions[2]], crossed):
+            seen = {v["room_id"]: v["coverage_mission"] for v in m["visits"]}
+            for rid in rooms:
+                self.assertIn(rid, seen, f"{building.room_by_id(rid).label} crossed but not in the report")
+                self.assertGreater(seen[rid] or 0.0, 0.0, f"{building.room_by_id(rid).label}: no coverage")
+            self.assertGreater(m["distance_m"], 10.0)
+            self.assertLess(m["localization"]["error_mean_m"], 0.15)
+        self.assertTrue(os.path.getsize(os.path.join(directory, "report.html")) > 10000)
 
     def assert_findings_exported(self, pallet, anchors, building):
         """The export service's BCF has a topic on the pallet and one per UWB item; its as-found
-        IFC holds both items in the goal room (issue 20)."""
+        IFC holds both items in the goal room (issue 20). Returns the export's directory."""
         from bcf.bcfxml import load
         r = rospy.ServiceProxy("/birs/export", Export)(name="e2e", bcf_version="")
         self.assertTrue(r.success, r.message)
@@ -140,6 +171,7 @@ class PaperScenario(unittest.TestCase):
         as_found = bim.read(os.path.join(r.directory, "as_found.ifc"))
         goal = building.room(GOAL_ROOM)
         self.assertEqual({q.id: q.room_id for q in as_found.equipment}, {aid: goal.id for aid in anchors})
+        return r.directory
 
     def assert_cpu_hog_burns_a_core(self):
         pid = rospy.get_param("/cpu_hog/pid")

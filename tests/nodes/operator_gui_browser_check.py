@@ -180,6 +180,7 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertEqual(self.text("attr-area"), "240 m²")
         self.assertIn("Concrete", self.text("attr-walls"))
         self.assertIn("2026-11-21 (10 days ago)", self.text("attr-last-scan"))
+        self.assertEqual(self.text("attr-coverage"), "not measured", "no mission yet")
         self.assertEqual(self.text("attr-hazard"), "none")
         self.assertEqual(self.text("attr-activity"), "none")
         self.shot("02_room_attributes.png")
@@ -446,13 +447,18 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.wait(lambda: not self.driver.find_elements(By.CSS_SELECTOR, "#map-tiles-layer image"), 10,
                   "the tiles stayed after zooming out")
 
-    def test_9x_export_findings_downloads_the_bcf_and_the_as_found_ifc(self):  # after test_9 (names sort)
-        """On the token-protected LAN page (cookie of test_7): the button lists both files, and
-        each link downloads what the planner's export service wrote."""
+    def test_9x_export_findings_downloads_the_bcf_the_as_found_ifc_and_the_report(self):  # after test_9
+        """On the token-protected LAN page (cookie of test_7): the start room shows the coverage of
+        test_6's mission; the button lists the four files, and each link downloads what the
+        planner's export service wrote."""
         self.driver.get(rospy.get_param("/operator_gui_lan/url"))
         self.wait(lambda: self.driver.find_elements(By.ID, "map-image"), 30, "the page never loaded")
+        self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30, "the rooms never appeared")
+        self.choose("ouest", "CORRIDOR OUEST (W)")
+        self.assertRegex(self.text("attr-coverage"), r"^[1-9][0-9]* % of its floor seen$",
+                         "test_6 drove from this room: its mission measured the coverage")
         self.el("export").click()
-        self.wait(lambda: len(self.driver.find_elements(By.CSS_SELECTOR, "#export-files a")) == 2, 30,
+        self.wait(lambda: len(self.driver.find_elements(By.CSS_SELECTOR, "#export-files a")) == 4, 30,
                   f"no download links (message: {self.text('message')!r})")
         self.assertIn("findings.bcfzip", self.text("message"))
         for link in self.driver.find_elements(By.CSS_SELECTOR, "#export-files a"):
@@ -462,7 +468,8 @@ class OperatorGuiBrowser(unittest.TestCase):
                 "new Uint8Array(await r.arrayBuffer()).slice(0, 4).join(',')]));", link.get_attribute("href"))
             name = link.text
             self.assertEqual(got[:2], [200, f'attachment; filename="{name}"'], name)
-            magic = "80,75,3,4" if name.endswith(".bcfzip") else "73,83,79,45"  # "PK\3\4", "ISO-"
+            magic = {".bcfzip": "80,75,3,4", ".ifc": "73,83,79,45", ".html": "60,33,68,79",  # PK\3\4 ISO- <!DO
+                     ".json": "123,10,32,34"}[os.path.splitext(name)[1]]  # {\n "
             self.assertEqual(got[2], magic, name)
         self.shot("12_export.png")
 

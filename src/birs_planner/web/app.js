@@ -251,7 +251,7 @@ function showAttributes() {
   for (const el of document.querySelectorAll(".room")) el.classList.toggle("selected", room && el.dataset.roomId === room.id);
   const set = (id, text, cls = "") => { $(id).textContent = text; $(id).className = cls; };
   if (!room) {
-    for (const id of ["attr-name", "attr-area", "attr-walls", "attr-last-scan", "attr-hazard", "attr-activity", "attr-equipment"]) set(id, "–");
+    for (const id of ["attr-name", "attr-area", "attr-walls", "attr-last-scan", "attr-coverage", "attr-hazard", "attr-activity", "attr-equipment"]) set(id, "–");
     return;
   }
   set("attr-name", optionText(room));
@@ -261,6 +261,8 @@ function showAttributes() {
   set("attr-last-scan", room.last_scan
       ? `${room.last_scan.slice(0, 10)} (${fmt(room.scan_age_days, 1)} days ago)` : "never scanned",
       scanClass(room) === "scan-old" ? "hazard-high" : "");
+  set("attr-coverage", room.coverage === null || room.coverage === undefined
+      ? "not measured" : `${Math.round(100 * room.coverage)} % of its floor seen`);
   set("attr-hazard", room.hazard_level, room.hazard_level === "high" ? "hazard-high" : "");
   set("attr-activity", room.construction_activity || "none");
   const equipment = new Map(room.equipment_ids.map((id) => [id, id]));  // id -> what to show

@@ -118,7 +118,8 @@ class Backend:
         """{"name", "storeys": [names], "active_storey", "rooms": [room dicts], "doors", "passages",
         "equipment", "changes"}. The stack works on its active storey only (the robot, the BIM grid).
         A room dict has id, name, long_name, label, storey, center [x, y], area_m2, footprint
-        [[x, y]...], wall_materials, has_curtain_wall, last_scan (ISO or ""), hazard_level,
+        [[x, y]...], wall_materials, has_curtain_wall, last_scan (ISO or ""), coverage (0-1 of its
+        free area the lidar observed over all missions, None = never measured), hazard_level,
         construction_activity, equipment_ids; a door dict id, name, storey, center, width,
         back_room_id, swing_room_id, has_swing; a passage dict (door-less) id, name, kind
         ("opening", "virtual" or "open_boundary"), storey, center [x, y], normal [x, y] (across it,

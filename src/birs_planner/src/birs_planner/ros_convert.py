@@ -80,14 +80,16 @@ def gridmap_to_semantic_map(grid, frame_id="map", stamp=None, msg_type=SemanticM
     return msg
 
 
-#: Cell values of the class map for rviz's "costmap" colour scheme: glass shows cyan (99),
-#: concrete magenta (100), the others along the blue-red ramp; free cells are transparent.
-CLASS_MAP_VALUES = {"free": 0, "concrete": 100, "drywall": 70, "glass": 99, "door": 25, "furniture": 50, "other": 85}
+#: Cell values of the class map for rviz's "costmap" colour scheme, one colour per material and
+#: none the magenta (100) of the room outlines: concrete blue (1), drywall orange (-65 = 191 on
+#: the red-yellow ramp), glass cyan (99), doors yellow (-3), furniture green (110), other red
+#: (98); free cells (0) are transparent.
+CLASS_MAP_VALUES = {"free": 0, "concrete": 1, "drywall": -65, "glass": 99, "door": -3, "furniture": 110, "other": 98}
 
 
 def gridmap_to_class_map(grid, frame_id="map", stamp=None, msg_type=OccupancyGrid):
     """nav_msgs/OccupancyGrid picture of the material classes of occupied cells (for rviz)."""
-    lut = np.array([CLASS_MAP_VALUES.get(n, 85) for n in grid.class_names], dtype=np.int8)
+    lut = np.array([CLASS_MAP_VALUES.get(n, CLASS_MAP_VALUES["other"]) for n in grid.class_names], dtype=np.int8)
     values = lut[grid.classes]
     values[grid.occupancy < 50] = 0
     msg = gridmap_to_occupancy_grid(grid, frame_id, stamp, msg_type)

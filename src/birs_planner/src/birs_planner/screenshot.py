@@ -29,10 +29,33 @@ def require(tool, package):
         raise ScreenshotError(f"'{tool}' not found: install Debian's {package} (make setup does)")
 
 
-class OffscreenRviz:
-    """Starts Xvfb and rviz; :meth:`capture` saves checked PNGs; :meth:`close` stops both."""
+def follow_config(config, path, x, width=700, height=800, across_m=15.0, frame="base_link"):
+    """Write at ``path`` a copy of the rviz ``config`` whose view follows ``frame`` from above,
+    north up, ``across_m`` metres across a ``width`` px window placed at ``x`` (beside the
+    overview on the same screen); returns ``path``."""
+    import yaml
+    with open(config) as f:
+        data = yaml.safe_load(f)
+    view = data["Visualization Manager"]["Views"]["Current"]
+    view.update({"Class": "rviz/TopDownOrtho", "Name": "Follow the robot", "Target Frame": frame,
+                 "X": 0, "Y": 0, "Angle": 0, "Scale": float(width) / float(across_m)})
+    data["Window Geometry"] = {"Height": int(height), "Width": int(width), "X": int(x), "Y": 0,
+                               "Hide Left Dock": True, "Hide Right Dock": True}
+    data["Panels"] = []  # no side panels: the whole window is the view
+    with open(path, "w") as f:
+        yaml.safe_dump(data, f, default_flow_style=False)
+    return path
 
-    def __init__(self, config, width=1400, height=800, log_dir=None, startup_timeout=60.0):
+
+class OffscreenRviz:
+    """Starts Xvfb and rviz; :meth:`capture` saves checked PNGs; :meth:`close` stops both.
+
+    ``follow_width`` > 0 adds a second rviz window of that width right of the first, whose view
+    follows the robot about ``follow_across_m`` metres across (:func:`follow_config`): each
+    capture then holds the overview and the close-up side by side."""
+
+    def __init__(self, config, width=1400, height=800, log_dir=None, startup_timeout=60.0, follow_width=0,
+                 follow_across_m=15.0):
         require("Xvfb", "xvfb")
         require("import", "imagemagick")
         require("rviz", "rviz")
@@ -42,11 +65,19 @@ class OffscreenRviz:
         self.log_dir = log_dir or tempfile.mkdtemp(prefix="birs_rviz_")
         os.makedirs(self.log_dir, exist_ok=True)
         self.env = dict(os.environ, DISPLAY=self.display, LIBGL_ALWAYS_SOFTWARE="1", QT_X11_NO_MITSHM="1")
-        self.xvfb = subprocess.Popen(["Xvfb", self.display, "-screen", "0", f"{width}x{height}x24", "-nolisten", "tcp"],
+        total = width + max(0, int(follow_width))
+        self.xvfb = subprocess.Popen(["Xvfb", self.display, "-screen", "0", f"{total}x{height}x24", "-nolisten", "tcp"],
                                      stdout=subprocess.DEVNULL, stderr=open(os.path.join(self.log_dir, "xvfb.log"), "w"))
         self._wait_for(lambda: os.path.exists(f"/tmp/.X11-unix/X{self.display[1:]}"), 10.0, "Xvfb did not start")
-        self.rviz = subprocess.Popen(["rviz", "-d", config], env=self.env, stdout=open(os.path.join(self.log_dir, "rviz.log"), "w"),
-                                     stderr=subprocess.STDOUT)
+        configs = [(config, "rviz.log")]
+        if follow_width > 0:
+            follow = follow_config(config, os.path.join(self.log_dir, "follow.rviz"), width, int(follow_width),
+                                   height, follow_across_m)
+            configs.append((follow, "rviz_follow.log"))
+        self.viewers = [subprocess.Popen(["rviz", "-d", path], env=self.env,
+                                         stdout=open(os.path.join(self.log_dir, log), "w"), stderr=subprocess.STDOUT)
+                        for path, log in configs]
+        self.rviz = self.viewers[0]
         self.startup_timeout = startup_timeout
 
     def _wait_for(self, predicate, timeout, error):
@@ -59,7 +90,7 @@ class OffscreenRviz:
         raise ScreenshotError(error)
 
     def alive(self):
-        return self.rviz.poll() is None and self.xvfb.poll() is None
+        return all(v.poll() is None for v in self.viewers) and self.xvfb.poll() is None
 
     def grab(self):
         """The screen as an (H, W, 3) uint8 array."""
@@ -82,7 +113,8 @@ class OffscreenRviz:
         problem = "rviz did not start"
         while time.time() < deadline:
             if not self.alive():
-                raise ScreenshotError(f"rviz exited (code {self.rviz.poll()}); see {self.log_dir}/rviz.log")
+                codes = [v.poll() for v in self.viewers]
+                raise ScreenshotError(f"rviz exited (codes {codes}); see {self.log_dir}/rviz*.log")
             problem = blank_reason(self.grab())
             if problem is None:
                 return
@@ -105,7 +137,7 @@ class OffscreenRviz:
         return path
 
     def close(self):
-        for proc in (getattr(self, "rviz", None), getattr(self, "xvfb", None)):
+        for proc in (*getattr(self, "viewers", ()), getattr(self, "xvfb", None)):
             if proc is not None and proc.poll() is None:
                 proc.terminate()
                 try:

@@ -108,6 +108,7 @@ class BuildingStore:
                                 rooms=copy.deepcopy(b.rooms), doors=list(b.doors), passages=list(b.passages),
                                 passage_params=b.passage_params, elements=b.elements,
                                 equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),
+                                missions=list(b.missions),  # record_mission replaces, never edits, a record
                                 weights=b.weights)
 
     def equipment(self, item_id):
