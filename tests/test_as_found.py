@@ -15,6 +15,7 @@ def with_findings(building):
     """``building`` with a scan date, two located items and two changes in rooms of its active storey."""
     rooms = building.rooms_on(building.storey_name())
     rooms[0].last_scan = WHEN
+    rooms[0].coverage = 0.625
     building.equipment = [
         bim.Equipment(id="UWB-7", name="generator", position=(rooms[1].center[0], rooms[1].center[1], 1.2),
                       room_id=rooms[1].id, covariance_xy=(0.01, 0.001, 0.001, 0.02), n_ranges=90, source="uwb",
@@ -54,6 +55,7 @@ def assert_round_trip(building, source, tmp_path, cache_dir=None):
         assert got.center == pytest.approx(want.center, abs=1e-6) and got.size == pytest.approx(want.size)
     assert len(back.changes) == len(building.changes)
     assert {r.id: r.last_scan for r in back.rooms} == {r.id: r.last_scan for r in building.rooms}
+    assert {r.id: r.coverage for r in back.rooms} == {r.id: r.coverage for r in building.rooms}
     assert len(back.elements) == len(original.elements), "findings are not building elements"
     # in the IFC: contained in the storey, referenced by the space, with the issue's properties
     import ifcopenshell

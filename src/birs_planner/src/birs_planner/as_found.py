@@ -8,8 +8,8 @@ and IFC4 sources alike:
   its IfcSpace, with ``Pset_BIRS``: UwbId, EstimatedAt, ErrorEstimate (m, 1 sigma), and what a
   re-import needs to give the same item back (Name, HeightAboveFloor, CovarianceXY, RangeCount,
   PositionSource);
-* each IfcSpace gets ``Pset_BIRS.LastScanDate`` (and its hazard level and activity) from the
-  database;
+* each IfcSpace gets ``Pset_BIRS.LastScanDate`` and, once measured, ``ScanCoverage`` (the
+  fraction of its floor the lidar observed), and its hazard level and activity, from the database;
 * each map change becomes an ``IfcBuildingElementProxy`` at the change's centre with
   ``Pset_BIRS_Change``: ChangeId, Kind, SizeX, SizeY (m), Cells, DetectedAt, LastSeenAt.
 
@@ -121,6 +121,7 @@ def build_as_found(building, ifc_path=None):
                 continue
             _set_pset(model, space, EQUIPMENT_PSET, {
                 "LastScanDate": bim.format_time(room.last_scan) if room.last_scan else None,
+                "ScanCoverage": float(room.coverage) if room.coverage is not None else None,
                 "HazardLevel": room.hazard_level,
                 "ConstructionActivity": room.construction_activity or None})
         for item in building.equipment:

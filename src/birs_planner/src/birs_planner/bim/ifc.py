@@ -27,8 +27,10 @@ VIRTUAL) that stands across the lidar plane, between the spaces it bounds; and, 
 geometry alone, footprints of one storey that share a stretch free at lidar height.
 
 Site knowledge from ``Pset_BIRS`` on IfcSpace: ``LastScanDate`` (ISO date), ``HazardLevel``
-(none/low/high), ``ConstructionActivity`` (text). Missing means never scanned / no hazard.
+(none/low/high), ``ConstructionActivity`` (text), ``ScanCoverage`` (0-1, what an as-found IFC
+carries). Missing means never scanned / no hazard / not measured.
 """
+import math
 import multiprocessing
 import os
 import re
@@ -315,7 +317,7 @@ def _placement_matrix(product, scale):
 
 
 def _pset_birs(space, path, label):
-    """Pset_BIRS -> (last_scan, hazard, activity), with entity-specific errors."""
+    """Pset_BIRS -> (last_scan, hazard, activity, coverage), with entity-specific errors."""
     import ifcopenshell.util.element as ue
     props = ue.get_pset(space, "Pset_BIRS") or {}
     last_scan = None
@@ -331,7 +333,16 @@ def _pset_birs(space, path, label):
         raise BuildingError(f"{path}: {label}: Pset_BIRS.HazardLevel: expected none, low or high, "
                             f"got {props.get('HazardLevel')!r}")
     activity = str(props.get("ConstructionActivity") or "").strip()
-    return last_scan, hazard, activity
+    coverage = props.get("ScanCoverage")
+    if coverage is not None:
+        try:
+            coverage = float(coverage)
+        except (TypeError, ValueError):
+            coverage = math.nan
+        if not 0.0 <= coverage <= 1.0:
+            raise BuildingError(f"{path}: {label}: Pset_BIRS.ScanCoverage: expected a fraction in [0, 1], "
+                                f"got {props.get('ScanCoverage')!r}")
+    return last_scan, hazard, activity, coverage
 
 
 def _space_area(space, area_scale):
@@ -480,14 +491,15 @@ def _read(path, threads, progress, passage_params, cache_dir):
             ring.reverse()
         centroid = poly.centroid
         center = centroid if poly.contains(centroid) else poly.representative_point()
-        last_scan, hazard, activity = _pset_birs(space, path, label)
+        last_scan, hazard, activity, coverage = _pset_birs(space, path, label)
         area = _space_area(space, area_scale)
         room = Room(id=space.GlobalId, name=space.Name or space.LongName or f"space-{space.id()}",
                     long_name=space.LongName or "", storey=storey_of(space),
                     footprint=[(float(x), float(y)) for x, y in ring],
                     center=(float(center.x), float(center.y)),
                     area_m2=float(area if area is not None else poly.area),
-                    last_scan=last_scan, hazard_level=hazard, construction_activity=activity)
+                    last_scan=last_scan, hazard_level=hazard, construction_activity=activity,
+                    coverage=coverage)
         building.rooms.append(room)
         room_shapes[room.id] = poly
     if not building.rooms:
