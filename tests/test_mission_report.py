@@ -6,7 +6,7 @@ import os
 import pytest
 
 from birs_planner import bim, export, report, ros_convert
-from birs_planner.mission import MissionRecorder, mission_id
+from birs_planner.mission import SURVEY_RUNNING, MissionRecorder, mission_id, parse_survey_status, survey_status
 from birs_planner.store import BuildingStore
 from conftest import run_script
 
@@ -77,6 +77,8 @@ def test_a_new_mission_ends_the_running_one_as_aborted(building):
     with pytest.raises(ValueError, match="kind"):
         recorder.start("patrol", "x", "c", at(7))
     assert mission_id("  ") == "mission" and mission_id("/a b/c") == "a-b-c"
+    assert parse_survey_status(survey_status(SURVEY_RUNNING, "E")) == ("running", "E")
+    assert parse_survey_status("failed: E: no anchor") == ("failed", "E: no anchor")
 
 
 def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_path, building):

@@ -17,6 +17,21 @@ import re
 
 from . import bim
 
+#: The UWB locator's ~survey_status (std_msgs/String) is "STATE: text": SURVEY_RUNNING and the
+#: room when a survey starts, then its outcome (one of bim.MISSION_OUTCOMES) and a summary.
+SURVEY_RUNNING = "running"
+
+
+def survey_status(state, text):
+    return f"{state}: {text}"
+
+
+def parse_survey_status(data):
+    """(state, text) of a survey status string."""
+    state, _, text = str(data).partition(":")
+    return state.strip(), text.strip()
+
+
 #: Movements shorter than this (metres) between pose samples are not driven distance: a robot
 #: standing still has a localized pose that jitters by a few millimetres.
 MIN_STEP = 0.05
