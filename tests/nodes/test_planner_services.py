@@ -7,9 +7,9 @@ import unittest
 import rospy
 import rostest
 
-from birs_msgs.msg import Equipment, MapChange
-from birs_msgs.srv import (Export, GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RegisterEquipment,
-                           SetMapChanges, SetRoomAttributes, SetWeights)
+from birs_msgs.msg import Equipment, MapChange, Mission, RoomCoverage, RoomVisit
+from birs_msgs.srv import (Export, GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RecordMission,
+                           RegisterEquipment, SetMapChanges, SetRoomAttributes, SetWeights)
 from birs_planner import bim
 
 
@@ -31,6 +31,7 @@ class PlannerServices(unittest.TestCase):
         cls.register = proxy("register_equipment", RegisterEquipment)
         cls.set_changes = proxy("set_map_changes", SetMapChanges)
         cls.export = proxy("export", Export)
+        cls.record_mission = proxy("record_mission", RecordMission)
         cls.database = rospy.get_param("~database")
 
     def names(self, response):
@@ -138,13 +139,43 @@ class PlannerServices(unittest.TestCase):
         self.assertEqual(len(bim.read(self.database).changes), 1)
 
 
+    def test_085_record_mission_keeps_it_and_raises_the_coverage(self):
+        b = self.get_building()
+        ids = {r.name: r.id for r in b.rooms}
+        m = Mission(id="m1", kind="navigate", goal="N", outcome="succeeded", message="reached N",
+                    started="2026-12-01T10:00:00Z", ended="2026-12-01T10:01:00Z", distance_m=25.0,
+                    visits=[RoomVisit(ids["W"], "2026-12-01T10:00:00Z", "2026-12-01T10:00:30Z"),
+                            RoomVisit(ids["N"], "2026-12-01T10:00:30Z", "2026-12-01T10:01:00Z")],
+                    coverage=[RoomCoverage(ids["W"], 0.4, 0.5), RoomCoverage(ids["N"], 0.3, 0.3)],
+                    position_std_mean=0.05, position_std_max=0.1, error_mean=-1, error_max=-1)
+        r = self.record_mission(mission=m)
+        self.assertTrue(r.success, r.message)
+        self.assertIn("coverage raised in 2 room(s)", r.message)
+        coverage = {room.name: room.coverage for room in self.get_building().rooms}
+        self.assertEqual((coverage["W"], coverage["N"], coverage["E"]), (0.5, 0.3, -1.0))
+        stored = bim.read(self.database)
+        self.assertEqual([(x.id, x.error_mean, x.position_std_max) for x in stored.missions], [("m1", None, 0.1)])
+        for field, value, why in (("kind", "patrol", "kind"), ("outcome", "done", "outcome"), ("id", "a b", "id")):
+            bad = Mission(**{**{k: getattr(m, k) for k in m.__slots__}, field: value})
+            r = self.record_mission(mission=bad)
+            self.assertFalse(r.success)
+            self.assertIn(why, r.message)
+        self.assertEqual(len(bim.read(self.database).missions), 1, "a refused mission is not stored")
+
     def test_09_export_writes_the_findings_inside_the_export_directory(self):
-        """After test_07 and test_08: one item and one change, so two BCF topics and an as-found IFC."""
+        """After test_07 and test_08: one item and one change, so two BCF topics and an as-found IFC;
+        the report has the mission of test_085."""
+        import json
         import os
         from bcf.bcfxml import load
         r = self.export(name="mission-1", bcf_version="3.0")
         self.assertTrue(r.success, r.message)
-        self.assertEqual(sorted(os.path.basename(f) for f in r.files), ["as_found.ifc", "findings.bcfzip"])
+        self.assertEqual(sorted(os.path.basename(f) for f in r.files),
+                         ["as_found.ifc", "findings.bcfzip", "report.html", "report.json"])
+        with open(os.path.join(r.directory, "report.json"), encoding="utf-8") as f:
+            report = json.load(f)
+        self.assertEqual([(m["id"], [v["room"] for v in m["visits"]]) for m in report["missions"]],
+                         [("m1", ["CORRIDOR OUEST", "CORRIDOR NORD"])])
         self.assertEqual(os.path.basename(r.directory), "mission-1")
         with load(os.path.join(r.directory, "findings.bcfzip")) as bcf:
             self.assertEqual(bcf.version.version_id, "3.0")

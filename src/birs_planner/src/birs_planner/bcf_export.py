@@ -181,14 +181,14 @@ def view_width(finding):
 class Snapshots:
     """PNG crops of the BIM map around findings (one rasterized grid per storey, made on demand)."""
 
-    def __init__(self, building, resolution=0.05):
-        self.building, self.resolution = building, resolution
+    def __init__(self, building, resolution=0.05, cache_dir=None):
+        self.building, self.resolution, self.cache_dir = building, resolution, cache_dir
         self._pictures = {}
 
     def _picture(self, storey):
         if storey not in self._pictures:
             from .grid import class_image, rasterize
-            grid = rasterize(self.building, resolution=self.resolution, storey=storey)
+            grid = rasterize(self.building, resolution=self.resolution, storey=storey, cache_dir=self.cache_dir)
             self._pictures[storey] = (grid, class_image(grid))
         return self._pictures[storey]
 

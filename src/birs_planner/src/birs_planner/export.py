@@ -66,7 +66,8 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
     lines = []
     if bcf:
         found = bcf_export.findings(building)
-        count = bcf_export.write_bcf(building, bcf, bcf_version, author, found=found)
+        count = bcf_export.write_bcf(building, bcf, bcf_version, author, found=found,
+                                     snapshots=bcf_export.Snapshots(building, cache_dir=bim.default_cache_dir()))
         kinds = {}
         for finding in found:
             kinds[finding.kind] = kinds.get(finding.kind, 0) + 1
