@@ -78,6 +78,27 @@ class OfficeALevel1(unittest.TestCase):
         scanned_above = [r.name for r in stored.rooms if r.storey != "Level 1" and r.last_scan is not None]
         self.assertEqual(scanned_above, [], "a drive on Level 1 marked rooms of another storey scanned")
         self.assertIsNotNone(stored.room("101").last_scan)
+        self.assert_missions_have_coverage([there, back])
+
+    def assert_missions_have_coverage(self, results, timeout=30.0):
+        """Issue 20 on a real building: each drive is a mission in the database whose visits include
+        every room it crossed (open passages too), each seen by the lidar during it."""
+        import time
+        deadline = time.time() + timeout
+        stored = bim.read(self.database)
+        while len(stored.missions) < len(results) and time.time() < deadline:
+            time.sleep(0.5)
+            stored = bim.read(self.database)
+        self.assertEqual([(m.kind, m.outcome) for m in stored.missions], [("navigate", "succeeded")] * len(results))
+        for mission, result in zip(stored.missions, results):
+            coverage = {c.room_id: c.mission for c in mission.coverage}
+            visited = {v.room_id for v in mission.visits}
+            for rid in result.rooms_crossed:
+                name = self.building.room_by_id(rid).name
+                self.assertIn(rid, visited, f"room {name} crossed but not among the mission's visits")
+                self.assertGreater(coverage.get(rid, 0.0), 0.0, f"room {name}: no coverage during the mission")
+            rospy.loginfo("office_a: mission %s: %.1f m, coverage %s", mission.id, mission.distance_m,
+                          {self.building.room_by_id(r).name: round(c, 2) for r, c in coverage.items()})
 
     def test_5_after_the_drives_the_nodes_hold_half_the_memory_they_did(self):
         rss = node_rss_mib(rospy.get_name())

@@ -29,19 +29,20 @@ def require(tool, package):
         raise ScreenshotError(f"'{tool}' not found: install Debian's {package} (make setup does)")
 
 
-def follow_config(config, path, x, width=700, height=800, across_m=15.0, frame="base_link"):
-    """Write at ``path`` a copy of the rviz ``config`` whose view follows ``frame`` from above,
-    north up, ``across_m`` metres across a ``width`` px window placed at ``x`` (beside the
-    overview on the same screen); returns ``path``."""
+def screenshot_config(config, path, x=0, width=1400, height=800, follow_across_m=None, frame="base_link"):
+    """Write at ``path`` a copy of the rviz ``config`` for screenshots: no side panels (the whole
+    ``width`` px window placed at ``x`` is the view) and, with ``follow_across_m``, a view that
+    follows ``frame`` from above, north up, that many metres across. Returns ``path``."""
     import yaml
     with open(config) as f:
         data = yaml.safe_load(f)
-    view = data["Visualization Manager"]["Views"]["Current"]
-    view.update({"Class": "rviz/TopDownOrtho", "Name": "Follow the robot", "Target Frame": frame,
-                 "X": 0, "Y": 0, "Angle": 0, "Scale": float(width) / float(across_m)})
+    if follow_across_m:
+        view = data["Visualization Manager"]["Views"]["Current"]
+        view.update({"Class": "rviz/TopDownOrtho", "Name": "Follow the robot", "Target Frame": frame,
+                     "X": 0, "Y": 0, "Angle": 0, "Scale": float(width) / float(follow_across_m)})
     data["Window Geometry"] = {"Height": int(height), "Width": int(width), "X": int(x), "Y": 0,
                                "Hide Left Dock": True, "Hide Right Dock": True}
-    data["Panels"] = []  # no side panels: the whole window is the view
+    data["Panels"] = []
     with open(path, "w") as f:
         yaml.safe_dump(data, f, default_flow_style=False)
     return path
@@ -50,9 +51,10 @@ def follow_config(config, path, x, width=700, height=800, across_m=15.0, frame="
 class OffscreenRviz:
     """Starts Xvfb and rviz; :meth:`capture` saves checked PNGs; :meth:`close` stops both.
 
+    rviz runs on a copy of ``config`` without side panels (:func:`screenshot_config`).
     ``follow_width`` > 0 adds a second rviz window of that width right of the first, whose view
-    follows the robot about ``follow_across_m`` metres across (:func:`follow_config`): each
-    capture then holds the overview and the close-up side by side."""
+    follows the robot about ``follow_across_m`` metres across: each capture then holds the
+    overview and the close-up side by side."""
 
     def __init__(self, config, width=1400, height=800, log_dir=None, startup_timeout=60.0, follow_width=0,
                  follow_across_m=15.0):
@@ -69,10 +71,11 @@ class OffscreenRviz:
         self.xvfb = subprocess.Popen(["Xvfb", self.display, "-screen", "0", f"{total}x{height}x24", "-nolisten", "tcp"],
                                      stdout=subprocess.DEVNULL, stderr=open(os.path.join(self.log_dir, "xvfb.log"), "w"))
         self._wait_for(lambda: os.path.exists(f"/tmp/.X11-unix/X{self.display[1:]}"), 10.0, "Xvfb did not start")
-        configs = [(config, "rviz.log")]
+        configs = [(screenshot_config(config, os.path.join(self.log_dir, "overview.rviz"), 0, width, height),
+                    "rviz.log")]
         if follow_width > 0:
-            follow = follow_config(config, os.path.join(self.log_dir, "follow.rviz"), width, int(follow_width),
-                                   height, follow_across_m)
+            follow = screenshot_config(config, os.path.join(self.log_dir, "follow.rviz"), width, int(follow_width),
+                                       height, follow_across_m)
             configs.append((follow, "rviz_follow.log"))
         self.viewers = [subprocess.Popen(["rviz", "-d", path], env=self.env,
                                          stdout=open(os.path.join(self.log_dir, log), "w"), stderr=subprocess.STDOUT)
