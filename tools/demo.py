@@ -79,7 +79,9 @@ def run(args, database, launch):
     if not args.no_rviz:
         from birs_planner.screenshot import OffscreenRviz, ScreenshotError
         try:
-            viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out, follow_width=700)
+            # the 64 m building across the 1400 px overview (no side panels in screenshots)
+            viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out, follow_width=700,
+                                   overview_scale=20.5)
             atexit.register(viewer.close)
             viewer.wait_until_rendering()
         except ScreenshotError as exc:

@@ -30,7 +30,14 @@ def _time(t):
 
 
 def _percent(fraction):
-    return "–" if fraction is None else f"{100.0 * fraction:.0f} %"
+    if fraction is None:
+        return "–"
+    return "< 1 %" if 0 < fraction < 0.005 else f"{100.0 * fraction:.0f} %"
+
+
+def _clock(iso):
+    """An ISO time as people read it in a table: date and time to the second, UTC."""
+    return iso[:19].replace("T", " ") if iso else ""
 
 
 def build_report(building, now=None, storey=None):
@@ -133,7 +140,8 @@ def _metres(value):
 def render_html(report, map_picture=None, pictures=()):
     """report.html text from :func:`build_report`'s dict; ``pictures``: [(caption, PNG bytes)]."""
     parts = [f"<h1>Mission report: {html.escape(report['building'])}</h1>",
-             f"<p>Storey {html.escape(report['storey'] or '(none)')}; generated {html.escape(report['generated'])}; "
+             f"<p>Storey {html.escape(report['storey'] or '(none)')}; generated {html.escape(_clock(report['generated']))} "
+             "UTC (all times UTC); "
              f"{len(report['missions'])} mission(s), {len(report['findings'])} finding(s).</p>"]
     if map_picture is not None:
         parts.append(_img(map_picture, "map with coverage per room"))
@@ -145,12 +153,12 @@ def render_html(report, map_picture=None, pictures=()):
         parts.append(f"<h3>{html.escape(m['kind'])} to {html.escape(m['goal'])}: {html.escape(m['outcome'])}</h3>")
         parts.append(_table(["started", "ended", "time", "distance", "AMCL std mean / max", "error mean / max",
                              "message"],
-                            [[m["started"], m["ended"], f"{m['duration_s']:.0f} s", f"{m['distance_m']:.1f} m",
+                            [[_clock(m["started"]), _clock(m["ended"]), f"{m['duration_s']:.0f} s", f"{m['distance_m']:.1f} m",
                               f"{_metres(loc['position_std_mean_m'])} / {_metres(loc['position_std_max_m'])}",
                               f"{_metres(loc['error_mean_m'])} / {_metres(loc['error_max_m'])}", m["message"]]]))
         parts.append("<p>Rooms visited</p>")
         parts.append(_table(["room", "entered", "exited", "coverage (mission)", "coverage (total)"],
-                            [[v["room"], v["entered"], v["exited"], _percent(v["coverage_mission"]),
+                            [[v["room"], _clock(v["entered"]), _clock(v["exited"]), _percent(v["coverage_mission"]),
                               _percent(v["coverage_total"])] for v in m["visits"]]))
         seen_only = [c for c in m["coverage"] if c["room_id"] not in {v["room_id"] for v in m["visits"]}]
         if seen_only:
@@ -160,10 +168,10 @@ def render_html(report, map_picture=None, pictures=()):
     parts.append("<h2>Findings</h2>")
     parts.append(_table(["kind", "title", "room", "x", "y", "date"],
                         [[f["kind"].replace("_", " "), f["title"], f["room"], f"{f['x']:.2f}", f"{f['y']:.2f}",
-                          f["date"]] for f in report["findings"]]) if report["findings"] else "<p>None.</p>")
+                          _clock(f["date"])] for f in report["findings"]]) if report["findings"] else "<p>None.</p>")
     parts.append("<h2>Rooms: coverage over all missions</h2>")
     parts.append(_table(["room", "name", "area", "coverage", "last scan"],
-                        [[r["label"], r["name"], f"{r['area_m2']:.1f} m²", _percent(r["coverage"]), r["last_scan"]]
+                        [[r["label"], r["name"], f"{r['area_m2']:.1f} m²", _percent(r["coverage"]), _clock(r["last_scan"])]
                          for r in report["rooms"]]))
     for caption, png in pictures:
         parts.append(f"<h2>{html.escape(caption)}</h2>{_img(png, caption)}")

@@ -29,13 +29,17 @@ def require(tool, package):
         raise ScreenshotError(f"'{tool}' not found: install Debian's {package} (make setup does)")
 
 
-def screenshot_config(config, path, x=0, width=1400, height=800, follow_across_m=None, frame="base_link"):
+def screenshot_config(config, path, x=0, width=1400, height=800, follow_across_m=None, frame="base_link",
+                      scale=None):
     """Write at ``path`` a copy of the rviz ``config`` for screenshots: no side panels (the whole
-    ``width`` px window placed at ``x`` is the view) and, with ``follow_across_m``, a view that
-    follows ``frame`` from above, north up, that many metres across. Returns ``path``."""
+    ``width`` px window placed at ``x`` is the view; ``scale`` px/m, default the config's) and,
+    with ``follow_across_m``, a view that follows ``frame`` from above, north up, that many
+    metres across. Returns ``path``."""
     import yaml
     with open(config) as f:
         data = yaml.safe_load(f)
+    if scale:
+        data["Visualization Manager"]["Views"]["Current"]["Scale"] = float(scale)
     if follow_across_m:
         view = data["Visualization Manager"]["Views"]["Current"]
         view.update({"Class": "rviz/TopDownOrtho", "Name": "Follow the robot", "Target Frame": frame,
@@ -51,13 +55,14 @@ def screenshot_config(config, path, x=0, width=1400, height=800, follow_across_m
 class OffscreenRviz:
     """Starts Xvfb and rviz; :meth:`capture` saves checked PNGs; :meth:`close` stops both.
 
-    rviz runs on a copy of ``config`` without side panels (:func:`screenshot_config`).
+    rviz runs on a copy of ``config`` without side panels (:func:`screenshot_config`), at
+    ``overview_scale`` px/m when given.
     ``follow_width`` > 0 adds a second rviz window of that width right of the first, whose view
     follows the robot about ``follow_across_m`` metres across: each capture then holds the
     overview and the close-up side by side."""
 
     def __init__(self, config, width=1400, height=800, log_dir=None, startup_timeout=60.0, follow_width=0,
-                 follow_across_m=15.0):
+                 follow_across_m=15.0, overview_scale=None):
         require("Xvfb", "xvfb")
         require("import", "imagemagick")
         require("rviz", "rviz")
@@ -71,8 +76,8 @@ class OffscreenRviz:
         self.xvfb = subprocess.Popen(["Xvfb", self.display, "-screen", "0", f"{total}x{height}x24", "-nolisten", "tcp"],
                                      stdout=subprocess.DEVNULL, stderr=open(os.path.join(self.log_dir, "xvfb.log"), "w"))
         self._wait_for(lambda: os.path.exists(f"/tmp/.X11-unix/X{self.display[1:]}"), 10.0, "Xvfb did not start")
-        configs = [(screenshot_config(config, os.path.join(self.log_dir, "overview.rviz"), 0, width, height),
-                    "rviz.log")]
+        configs = [(screenshot_config(config, os.path.join(self.log_dir, "overview.rviz"), 0, width, height,
+                                      scale=overview_scale), "rviz.log")]
         if follow_width > 0:
             follow = screenshot_config(config, os.path.join(self.log_dir, "follow.rviz"), width, int(follow_width),
                                        height, follow_across_m)
