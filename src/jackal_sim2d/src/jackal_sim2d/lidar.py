@@ -20,10 +20,13 @@ def beam_angles(config):
 
 
 class Lidar:
-    def __init__(self, world, config, rng):
+    """``mask``: the collision groups its rays stop at (world.lidar_mask in a fleet)."""
+
+    def __init__(self, world, config, rng, mask=LIDAR_MASK):
         self.world = world
         self.config = config
         self.rng = rng
+        self.mask = int(mask)
         self.angles = beam_angles(config)
 
     def origin(self, pose):
@@ -42,7 +45,7 @@ class Lidar:
         ends = np.column_stack((ox + reach * np.cos(headings), oy + reach * np.sin(headings),
                                 np.full(len(headings), oz)))
         hits = pybullet.rayTestBatch([(ox, oy, oz)] * len(headings), ends.tolist(),
-                                     numThreads=self.config.threads, collisionFilterMask=LIDAR_MASK,
+                                     numThreads=self.config.threads, collisionFilterMask=self.mask,
                                      physicsClientId=self.world.client)
         bodies = np.fromiter((h[0] for h in hits), dtype=np.int64, count=len(hits))
         fractions = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))

@@ -1,13 +1,20 @@
-"""One Simulation: the world, the robot and its sensors, stepped together on a fixed clock.
+"""One Simulation: the world, the robots and their sensors, stepped together on a fixed clock.
 
-Deterministic: the same building, obstacles, anchors, config (seed included) and command
-sequence give the same run. Sim time is ``step count * physics_step``; outputs come every
-``config.steps_per(rate)`` steps (rates rounded to whole steps), the first ones one period in.
+Deterministic: the same building, obstacles, anchors, config (seed included), robots and
+command sequence give the same run. Sim time is ``step count * physics_step``; outputs come
+every ``config.steps_per(rate)`` steps (rates rounded to whole steps), the first ones one
+period in.
 
     sim = Simulation(building, SimConfig(), anchors, obstacles)
     sim.set_command(0.5, 0.0)
     out = sim.step()          # StepResult: time, and scan / odometry / uwb when due
     sim.close()
+
+A fleet: ``robots=[("jackal1", (x, y, yaw)), ("jackal2", ...)]`` puts several robots in the one
+world; each lidar sees the other robots, and a robot is stopped by another as by a wall (its
+StepResult names whom it bumped into). ``step_all()`` gives every robot's StepResult; the
+single-robot calls (``step``, ``set_command``, ``teleport``...) act on the first robot unless
+given ``robot=NAME``. Without ``robots`` there is one robot, named "", at the config's spawn.
 """
 from dataclasses import dataclass
 import math
@@ -20,7 +27,7 @@ from .lidar import Lidar
 from .odometry import Odometry, compose, inverse
 from .robot import DiffDriveRobot
 from .uwb import UwbRanger
-from .world import BuildingTriangles, build_world
+from .world import MAX_ROBOTS, BuildingTriangles, build_world, lidar_mask
 
 
 @dataclass
@@ -38,13 +45,35 @@ class StepResult:
     scan: Optional[np.ndarray] = None  #: float32 ranges (see lidar)
     uwb: Optional[List] = None  #: list of uwb.UwbMeasurement
     bumped: bool = False  #: the robot's motion was stopped by a collision this step
+    bumped_into: Tuple[str, ...] = ()  #: names of the robots that stopped it (a fleet)
+
+
+@dataclass
+class SimulatedRobot:
+    """One robot of the simulation: its body and its sensors (each with its own random stream)."""
+
+    name: str
+    robot: DiffDriveRobot
+    odometry: Odometry
+    lidar: Lidar
+    uwb: UwbRanger
+    spawn: Tuple[float, float, float]
+    last_command_step: int = 0
 
 
 class Simulation:
-    def __init__(self, building, config, anchors=(), obstacles=()):
+    def __init__(self, building, config, anchors=(), obstacles=(), robots=None):
         """``building``: the model (bim.Building), or the triangles of its storey already taken
-        with this config's storey, closed doors and lidar height (world.read_triangles)."""
+        with this config's storey, closed doors and lidar height (world.read_triangles).
+        ``robots``: [(name, (x, y, yaw))] of a fleet (names unique); None = one robot, "", at
+        the config's spawn pose."""
         self.config = config
+        robots = [("", (config.spawn_x, config.spawn_y, config.spawn_yaw))] if robots is None else list(robots)
+        names = [str(name) for name, _ in robots]
+        if not names or len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique and at least one, got {names}")
+        if len(names) > MAX_ROBOTS:
+            raise ValueError(f"{len(names)} robots: a simulation holds at most {MAX_ROBOTS}")
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
             if not isinstance(building, BuildingTriangles):
@@ -52,21 +81,66 @@ class Simulation:
                                                 scan_height=config.lidar.height)
             self.world = build_world(self.client, building, obstacles)
             self.storey = building.storey
-            spawn = (config.spawn_x, config.spawn_y, config.spawn_yaw)
-            self.robot = DiffDriveRobot(self.world, config.robot, spawn)
+            seen_at = config.lidar.height if len(robots) > 1 else None  # alone, no other lidar looks
+            bodies = [DiffDriveRobot(self.world, config.robot, pose, index, seen_at)
+                      for index, (_, pose) in enumerate(robots)]
+            for name, body in zip(names, bodies):
+                touching = [names[i] for i in body.robots_touched(body.pose)]
+                if touching:
+                    raise ValueError(f"robot {name!r} spawns at {tuple(round(v, 2) for v in body.pose)}, "
+                                     f"touching robot(s) {', '.join(touching)}")
+                body.teleport(body.pose)  # its clearance now counts the robots made after it
         except Exception:
             pybullet.disconnect(self.client)
             raise
-        streams = np.random.SeedSequence(config.seed).spawn(3)
-        self.odometry = Odometry(config.odometry, np.random.default_rng(streams[0]))
-        self.lidar = Lidar(self.world, config.lidar, np.random.default_rng(streams[1]))
-        self.uwb = UwbRanger(self.world, config.uwb, anchors, np.random.default_rng(streams[2]))
-        self.spawn = self.robot.pose
+        # three random streams per robot; the first robot's are those of a one-robot simulation
+        streams = np.random.SeedSequence(config.seed).spawn(3 * len(bodies))
+        self.fleet = []
+        for index, (name, body) in enumerate(zip(names, bodies)):
+            rng = [np.random.default_rng(streams[3 * index + k]) for k in range(3)]
+            self.fleet.append(SimulatedRobot(
+                name, body, Odometry(config.odometry, rng[0]),
+                Lidar(self.world, config.lidar, rng[1], lidar_mask(index, len(bodies))),
+                UwbRanger(self.world, config.uwb, anchors, rng[2]), body.pose))
+        self._by_name = {r.name: r for r in self.fleet}
         self.steps = 0
-        self._last_command_step = 0
         self._periods = {"odometry": config.steps_per(config.odom_rate),
                          "scan": config.steps_per(config.lidar.rate),
                          "uwb": config.steps_per(config.uwb.rate)}
+
+    def member(self, robot=None):
+        """The SimulatedRobot named ``robot`` (None: the first); KeyError naming the fleet."""
+        if robot is None:
+            return self.fleet[0]
+        try:
+            return self._by_name[str(robot)]
+        except KeyError:
+            raise KeyError(f"no robot {robot!r} in the simulation (robots: {', '.join(self._by_name)})") from None
+
+    @property
+    def names(self):
+        return [r.name for r in self.fleet]
+
+    # the first robot's parts (a one-robot simulation's)
+    @property
+    def robot(self):
+        return self.fleet[0].robot
+
+    @property
+    def odometry(self):
+        return self.fleet[0].odometry
+
+    @property
+    def lidar(self):
+        return self.fleet[0].lidar
+
+    @property
+    def uwb(self):
+        return self.fleet[0].uwb
+
+    @property
+    def spawn(self):
+        return self.fleet[0].spawn
 
     # -- state -------------------------------------------------------------------------------------
     @property
@@ -81,57 +155,71 @@ class Simulation:
     def odom_pose(self):
         return self.odometry.pose
 
-    def map_to_odom(self):
+    def map_to_odom(self, robot=None):
         """The true pose of the odom frame in the map frame (what a perfect localizer publishes)."""
-        return compose(self.robot.pose, inverse(self.odometry.pose))
+        r = self.member(robot)
+        return compose(r.robot.pose, inverse(r.odometry.pose))
 
-    def in_collision(self):
-        """Is the robot touching or inside the world now (e.g. spawned on an obstacle)?"""
-        return self.robot.in_collision()
+    def in_collision(self, robot=None):
+        """Is the robot touching or inside the world (or another robot) now (e.g. spawned on an obstacle)?"""
+        return self.member(robot).robot.in_collision()
 
     # -- control -------------------------------------------------------------------------------------
-    def set_command(self, linear, angular):
+    def set_command(self, linear, angular, robot=None):
         """Command (v m/s, w rad/s), held until the next command or cmd_vel_timeout."""
-        self.robot.set_command(linear, angular)
-        self._last_command_step = self.steps
+        r = self.member(robot)
+        r.robot.set_command(linear, angular)
+        r.last_command_step = self.steps
 
-    def teleport(self, pose):
+    def teleport(self, pose, robot=None):
         """Kidnap the robot: put it at (x, y, yaw) standing still, without odometry noticing.
         Raises ValueError (the robot stays where it was) if it would touch the world there."""
+        body = self.member(robot).robot
         x, y, yaw = (float(v) for v in pose)
         if not all(math.isfinite(v) for v in (x, y, yaw)):
             raise ValueError(f"teleport pose ({x}, {y}, {yaw}) must be finite")
-        if self.robot.in_collision((x, y, yaw)):
-            self.robot.in_collision()  # the check moved the collision body: put it back
-            raise ValueError(f"teleport pose ({x:.2f}, {y:.2f}, {yaw:.2f}) is inside or touching the building "
-                             "or an obstacle")
-        self.robot.teleport((x, y, yaw))
-        self.robot.set_command(0.0, 0.0)
+        if body.in_collision((x, y, yaw)):
+            body.in_collision()  # the check moved the collision body: put it back
+            raise ValueError(f"teleport pose ({x:.2f}, {y:.2f}, {yaw:.2f}) is inside or touching the building, "
+                             "an obstacle or another robot")
+        body.teleport((x, y, yaw))
+        body.set_command(0.0, 0.0)
 
-    def _command_expired(self):
+    def _command_expired(self, r):
         timeout = self.config.robot.cmd_vel_timeout
-        return timeout > 0 and (self.steps - self._last_command_step) * self.config.physics_step > timeout
+        return timeout > 0 and (self.steps - r.last_command_step) * self.config.physics_step > timeout
+
+    def step_all(self):
+        """Advance every robot one physics step (in fleet order); {name: StepResult}."""
+        dt = self.config.physics_step
+        moved = []
+        for r in self.fleet:
+            if self._command_expired(r):
+                r.robot.set_command(0.0, 0.0)
+            moved.append(r.robot.step(dt))
+        self.steps += 1
+        results = {}
+        for r, (distance, rotation) in zip(self.fleet, moved):
+            r.odometry.update(distance, rotation, dt)
+            result = StepResult(time=self.time, bumped=r.robot.bumped,
+                                bumped_into=tuple(self.fleet[i].name for i in r.robot.bumped_into))
+            if self.steps % self._periods["odometry"] == 0:
+                result.odometry = OdometrySample(r.odometry.pose,
+                                                 (r.odometry.linear_velocity, r.odometry.angular_velocity),
+                                                 r.robot.pose, self.map_to_odom(r.name))
+            if self.steps % self._periods["scan"] == 0:
+                result.scan = r.lidar.scan(r.robot.pose)
+            if self.steps % self._periods["uwb"] == 0:
+                result.uwb = r.uwb.measure(r.robot.pose)
+            results[r.name] = result
+        return results
 
     def step(self):
-        dt = self.config.physics_step
-        if self._command_expired():
-            self.robot.set_command(0.0, 0.0)
-        distance, rotation = self.robot.step(dt)
-        self.odometry.update(distance, rotation, dt)
-        self.steps += 1
-        result = StepResult(time=self.time, bumped=self.robot.bumped)
-        if self.steps % self._periods["odometry"] == 0:
-            result.odometry = OdometrySample(self.odometry.pose,
-                                             (self.odometry.linear_velocity, self.odometry.angular_velocity),
-                                             self.robot.pose, self.map_to_odom())
-        if self.steps % self._periods["scan"] == 0:
-            result.scan = self.lidar.scan(self.robot.pose)
-        if self.steps % self._periods["uwb"] == 0:
-            result.uwb = self.uwb.measure(self.robot.pose)
-        return result
+        """Advance one physics step; the first robot's StepResult (see step_all for all)."""
+        return self.step_all()[self.fleet[0].name]
 
     def drive(self, linear, angular, seconds):
-        """Command (v, w) every step for ``seconds`` of sim time; returns the StepResults."""
+        """Command (v, w) to the first robot every step for ``seconds`` of sim time; its StepResults."""
         results = []
         for _ in range(int(round(seconds / self.config.physics_step))):
             self.set_command(linear, angular)

@@ -22,8 +22,10 @@ drives on; other storeys are not there at all.
 
 Collision filter groups: glass (curtain walls, windows, glass obstacles) is in GROUP_GLASS,
 everything else in GROUP_OPAQUE. The lidar's rays use ``LIDAR_MASK`` (glass is invisible to
-it); UWB line-of-sight rays use ``LINE_OF_SIGHT_MASK`` (any element); the robot collides with
-every body (it queries each one explicitly).
+it); UWB line-of-sight rays use ``LINE_OF_SIGHT_MASK`` (any element); a robot collides with
+every body and every other robot (it queries each one explicitly). Robot ``i`` of a fleet is in
+its own group ``robot_group(i)``, so a robot's lidar sees the other robots but not its own box
+(``lidar_mask``).
 """
 from dataclasses import dataclass, field
 import math
@@ -37,9 +39,27 @@ from birs_planner.bim import isolated
 
 GROUP_OPAQUE = 1
 GROUP_GLASS = 2
-GROUP_ROBOT = 4
 LIDAR_MASK = GROUP_OPAQUE
 LINE_OF_SIGHT_MASK = GROUP_OPAQUE | GROUP_GLASS
+#: The group pybullet's ray tests belong to (Bullet's default filter): a body is hit only when
+#: its mask holds it.
+RAY_GROUP = 1
+#: Robots of one simulation: each has a group bit of its own from here (pybullet's groups are
+#: signed 32-bit ints: bits 3 to 30).
+_FIRST_ROBOT_BIT = 3
+MAX_ROBOTS = 31 - _FIRST_ROBOT_BIT
+
+
+def robot_group(index):
+    """The collision filter group of robot ``index`` (0 <= index < MAX_ROBOTS)."""
+    if not 0 <= index < MAX_ROBOTS:
+        raise ValueError(f"robot index {index}: a simulation holds 1 to {MAX_ROBOTS} robots")
+    return 1 << (_FIRST_ROBOT_BIT + index)
+
+
+def lidar_mask(index, count):
+    """What robot ``index``'s lidar sees among ``count`` robots: opaque bodies and the others."""
+    return LIDAR_MASK | sum(robot_group(i) for i in range(count) if i != index)
 
 #: Element categories turned into bodies (doors are handled by closed_doors).
 BODY_CATEGORIES = ("wall", "curtain_wall", "window", "column", "furniture")
@@ -62,6 +82,8 @@ class World:
     #: material class -> body ids (several when a material has more faces than one shape holds)
     bodies: Dict[str, List[int]] = field(default_factory=dict)
     closed_doors: List[str] = field(default_factory=list)  #: names of the doors closed by a slab
+    #: the robots' collision bodies, by robot index (robot.DiffDriveRobot adds its own)
+    robot_bodies: List[int] = field(default_factory=list)
 
     @property
     def body_ids(self):
