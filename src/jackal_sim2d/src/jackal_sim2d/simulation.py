@@ -61,6 +61,11 @@ class SimulatedRobot:
     last_command_step: int = 0
 
 
+def _first_robots(part):
+    """A read-only attribute: ``part`` of the simulation's first robot."""
+    return property(lambda self: getattr(self.fleet[0], part), doc=f"the first robot's {part}")
+
+
 class Simulation:
     def __init__(self, building, config, anchors=(), obstacles=(), robots=None):
         """``building``: the model (bim.Building), or the triangles of its storey already taken
@@ -122,25 +127,11 @@ class Simulation:
         return [r.name for r in self.fleet]
 
     # the first robot's parts (a one-robot simulation's)
-    @property
-    def robot(self):
-        return self.fleet[0].robot
-
-    @property
-    def odometry(self):
-        return self.fleet[0].odometry
-
-    @property
-    def lidar(self):
-        return self.fleet[0].lidar
-
-    @property
-    def uwb(self):
-        return self.fleet[0].uwb
-
-    @property
-    def spawn(self):
-        return self.fleet[0].spawn
+    robot = _first_robots("robot")
+    odometry = _first_robots("odometry")
+    lidar = _first_robots("lidar")
+    uwb = _first_robots("uwb")
+    spawn = _first_robots("spawn")
 
     # -- state -------------------------------------------------------------------------------------
     @property
