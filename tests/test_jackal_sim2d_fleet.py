@@ -100,3 +100,29 @@ def test_robot_groups_are_distinct_bits_apart_from_the_building():
     assert mask & groups[0] and mask & groups[2] and not mask & groups[1] and mask & world.GROUP_OPAQUE
     with pytest.raises(ValueError, match="1 to"):
         world.robot_group(world.MAX_ROBOTS)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("robots:\n  - {name: jackal1, x: 2, y: 10}\n  - {name: jackal1, x: 2, y: 14}\n", "duplicate robot name"),
+    ("- {name: 'robot 1', x: 2, y: 10}\n", "must be a ROS name"),
+    ("- {name: jackal1, x: 2}\n", "missing y"),
+    ("- {name: jackal1, x: 2, y: nowhere}\n", "y must be a number"),
+    ("- {name: jackal1, x: 2, y: 1, z: 0}\n", "unknown key"),
+    ("[]\n", "no robot listed"),
+])
+def test_a_bad_fleet_file_names_the_file_the_robot_and_the_problem(tmp_path, text, message):
+    path = tmp_path / "fleet.yaml"
+    path.write_text(text)
+    with pytest.raises(config.ConfigError, match=message) as err:
+        config.load_robots(str(path))
+    assert str(path) in str(err.value)
+
+
+def test_the_sample_fleet_file_spawns_two_robots_facing_each_other(sample_building):
+    import pathlib
+    sample = pathlib.Path(__file__).resolve().parents[1] / "src/jackal_sim2d/config/robots_sample.yaml"
+    robots = config.load_robots(str(sample))
+    assert [name for name, _ in robots] == ["jackal1", "jackal2"]
+    assert robots[1][1][2] == pytest.approx(-math.pi / 2, abs=1e-3)
+    with make_sim(sample_building, robots) as sim:
+        assert not any(sim.in_collision(name) for name in sim.names)

@@ -1,6 +1,7 @@
 <!-- The BIRS digital twin: a simulated Jackal in the BIM building, on sim time.
      roslaunch jackal_sim2d sim.launch [building:=...] [x:= y:= yaw:=] [anchors:=...] [obstacles:=...]
        [closed_doors:="D01 D05" | all] [storey:=NAME] [real_time_factor:=3] [publish_map_to_odom:=true] [seed:=0]
+       [robots:=FLEET.yaml]  (several robots, each under its name: see the simulator node's docstring)
      Every other simulator parameter (python3 -m jackal_sim2d.config lists them) can be set
      from a YAML file with params:=path. -->
 <launch>
@@ -10,6 +11,7 @@
   <arg name="yaw" default="0.0"/>
   <arg name="anchors" default="$(find jackal_sim2d)/config/anchors_sample.yaml"/>
   <arg name="obstacles" default=""/>
+  <arg name="robots" default="" doc="fleet YAML ({name, x, y, yaw} each, e.g. config/robots_sample.yaml); '' = one robot at x y yaw"/>
   <arg name="closed_doors" default=""/>
   <arg name="storey" default="" doc="storey to drive on; '' = the shared storey parameter, else the one with most rooms"/>
   <arg name="real_time_factor" default="1.0"/>
@@ -27,6 +29,7 @@
     <param name="yaw" value="$(arg yaw)"/>
     <param name="anchors" value="$(arg anchors)"/>
     <param name="obstacles" value="$(arg obstacles)"/>
+    <param name="robots" value="$(arg robots)"/>
     <param name="closed_doors" type="str" value="$(arg closed_doors)"/>
     <param name="storey" type="str" value="$(arg storey)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>

@@ -10,6 +10,7 @@ entry of a YAML list.
 """
 from dataclasses import dataclass, field, fields
 import math
+import re
 from typing import Tuple
 
 import yaml
@@ -424,6 +425,26 @@ def load_obstacles(path):
             yaw=_number(label, entry, "yaw", 0.0), height=_number(label, entry, "height", Obstacle.height, positive=True),
             material=material))
     return obstacles
+
+
+#: A robot's name is one ROS name component: its topics and tf frames are prefixed with it.
+ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def load_robots(path):
+    """A fleet from YAML: a list (or ``robots:``) of {name, x, y, yaw?}; [(name, (x, y, yaw))]."""
+    robots = []
+    for i, entry in enumerate(_read_list(path, "robots")):
+        label = _entry_fields(path, "robot", i, entry, ("name", "x", "y"), ("yaw",))
+        name = str(entry["name"]).strip()
+        if not ROBOT_NAME.match(name):
+            raise ConfigError(f"{label}: name must be a ROS name (a letter, then letters, digits or _), got {name!r}")
+        if any(n == name for n, _ in robots):
+            raise ConfigError(f"{label}: duplicate robot name {name!r}")
+        robots.append((name, (_number(label, entry, "x"), _number(label, entry, "y"), _number(label, entry, "yaw", 0.0))))
+    if not robots:
+        raise ConfigError(f"{path}: no robot listed")
+    return robots
 
 
 def _main():
