@@ -97,10 +97,13 @@ class MergedMap:
     def seconds_since_base(self, stamp):
         """``stamp`` (s) on the ``observed_at`` scale; the first stamp seen becomes its zero."""
         if stamp is None:
-            return 0.0 if self.time_base is None else float(self.observed_latest)
+            return self.observed_latest
         if self.time_base is None:
             self.time_base = float(stamp)
-        return max(0.0, float(stamp) - self.time_base)
+        return self._on_scale(stamp)
+
+    def _on_scale(self, t):
+        return max(0.0, float(t) - self.time_base)
 
     def apply(self, hits, misses, stamp=None):
         """Apply one scan's unique hit and miss cells (flat indices), observed at ``stamp`` (s)."""
@@ -142,9 +145,7 @@ class MergedMap:
     def observed_since_threshold(self, since):
         """The ``observed_at`` value from which a cell was observed at or after time ``since`` (s;
         None = ever)."""
-        if since is None or self.time_base is None:
-            return 0.0
-        return max(0.0, float(since) - self.time_base)
+        return 0.0 if since is None or self.time_base is None else self._on_scale(since)
 
     def to_gridmap(self):
         """The merged map as a GridMap: merged occupancy; BIM classes, set to 0 ("free"/unidentified)

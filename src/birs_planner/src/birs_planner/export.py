@@ -61,11 +61,11 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
     if report_dir:
         writable_directory(report_dir, "report directory")
     model = as_found.build_as_found(building, source_ifc) if as_found_ifc else None
-    report_files = report.report_files(building, now, pictures, cache_dir=bim.default_cache_dir()) \
+    found = bcf_export.findings(building)  # once: the BCF topics and the report list the same
+    report_files = report.report_files(building, now, pictures, cache_dir=bim.default_cache_dir(), found=found) \
         if report_dir else None
     lines = []
     if bcf:
-        found = bcf_export.findings(building)
         count = bcf_export.write_bcf(building, bcf, bcf_version, author, found=found,
                                      snapshots=bcf_export.Snapshots(building, cache_dir=bim.default_cache_dir()))
         kinds = {}

@@ -1,6 +1,6 @@
 """What one mission did: the rooms the robot was in and when, how far it drove, how well it
-was localized. The mission recorder node feeds it; the result is a bim.Mission for the database
-and the mission report (birs_planner.report).
+was localized. The merger feeds it (it has the scans, so the coverage); the result is a
+bim.Mission for the database and the mission report (birs_planner.report).
 
     recorder = MissionRecorder(building, storey)
     recorder.start("navigate", "S4", "goal-1", when)
@@ -71,13 +71,14 @@ class MissionRecorder:
     def active(self):
         return self.current is not None
 
-    def start(self, kind, goal, identifier, when):
-        """Begin a mission; returns the one it ended (as aborted) when another was running."""
+    def start(self, kind, goal, identifier, when, coverage=()):
+        """Begin a mission; returns the one it ended (as aborted, with ``coverage``: see finish)
+        when another was running."""
         if kind not in bim.MISSION_KINDS:
             raise ValueError(f"mission kind {kind!r} is not one of {', '.join(bim.MISSION_KINDS)}")
         ended = None
         if self.current is not None:
-            ended = self.finish(when, "aborted", f"superseded by the {kind} mission to {goal}")
+            ended = self.finish(when, "aborted", f"superseded by the {kind} mission to {goal}", coverage)
         self.current = bim.Mission(id=mission_id(identifier), kind=kind, goal=str(goal), outcome="aborted",
                                    started=when)
         self._last_xy = None  # the last pose counted into the distance

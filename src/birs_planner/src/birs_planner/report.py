@@ -40,8 +40,9 @@ def _clock(iso):
     return iso[:19].replace("T", " ") if iso else ""
 
 
-def build_report(building, now=None, storey=None):
-    """The report as plain data (what report.json holds)."""
+def build_report(building, now=None, storey=None, found=None):
+    """The report as plain data (what report.json holds). ``found``: bcf_export.findings(building),
+    when the caller has them already."""
     storey = building.storey_name() if storey is None else storey
     rooms = {r.id: r for r in building.rooms}
 
@@ -70,7 +71,7 @@ def build_report(building, now=None, storey=None):
                  "x": round(f.center[0], 3), "y": round(f.center[1], 3), "storey": f.storey,
                  "room": label(f.space_guid) if f.space_guid else "",  # room ids are the IfcSpaces' GlobalIds
                  "date": _time(f.date)}
-                for f in bcf_export.findings(building)]
+                for f in (bcf_export.findings(building) if found is None else found)]
     return {
         "building": building.name, "storey": storey,
         "generated": bim.format_time(now or _dt.datetime.now(_dt.timezone.utc)),
@@ -81,7 +82,7 @@ def build_report(building, now=None, storey=None):
     }
 
 
-def map_png(building, storey, cache_dir=None):
+def map_png(building, storey, cache_dir=None, found=None):
     """PNG bytes: the storey's BIM map, each room shaded by its coverage over all missions (red 0 %
     to green 100 %, hatched when never measured), labelled with it, the findings marked."""
     import matplotlib
@@ -106,7 +107,7 @@ def map_png(building, storey, cache_dir=None):
                                  edgecolor="black", lw=0.5)
         ax.add_patch(patch)
         ax.text(r.center[0], r.center[1], f"{r.name}\n{_percent(r.coverage)}", ha="center", va="center", fontsize=7)
-    for f in bcf_export.findings(building):
+    for f in bcf_export.findings(building) if found is None else found:
         if f.storey != storey:
             continue
         marker, colour = ("o", "tab:blue") if f.kind == "equipment" else ("X", "red")
@@ -182,10 +183,11 @@ def render_html(report, map_picture=None, pictures=()):
             + "\n".join(parts) + "</body></html>\n")
 
 
-def report_files(building, now=None, pictures=(), cache_dir=None):
+def report_files(building, now=None, pictures=(), cache_dir=None, found=None):
     """{file name: bytes} of the report, built in memory (nothing written)."""
-    report = build_report(building, now)
-    picture = map_png(building, report["storey"], cache_dir=cache_dir)
+    found = bcf_export.findings(building) if found is None else found
+    report = build_report(building, now, found=found)
+    picture = map_png(building, report["storey"], cache_dir=cache_dir, found=found)
     return {JSON_FILE: (json.dumps(report, indent=1, ensure_ascii=False) + "\n").encode(),
             HTML_FILE: render_html(report, picture, pictures).encode()}
 

@@ -171,7 +171,7 @@ def building_from_get_building(response):
             id=m.id, name=m.name, long_name=m.long_name, storey=m.storey,
             footprint=[(p.x, p.y) for p in m.footprint.points], center=(m.center.x, m.center.y),
             area_m2=m.area_m2, wall_ids=list(m.wall_ids),
-            last_scan=bim.parse_time(m.last_scan, "last_scan") if m.last_scan else None,
+            last_scan=_opt_time_text(m.last_scan, "last_scan"),
             hazard_level=m.hazard_level or "none", construction_activity=m.construction_activity,
             equipment_ids=list(m.equipment_ids), coverage=_measured(m.coverage)))
     for m in response.doors:

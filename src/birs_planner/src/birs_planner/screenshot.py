@@ -38,10 +38,10 @@ def screenshot_config(config, path, x=0, width=1400, height=800, follow_across_m
     import yaml
     with open(config) as f:
         data = yaml.safe_load(f)
+    view = data["Visualization Manager"]["Views"]["Current"]
     if scale:
-        data["Visualization Manager"]["Views"]["Current"]["Scale"] = float(scale)
+        view["Scale"] = float(scale)
     if follow_across_m:
-        view = data["Visualization Manager"]["Views"]["Current"]
         view.update({"Class": "rviz/TopDownOrtho", "Name": "Follow the robot", "Target Frame": frame,
                      "X": 0, "Y": 0, "Angle": 0, "Scale": float(width) / float(follow_across_m)})
     data["Window Geometry"] = {"Height": int(height), "Width": int(width), "X": int(x), "Y": 0,
@@ -85,7 +85,6 @@ class OffscreenRviz:
         self.viewers = [subprocess.Popen(["rviz", "-d", path], env=self.env,
                                          stdout=open(os.path.join(self.log_dir, log), "w"), stderr=subprocess.STDOUT)
                         for path, log in configs]
-        self.rviz = self.viewers[0]
         self.startup_timeout = startup_timeout
 
     def _wait_for(self, predicate, timeout, error):
