@@ -1,5 +1,6 @@
 # One NavigateToRoom goal or survey, as the mission recorder saw it (birs_planner.mission).
 string id
+string robot                     # the robot that drove it (fleet); empty = the only robot
 string kind                      # "navigate" or "survey"
 string goal                      # the room asked for
 string outcome                   # "succeeded", "failed" or "aborted"

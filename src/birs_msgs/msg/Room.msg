@@ -10,6 +10,7 @@ string[] wall_ids                # GlobalIds of the walls bounding the room
 string[] wall_materials          # distinct material names of those walls
 bool has_curtain_wall            # bounded by a curtain wall / glass wall (invisible to lidar)
 string last_scan                 # ISO 8601 (UTC); empty = never scanned
+string last_scan_by              # the robot whose visit set last_scan; empty = unnamed or never
 string hazard_level              # "none", "low" or "high"
 string construction_activity     # free text, empty = none
 string[] equipment_ids           # equipment registered in this room

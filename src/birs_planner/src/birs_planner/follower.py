@@ -49,6 +49,13 @@ class FollowerParams:
     #: m driven since the localizer's last update after which the robot stops and waits for one:
     #: it updates every 0.2 m, so a metre without one means it is starved of CPU or hung
     max_unlocalized_travel: float = 1.0
+    #: fleet: s a robot waits before a narrow passage another robot holds before the goal aborts
+    passage_wait_timeout: float = 300.0
+    #: fleet: m from a narrow passage's centre, once through, at which the robot gives it back
+    passage_release_distance: float = 1.5
+    #: fleet: m between centres below which another robot ahead (within 60 degrees of the heading)
+    #: stops this one until it moves away: the costmap does not hold the other robots
+    robot_clearance: float = 1.2
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
@@ -191,3 +198,18 @@ def backup_is_clear(costmap, pose, distance, half_width):
     if not inside.all():
         return False
     return bool(np.all(costmap.clearance(row, col) >= half_width))
+
+
+def robot_ahead(pose, others, clearance, half_angle=math.radians(60)):
+    """The closest of ``others`` ({name: (x, y)}) within ``clearance`` of ``pose`` (x, y, yaw) and
+    within ``half_angle`` of its heading: the robot must not drive on (None: the way is free)."""
+    x, y, yaw = pose
+    best = (None, clearance)
+    for name, (ox, oy) in others.items():
+        d = math.hypot(ox - x, oy - y)
+        if d >= best[1] or not math.isfinite(d):
+            continue
+        bearing = math.atan2(oy - y, ox - x) - yaw
+        if abs(math.atan2(math.sin(bearing), math.cos(bearing))) <= half_angle:
+            best = (name, d)
+    return best[0]

@@ -194,6 +194,14 @@ class Hypergraph:
         per_class = np.array([weights.door_pull, weights.door_push, weights.w_opening])
         return per_class[self.edge_class]
 
+    def edges_of_links(self, link_ids):
+        """Boolean mask of the edges (both directions) through the links ``link_ids``."""
+        wanted = set(link_ids)
+        if not wanted:
+            return np.zeros(self.tail.size, dtype=bool)
+        hit = np.array([link.id in wanted for link in self.links], dtype=bool)
+        return hit[self.link_index] if self.link_index.size else np.zeros(0, dtype=bool)
+
     def to_networkx(self, weights, now):
         """The hypergraph as a networkx.MultiDiGraph (node attr ``weight``; edge attrs ``link`` (the
         door or passage id), ``kind``, ``weight``, ``pushed``)."""

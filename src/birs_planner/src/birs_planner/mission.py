@@ -71,16 +71,16 @@ class MissionRecorder:
     def active(self):
         return self.current is not None
 
-    def start(self, kind, goal, identifier, when, coverage=()):
-        """Begin a mission; returns the one it ended (as aborted, with ``coverage``: see finish)
-        when another was running."""
+    def start(self, kind, goal, identifier, when, coverage=(), robot=""):
+        """Begin a mission of ``robot`` ("" = the lone robot); returns the one it ended (as
+        aborted, with ``coverage``: see finish) when another was running."""
         if kind not in bim.MISSION_KINDS:
             raise ValueError(f"mission kind {kind!r} is not one of {', '.join(bim.MISSION_KINDS)}")
         ended = None
         if self.current is not None:
             ended = self.finish(when, "aborted", f"superseded by the {kind} mission to {goal}", coverage)
         self.current = bim.Mission(id=mission_id(identifier), kind=kind, goal=str(goal), outcome="aborted",
-                                   started=when)
+                                   started=when, robot=robot)
         self._last_xy = None  # the last pose counted into the distance
         self._std, self._error = _Series(), _Series()
         return ended

@@ -18,6 +18,11 @@ PlanningError naming both storeys.
 Hazards: a route crossing a high-hazard room comes back with ``warning`` (the supervisor must
 confirm). When the same search with ``w_h = 0`` would cross high-hazard rooms that the chosen
 route avoids, those are reported in ``avoided_hazards`` with a detour message.
+
+Fleet: ``busy`` names the narrow doors and passages other robots' routes cross
+(birs_planner.fleet); each weighs ``w_busy`` more. The route's busy links it still crosses are in
+``busy_links`` (the robot waits there for its turn); those the busy-blind route would cross and
+this one goes around are in ``avoided_busy``.
 """
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
@@ -56,6 +61,8 @@ class Route:
     message: str = ""
     now: str = ""
     storey: str = ""  #: the storey the route stays on
+    busy_links: List[str] = field(default_factory=list)  #: narrow links crossed that other robots use (ids)
+    avoided_busy: List[str] = field(default_factory=list)  #: narrow links in use that the route goes around (ids)
 
     @property
     def room_ids(self):
@@ -85,8 +92,15 @@ class Route:
             "warning": self.warning,
             "hazard_rooms": list(self.hazard_rooms),
             "avoided_hazards": list(self.avoided_hazards),
+            "busy_links": list(self.busy_links),
+            "avoided_busy": list(self.avoided_busy),
             "message": self.message,
         }
+
+
+def _link_names(building, link_ids):
+    names = {link.id: link.name or link.id for link in building.links()}
+    return ", ".join(names.get(i, i) for i in link_ids)
 
 
 def _describe(rooms):
@@ -103,7 +117,8 @@ class Planner:
         self.graph = Hypergraph(building)
 
     # -- public API ------------------------------------------------------------------------
-    def plan(self, start, goal, weights=None, now=None):
+    def plan(self, start, goal, weights=None, now=None, busy=()):
+        """The lowest-weight route; ``busy``: ids of narrow links other robots' routes cross."""
         b, g = self.building, self.graph
         weights = weights or b.weights
         now = resolve_now(now)
@@ -119,7 +134,9 @@ class Planner:
         s, t = g.index[s_room.id], g.index[g_room.id]
         g.refresh_site_knowledge()
         wv, wv_blind = g.node_weights_with_and_without_hazards(weights, now)
-        we = g.edge_weights(weights)
+        we_free = g.edge_weights(weights)
+        busy_edges = g.edges_of_links(busy)
+        we = we_free + weights.w_busy * busy_edges if busy_edges.any() else we_free
         edges, via_outside = self._search(s, t, wv, we)
         if edges is None:
             raise PlanningError(f"no route from {s_room.label} to {g_room.label} on storey "
@@ -140,6 +157,14 @@ class Planner:
             avoided = [g.rooms[i] for i in blind_nodes if i != g.outside and g.rooms[i].hazard_level == "high"
                        and g.rooms[i].id not in route_rooms]
         route.avoided_hazards = [r.label for r in avoided]
+        if busy_edges.any():
+            busy_ids = {g.links[g.link_index[k]].id for k in np.flatnonzero(busy_edges)}
+            route.busy_links = [i for i in route.door_ids + route.passage_ids if i in busy_ids]
+            if weights.w_busy > 0:
+                blind_edges, _ = self._search(s, t, wv, we_free)
+                crossed = set(route.busy_links)
+                blind_links = [g.links[g.link_index[k]].id for k in blind_edges]
+                route.avoided_busy = [i for i in blind_links if i in busy_ids and i not in crossed]
         passages = f", {len(route.passage_ids)} door-less passages" if route.passage_ids else ""
         summary = (f"{s_room.label} -> {g_room.label}: {len(route.room_ids)} rooms, "
                    f"{len(route.door_ids)} doors{passages}, weight {route.total_weight:g}")
@@ -153,6 +178,10 @@ class Planner:
             route.message = summary
         if via_outside:
             route.message += " (no indoor route: goes outside through exterior doors)"
+        if route.avoided_busy:
+            route.message += f" (goes around {_link_names(b, route.avoided_busy)}, in use by another robot)"
+        if route.busy_links:
+            route.message += f" (waits for {_link_names(b, route.busy_links)}, in use by another robot)"
         return route
 
     # -- search ------------------------------------------------------------------------------
@@ -239,13 +268,13 @@ class Planner:
         return Route(start=s_room.id, goal=g_room.id, steps=steps, total_weight=total, via_outside=via_outside)
 
 
-def mark_visited(building, rooms, when=None):
-    """Set the last-scan date of ``rooms`` (names or ids) to ``when`` (default now).
+def mark_visited(building, rooms, when=None, robot=""):
+    """Set the last-scan date of ``rooms`` (names or ids) to ``when`` (default now), by ``robot``.
 
     Returns the Room objects; raises KeyError naming an unknown room before changing anything.
     """
     when = resolve_now(when)
     found = [building.room(r) for r in rooms]
     for room in found:
-        room.last_scan = when
+        room.last_scan, room.last_scan_by = when, robot
     return found

@@ -20,7 +20,7 @@ from birs_msgs.msg import Room as RoomMsg
 from birs_msgs.msg import SemanticMap, SemanticStep
 from birs_msgs.msg import Weights as WeightsMsg
 
-from . import bim
+from . import bim, fleet
 from .gridmap import GridMap
 from .weights import Weights
 
@@ -136,7 +136,7 @@ def room_to_msg(building, room, curtain_wall_ids=None):
         footprint=Polygon([Point32(x, y, 0.0) for x, y in room.footprint]),
         wall_ids=list(room.wall_ids), wall_materials=building.wall_materials(room),
         has_curtain_wall=building.has_curtain_wall(room, curtain_wall_ids),
-        last_scan=bim.format_time(room.last_scan), hazard_level=room.hazard_level,
+        last_scan=bim.format_time(room.last_scan), last_scan_by=room.last_scan_by, hazard_level=room.hazard_level,
         construction_activity=room.construction_activity, equipment_ids=list(room.equipment_ids),
         coverage=_or_unmeasured(room.coverage))
 
@@ -171,7 +171,7 @@ def building_from_get_building(response):
             id=m.id, name=m.name, long_name=m.long_name, storey=m.storey,
             footprint=[(p.x, p.y) for p in m.footprint.points], center=(m.center.x, m.center.y),
             area_m2=m.area_m2, wall_ids=list(m.wall_ids),
-            last_scan=_opt_time_text(m.last_scan, "last_scan"),
+            last_scan=_opt_time_text(m.last_scan, "last_scan"), last_scan_by=m.last_scan_by,
             hazard_level=m.hazard_level or "none", construction_activity=m.construction_activity,
             equipment_ids=list(m.equipment_ids), coverage=_measured(m.coverage)))
     for m in response.doors:
@@ -190,7 +190,7 @@ def building_from_get_building(response):
 def equipment_to_msg(item):
     msg = EquipmentMsg(id=item.id, name=item.name, room_id=item.room_id, position=Point(*item.position),
                        covariance_xy=list(item.covariance_xy), n_ranges=int(item.n_ranges), source=item.source,
-                       quality=item.quality)
+                       quality=item.quality, robots=list(item.robots))
     _set_time(msg.stamp, item.stamp)
     return msg
 
@@ -208,7 +208,8 @@ def equipment_from_msg(msg, date_of_stamp=None):
         raise ValueError("equipment id must not be empty")
     return bim.Equipment(id=msg.id.strip(), name=msg.name, position=(msg.position.x, msg.position.y, msg.position.z),
                          room_id=msg.room_id, covariance_xy=tuple(msg.covariance_xy), n_ranges=msg.n_ranges,
-                         source=msg.source or "manual", stamp=stamp)
+                         source=msg.source or "manual", stamp=stamp,
+                         robots=[fleet.check_robot_name(r, "equipment robots") for r in msg.robots])
 
 
 def change_to_msg(change):
@@ -299,8 +300,8 @@ def _opt_time_text(text, what):
 
 def mission_to_msg(mission):
     return MissionMsg(
-        id=mission.id, kind=mission.kind, goal=mission.goal, outcome=mission.outcome, message=mission.message,
-        started=bim.format_time(mission.started), ended=bim.format_time(mission.ended),
+        id=mission.id, robot=mission.robot, kind=mission.kind, goal=mission.goal, outcome=mission.outcome,
+        message=mission.message, started=bim.format_time(mission.started), ended=bim.format_time(mission.ended),
         distance_m=mission.distance_m,
         visits=[RoomVisitMsg(v.room_id, bim.format_time(v.entered), bim.format_time(v.exited))
                 for v in mission.visits],
@@ -323,7 +324,8 @@ def mission_from_msg(msg):
     if not (msg.distance_m >= 0 and math.isfinite(msg.distance_m)):
         raise ValueError(f"mission distance_m must be finite and >= 0, got {msg.distance_m}")
     return bim.Mission(
-        id=msg.id, kind=msg.kind, goal=msg.goal, outcome=msg.outcome, message=msg.message,
+        id=msg.id, robot=fleet.check_robot_name(msg.robot, "mission robot", empty_ok=True), kind=msg.kind,
+        goal=msg.goal, outcome=msg.outcome, message=msg.message,
         started=_opt_time_text(msg.started, "started"), ended=_opt_time_text(msg.ended, "ended"),
         distance_m=msg.distance_m,
         visits=[bim.RoomVisit(v.room_id, _opt_time_text(v.entered, "entered"), _opt_time_text(v.exited, "exited"))

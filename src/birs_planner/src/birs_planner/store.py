@@ -14,6 +14,7 @@ import threading
 from . import bim, equipment
 from .planner import Planner, mark_visited
 from .clock import DateClock
+from .fleet import check_robot_name
 from .hypergraph import resolve_now
 from .params import ros_home
 
@@ -96,9 +97,10 @@ class BuildingStore:
             raise
 
     # -- queries ---------------------------------------------------------------------------
-    def plan(self, start, goal, now=None):
+    def plan(self, start, goal, now=None, busy=()):
+        """``busy``: narrow links other robots use (birs_planner.fleet), weighed w_busy more."""
         with self.lock:
-            return self.planner.plan(start, goal, now=self.now(now))
+            return self.planner.plan(start, goal, now=self.now(now), busy=busy)
 
     def snapshot(self):
         """A copy safe to read outside the lock (for GetBuilding)."""
@@ -152,16 +154,18 @@ class BuildingStore:
             self._commit(undo)
             return r
 
-    def mark_visited(self, rooms, when=None):
+    def mark_visited(self, rooms, when=None, robot=""):
+        """``robot``: the fleet robot that scanned them, kept with each room ("" = unnamed)."""
+        robot = check_robot_name(robot, "mark_visited robot", empty_ok=True)
         with self.lock:
             when = self.now(when)
             found = [self.building.room(x) for x in rooms]  # KeyError before any change
-            old = [(r, r.last_scan) for r in found]
-            mark_visited(self.building, [r.id for r in found], when)
+            old = [(r, r.last_scan, r.last_scan_by) for r in found]
+            mark_visited(self.building, [r.id for r in found], when, robot)
 
             def undo():
-                for r, t in old:
-                    r.last_scan = t
+                for r, t, by in old:
+                    r.last_scan, r.last_scan_by = t, by
             self._commit(undo)
             return found
 

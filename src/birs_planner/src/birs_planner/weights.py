@@ -3,6 +3,8 @@
 Room weight  W_V = w_m + w_a + w_s + w_h
 Door weight  W_E = door_push | door_pull, by direction of travel; a door-less passage
 (unfilled opening, virtual boundary, open boundary) weighs w_opening either way.
+Fleet: a narrow door or passage (birs_planner.fleet) that another robot's active route crosses
+weighs w_busy more, the cost of waiting for it; a detour that weighs less is taken instead.
 
 Field names match ``birs_msgs/Weights`` one to one, so conversion is by name.
 """
@@ -31,6 +33,7 @@ class Weights:
     door_push: float = 2.0  #: W_E, pushed door (swings into the room entered) or no swing
     door_pull: float = 6.0  #: W_E, pulled door
     w_opening: float = 2.0  #: W_E, door-less passage (opening, virtual or open boundary), like a pushed door
+    w_busy: float = 8.0  #: added to W_E of a narrow door or passage another robot's route crosses (fleet)
 
     def __post_init__(self):
         for f in fields(self):

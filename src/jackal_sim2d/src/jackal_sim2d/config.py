@@ -10,10 +10,11 @@ entry of a YAML list.
 """
 from dataclasses import dataclass, field, fields
 import math
-import re
 from typing import Tuple
 
 import yaml
+
+from birs_planner.fleet import FleetFileError, load_fleet
 
 #: Material classes an extra obstacle may have (birs_planner.bim.MATERIAL_CLASSES less "free").
 OBSTACLE_MATERIALS = ("concrete", "drywall", "glass", "door", "furniture", "other")
@@ -427,24 +428,12 @@ def load_obstacles(path):
     return obstacles
 
 
-#: A robot's name is one ROS name component: its topics and tf frames are prefixed with it.
-ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-
-
 def load_robots(path):
-    """A fleet from YAML: a list (or ``robots:``) of {name, x, y, yaw?}; [(name, (x, y, yaw))]."""
-    robots = []
-    for i, entry in enumerate(_read_list(path, "robots")):
-        label = _entry_fields(path, "robot", i, entry, ("name", "x", "y"), ("yaw",))
-        name = str(entry["name"]).strip()
-        if not ROBOT_NAME.match(name):
-            raise ConfigError(f"{label}: name must be a ROS name (a letter, then letters, digits or _), got {name!r}")
-        if any(n == name for n, _ in robots):
-            raise ConfigError(f"{label}: duplicate robot name {name!r}")
-        robots.append((name, (_number(label, entry, "x"), _number(label, entry, "y"), _number(label, entry, "yaw", 0.0))))
-    if not robots:
-        raise ConfigError(f"{path}: no robot listed")
-    return robots
+    """A fleet from YAML (birs_planner.fleet.load_fleet): [(name, (x, y, yaw))]."""
+    try:
+        return load_fleet(path)
+    except FleetFileError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _main():

@@ -133,6 +133,7 @@ class Room:
     area_m2: float = 0.0
     wall_ids: List[str] = field(default_factory=list)
     last_scan: Optional[_dt.datetime] = None
+    last_scan_by: str = ""  #: the robot whose visit set last_scan ("" = unnamed, or never)
     hazard_level: str = "none"
     construction_activity: str = ""
     equipment_ids: List[str] = field(default_factory=list)
@@ -245,6 +246,7 @@ class Equipment:
     n_ranges: int = 0
     source: str = "manual"
     stamp: Optional[_dt.datetime] = None
+    robots: List[str] = field(default_factory=list)  #: the robots whose ranges located it (fleet)
 
     @property
     def quality(self):
@@ -299,6 +301,7 @@ class Mission:
     goal: str  #: the room asked for, as the operator named it
     outcome: str  #: one of MISSION_OUTCOMES
     message: str = ""
+    robot: str = ""  #: the robot that drove it ("" = the only robot)
     started: Optional[_dt.datetime] = None
     ended: Optional[_dt.datetime] = None
     distance_m: float = 0.0  #: driven, from the localized pose

@@ -72,6 +72,8 @@ def to_element_tree(building):
             etree.SubElement(e, "equipment").text = " ".join(r.equipment_ids)
         if r.coverage is not None:
             e.set("coverage", repr(float(r.coverage)))
+        if r.last_scan_by:
+            e.set("last_scan_by", r.last_scan_by)
     doors = etree.SubElement(root, "doors")
     for d in building.doors:
         etree.SubElement(doors, "door", id=d.id, name=d.name, storey=d.storey,
@@ -101,10 +103,12 @@ def to_element_tree(building):
             etree.SubElement(mesh, "faces").text = _ints(el.mesh.faces.ravel())
     equipment = etree.SubElement(root, "equipment")
     for q in building.equipment:
-        etree.SubElement(equipment, "item", id=q.id, name=q.name, x=repr(float(q.position[0])),
-                         y=repr(float(q.position[1])), z=repr(float(q.position[2])), room_id=q.room_id,
-                         covariance_xy=_floats(q.covariance_xy), n_ranges=str(int(q.n_ranges)),
-                         source=q.source, quality=q.quality, stamp=format_time(q.stamp))
+        e = etree.SubElement(equipment, "item", id=q.id, name=q.name, x=repr(float(q.position[0])),
+                             y=repr(float(q.position[1])), z=repr(float(q.position[2])), room_id=q.room_id,
+                             covariance_xy=_floats(q.covariance_xy), n_ranges=str(int(q.n_ranges)),
+                             source=q.source, quality=q.quality, stamp=format_time(q.stamp))
+        if q.robots:
+            e.set("robots", " ".join(q.robots))
     changes = etree.SubElement(root, "changes")
     for c in building.changes:
         etree.SubElement(changes, "change", id=c.id, kind=c.kind, x=repr(float(c.center[0])),
@@ -120,6 +124,8 @@ def to_element_tree(building):
                                  **_optional_attributes(position_std_mean=m.position_std_mean,
                                                         position_std_max=m.position_std_max,
                                                         error_mean=m.error_mean, error_max=m.error_max))
+            if m.robot:
+                e.set("robot", m.robot)
             if m.message:
                 etree.SubElement(e, "message").text = m.message
             for v in m.visits:
@@ -236,7 +242,7 @@ def from_element_tree(tree):
             footprint=list(zip(coords[0::2], coords[1::2])),
             center=(float(e.get("center_x")), float(e.get("center_y"))), area_m2=float(e.get("area_m2")),
             wall_ids=(e.findtext("walls") or "").split(), last_scan=_opt_time(e.get("last_scan")),
-            hazard_level=e.get("hazard_level"),
+            last_scan_by=e.get("last_scan_by", ""), hazard_level=e.get("hazard_level"),
             construction_activity=e.findtext("construction_activity") or "",
             equipment_ids=(e.findtext("equipment") or "").split(), coverage=_opt_float(e.get("coverage"))))
     for e in root.find("doors"):
@@ -277,7 +283,7 @@ def from_element_tree(tree):
             id=e.get("id"), name=e.get("name"),
             position=(float(e.get("x")), float(e.get("y")), float(e.get("z"))), room_id=e.get("room_id"),
             covariance_xy=cov, n_ranges=int(e.get("n_ranges")), source=e.get("source"),
-            stamp=_opt_time(e.get("stamp"))))
+            stamp=_opt_time(e.get("stamp")), robots=(e.get("robots") or "").split()))
     for e in root.find("changes"):
         b.changes.append(MapChange(
             id=e.get("id"), kind=e.get("kind"), center=(float(e.get("x")), float(e.get("y"))),
@@ -287,7 +293,7 @@ def from_element_tree(tree):
     for e in root.find("missions") if root.find("missions") is not None else ():
         b.missions.append(Mission(
             id=e.get("id"), kind=e.get("kind"), goal=e.get("goal"), outcome=e.get("outcome"),
-            message=e.findtext("message") or "", started=_opt_time(e.get("started")),
+            message=e.findtext("message") or "", robot=e.get("robot", ""), started=_opt_time(e.get("started")),
             ended=_opt_time(e.get("ended")), distance_m=float(e.get("distance_m")),
             visits=[RoomVisit(v.get("room_id"), _opt_time(v.get("entered")), _opt_time(v.get("exited")))
                     for v in e.findall("visit")],
