@@ -36,7 +36,8 @@ ROOM_S1 = dict(ROOM_W, id="s1-id", name="S1", long_name="CORRIDOR SUD 1", label=
 
 
 class FakeBackend(gui.Backend):
-    """Keeps weights in memory and records every call."""
+    """Keeps weights in memory and records every call (a lone robot: the fleet's arguments are
+    recorded only when they are not their defaults)."""
 
     def __init__(self):
         self.stored = Weights()
@@ -63,19 +64,19 @@ class FakeBackend(gui.Backend):
         self.stored = weights
         return "weights saved"
 
-    def plan(self, start, goal):
-        self.calls.append(("plan", start, goal))
+    def plan(self, start, goal, robot=""):
+        self.calls.append(("plan", start, goal) + ((robot,) if robot else ()))
         if goal == "Narnia":
             raise gui.RequestError("plan_semantic_path: unknown room 'Narnia'")
         return {"start": start, "goal": goal, "semantic_path": [], "waypoints": [], "total_weight": 1.0,
                 "warning": False, "hazard_rooms": [], "avoided_hazards": [], "message": "ok"}
 
-    def navigate(self, room, confirm_hazard):
-        self.calls.append(("navigate", room, confirm_hazard))
+    def navigate(self, room, confirm_hazard, robot="", share_room=False):
+        self.calls.append(("navigate", room, confirm_hazard) + ((robot, share_room) if robot or share_room else ()))
         return f"driving to {room}"
 
-    def cancel(self):
-        self.calls.append(("cancel",))
+    def cancel(self, robot=""):
+        self.calls.append(("cancel",) + ((robot,) if robot else ()))
         return "cancel requested"
 
     def status(self):
@@ -89,7 +90,7 @@ class DownBackend(gui.Backend):
 
     def __getattribute__(self, name):
         if name in ("building", "semantic_map", "weights", "set_weights", "plan", "navigate", "cancel", "status"):
-            def unavailable(*_args):
+            def unavailable(*_args, **_kwargs):
                 raise gui.BackendUnavailable(f"stack not running: /birs/{name} unavailable")
             return unavailable
         return object.__getattribute__(self, name)
@@ -120,7 +121,7 @@ class TwoStoreyBackend(FakeBackend):
                           dict(DOOR, id="d11-id", name="D11", storey=UPPER_STOREY, swing_room_id="b1-id")],
                 "equipment": [], "changes": []}
 
-    def plan(self, start, goal):
+    def plan(self, start, goal, robot=""):
         self.calls.append(("plan", start, goal))
         if goal in ("b1-id", "b2-id"):
             raise gui.RequestError(f"plan_semantic_path: CORRIDOR OUEST is on storey {ACTIVE_STOREY} and "

@@ -15,6 +15,7 @@
   <arg name="publish_period" default="1.0"/>
   <arg name="detect_period" default="2.0"/>
   <arg name="params" default=""/>
+  <arg name="robots" default="" doc="fleet: robot names ('jackal1 jackal2'): every robot's scans into one map"/>
 
   <node pkg="bim_map_merge" type="merger" name="merger" output="screen" respawn="true" respawn_delay="1">
     <rosparam command="load" file="$(find bim_map_merge)/config/merger.yaml"/>
@@ -27,5 +28,6 @@
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="publish_period" value="$(arg publish_period)"/>
     <param name="detect_period" value="$(arg detect_period)"/>
+    <param name="robots" type="str" value="$(arg robots)"/>
   </node>
 </launch>

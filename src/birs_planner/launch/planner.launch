@@ -11,6 +11,7 @@
   <arg name="use_merged_map" default="true" doc="avoid obstacles found by bim_map_merge (/merged_map)"/>
   <arg name="cruise_vel_x" default="1.0"/>
   <arg name="storey" default="" doc="the active storey (name or GlobalId); '' = the storey with the most rooms"/>
+  <arg name="follower" default="true" doc="run the waypoint follower (false: a fleet runs one per robot, launch/robot.launch)"/>
 
   <!-- shared by every BIRS node (map server, planner, follower, simulator, AMCL's map, merger, locator, GUI) -->
   <param name="storey" value="$(arg storey)"/>
@@ -26,7 +27,7 @@
     <param name="reset_database" value="$(arg reset_database)"/>
     <param name="now" value="$(arg now)"/>
   </node>
-  <node pkg="birs_planner" type="waypoint_follower" name="waypoint_follower" respawn="true" respawn_delay="1">
+  <node if="$(arg follower)" pkg="birs_planner" type="waypoint_follower" name="waypoint_follower" respawn="true" respawn_delay="1">
     <param name="use_merged_map" value="$(arg use_merged_map)"/>
     <param name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
   </node>

@@ -3,6 +3,8 @@
 // /api/cancel, /api/status (polled at 4 Hz), /api/export (the Findings panel).
 // One storey at a time: the storey selector picks the rooms, doors and passages shown. The
 // robot and the BIM grid are on the stack's active storey only; other storeys show outlines.
+// A fleet (the status lists robots): a robot selector ("nearest free robot" by default) for
+// Plan, Move Robot and Cancel; every robot on the map in its state's colour, with its route.
 "use strict";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
@@ -15,7 +17,7 @@ const WEIGHT_GROUPS = [
   ["Room area (w_a)", ["area_small", "area_medium", "area_large", "area_small_below_m2", "area_large_above_m2"]],
   ["Scan age (w_s)", ["scan_recent", "scan_medium", "scan_old", "scan_recent_below_days", "scan_old_above_days"]],
   ["Hazard (w_h)", ["hazard_high", "hazard_low"]],
-  ["Doors and passages (W_E)", ["door_push", "door_pull", "w_opening"]],
+  ["Doors and passages (W_E)", ["door_push", "door_pull", "w_opening", "w_busy"]],
 ];
 const WEIGHT_LABELS = {
   material_curtain_wall: ["curtain wall (glass)", ""], material_other: ["other walls", ""],
@@ -25,7 +27,10 @@ const WEIGHT_LABELS = {
   scan_recent_below_days: ["recent below", "days"], scan_old_above_days: ["old above", "days"],
   hazard_high: ["high hazard", ""], hazard_low: ["low hazard", ""],
   door_push: ["pushed door", ""], door_pull: ["pulled door", ""], w_opening: ["door-less passage", ""],
+  w_busy: ["narrow, another robot's route", ""],
 };
+// A fleet robot's states (birs_planner.fleet.STATES; "unknown": its follower never reported).
+const ROBOT_STATES = ["idle", "driving", "waiting", "stopped", "unknown"];
 const PASSAGE_KIND_LABELS = { opening: "opening", virtual: "virtual boundary", open_boundary: "open boundary" };
 // A plain non-negative decimal: what the server accepts (it also rejects NaN and infinities).
 const NUMBER_RE = /^\s*\+?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$/;
@@ -34,7 +39,7 @@ const state = {
   // rooms: those of the selected storey (sorted by label); roomsById: every storey's
   building: null, storey: null, rooms: [], roomsById: {}, weights: null, weightNames: [], route: null,
   bounds: null, mapMeta: null, status: null, navSeq: null, navStartRemaining: null,
-  pendingHazardGoal: null, liveExtrasKey: "", loading: false,
+  pendingHazardGoal: null, pendingHazardRobot: "", liveExtrasKey: "", fleetKey: "", loading: false,
   // the map's viewBox (SVG units = metres, y down): baseView shows the whole building
   view: null, baseView: null, tileImages: new Map(),
 };
@@ -103,6 +108,90 @@ const retryTimers = new Map();
 function scheduleRetry(fn) {
   if (retryTimers.has(fn)) return;
   retryTimers.set(fn, setTimeout(() => { retryTimers.delete(fn); fn(); }, RETRY_MS));
+}
+
+// -- fleet --------------------------------------------------------------------------------------
+function fleetRobots() { return (state.status && state.status.robots) || []; }
+
+function hasFleet() { return fleetRobots().length > 0; }
+
+function chosenRobot() { return hasFleet() ? $("robot").value : ""; }
+
+function robotStateClass(r) { return `robot-${ROBOT_STATES.includes(r.state) ? r.state : "unknown"}`; }
+
+// The robot field of a request: only with a fleet ("" = the nearest free robot), so a lone
+// robot's requests stay as they were.
+function robotField(robot) { return hasFleet() ? { robot } : {}; }
+
+function populateRobots() {
+  const names = fleetRobots().map((r) => r.name);
+  const select = $("robot");
+  const key = JSON.stringify(names);
+  if (select.dataset.key !== key) {  // not on every poll: it would close an open list
+    select.dataset.key = key;
+    const keep = select.value;
+    select.replaceChildren(new Option("nearest free robot", ""),
+                           ...names.map((n) => new Option(n, n, false, n === keep)));
+  }
+  $("robot-choice").hidden = !names.length;
+  $("fleet-legend").hidden = !names.length;
+  $("lone-robot").hidden = Boolean(names.length);
+  $("robot-heading").textContent = names.length ? "Robots" : "Robot";
+}
+
+function robotText(r) {
+  const parts = [r.state + (r.detail ? ` (${r.detail})` : "")];
+  if (r.room) parts.push(`in ${r.room}`);
+  if (r.goal_room) parts.push(`to ${roomLabel(state.roomsById[r.goal_room] || { name: r.goal_room })}`);
+  if (r.holding) parts.push(`holds ${r.holding}`);
+  const nav = r.navigation || {};
+  if (nav.message && !["idle", "active"].includes(nav.state)) parts.push(`last goal ${nav.state}: ${nav.message}`);
+  return parts.join(", ");
+}
+
+function showFleet() {
+  const robots = fleetRobots();
+  $("fleet-list").hidden = !robots.length;
+  $("fleet-list").replaceChildren(...robots.map((r) => {
+    const li = document.createElement("li");
+    li.dataset.robot = r.name;
+    const swatch = document.createElement("i");
+    swatch.className = `swatch ${robotStateClass(r)}`;
+    const name = document.createElement("strong");
+    name.textContent = r.name;
+    li.append(swatch, name, `: ${robotText(r)}`);
+    return li;
+  }));
+  const held = (state.status && state.status.reservations) || [];
+  $("reservations").hidden = !held.length;
+  $("reservations").textContent = held.length
+    ? "Narrow passages held: " + held.map((h) => `${h.link} by ${h.robot}`).join(", ") : "";
+}
+
+// Each robot with a pose, its name and the rooms its route still crosses (a dashed line from
+// the robot through their centres), in its state's colour; the grid's storey only.
+function drawFleet() {
+  const layer = $("fleet-layer");
+  layer.replaceChildren();
+  if (!state.bounds || !onActiveStorey()) return;
+  const placed = fleetRobots().filter((r) => Number.isFinite(r.x) && Number.isFinite(r.y));
+  for (const r of placed) {
+    const centres = (r.route_rooms || []).map((id) => state.roomsById[id]).filter(Boolean).map((room) => room.center);
+    if (centres.length) {
+      svg("polyline", { points: pointsAttr([[r.x, r.y], ...centres]), class: `fleet-route ${robotStateClass(r)}`,
+                        "data-robot": r.name }, layer);
+    }
+  }
+  for (const r of placed) {
+    const deg = -(Number.isFinite(r.yaw) ? r.yaw : 0) * 180 / Math.PI;  // minus: the SVG y axis points south
+    const g = svg("g", { class: `fleet-robot ${robotStateClass(r)}`, "data-robot": r.name,
+                         transform: `translate(${fmt(X(r.x), 3)} ${fmt(Y(r.y), 3)})` }, layer);
+    const body = svg("g", { transform: `rotate(${fmt(deg, 1)})` }, g);
+    svg("circle", { r: 0.6 }, body);
+    svg("line", { x1: 0, y1: 0, x2: 0.95, y2: 0 }, body);
+    svg("text", { x: 0.8, y: -0.7, class: "fleet-label" }, g).textContent = r.name;
+    svg("title", {}, g).textContent = `${r.name}: ${robotText(r)}`;
+  }
 }
 
 // -- loading ------------------------------------------------------------------------------------
@@ -183,6 +272,7 @@ function showStorey() {
   drawMapImage();
   drawBuilding();
   drawRobot(state.status && state.status.pose);
+  drawFleet();
 }
 
 // -- rooms --------------------------------------------------------------------------------------
@@ -542,9 +632,10 @@ async function planRoute() {
   const goal = destination();
   if (!goal) { showMessage("choose a destination room first"); return null; }
   try {
-    const route = await api("POST", "/api/plan", { start: $("start-room").value, goal });
+    const route = await api("POST", "/api/plan", { start: $("start-room").value, goal, ...robotField(chosenRobot()) });
     showRoute(route);
-    showMessage(`route to ${roomLabel(state.roomsById[goal] || { name: goal })}: total weight ${fmt(route.total_weight)}`
+    showMessage(`route to ${roomLabel(state.roomsById[goal] || { name: goal })}`
+                + (route.robot ? ` for ${route.robot}` : "") + `: total weight ${fmt(route.total_weight)}`
                 + (route.warning ? " (hazardous)" : ""), route.warning ? "error" : "info");
     return route;
   } catch (e) {
@@ -640,24 +731,42 @@ async function moveRobot() {
   if (!goal) { showMessage("choose a destination room first"); return; }
   const route = await planRoute();  // always decide on a fresh route
   if (!route) return;
+  // a fleet: send the robot the route (and its hazards) was planned for, not a new nearest one
   if (route.warning) { openHazardModal(goal, route); return; }
-  await sendGoal(goal, false);
+  await sendGoal(goal, false, route.robot || "");
 }
 
-async function sendGoal(goal, confirmHazard) {
+async function sendGoal(goal, confirmHazard, robot) {
+  const fleetFields = hasFleet() ? { robot, share_room: $("share-room").checked } : {};
   try {
-    await api("POST", "/api/navigate", { room: goal, confirm_hazard: confirmHazard });
+    const r = await api("POST", "/api/navigate", { room: goal, confirm_hazard: confirmHazard, ...fleetFields });
     state.navStartRemaining = null;
     const name = roomLabel(state.roomsById[goal] || { name: goal });
-    showMessage(`robot moving to ${name}` + (confirmHazard ? " (hazard confirmed by the supervisor)" : ""), "info");
+    const confirmed = confirmHazard ? " (hazard confirmed by the supervisor)" : "";
+    showMessage(`${r.robot || "robot"} moving to ${name}${confirmed}`, "info");
   } catch (e) {
     showMessage(e.message);
   }
 }
 
+// A fleet's Cancel stops the chosen robot, or with "nearest free robot", the last one sent.
+function cancelTarget() {
+  if (!hasFleet()) return "";
+  return chosenRobot() || ((state.status && state.status.navigation) || {}).robot || "";
+}
+
+// Cancel is offered while the goal it would cancel runs.
+function updateCancelButton() {
+  const nav = hasFleet() ? (fleetRobots().find((r) => r.name === cancelTarget()) || {}).navigation
+    : state.status && state.status.navigation;
+  $("cancel").disabled = !(nav && nav.state === "active");
+}
+
 async function cancelGoal() {
+  const robot = cancelTarget();
+  if (hasFleet() && !robot) { showMessage("choose the robot whose goal to cancel"); return; }
   try {
-    const r = await api("POST", "/api/cancel", {});
+    const r = await api("POST", "/api/cancel", robotField(robot));
     showMessage(r.message, "info");
   } catch (e) {
     showMessage(e.message);
@@ -689,6 +798,7 @@ function modalOpen() { return !$("hazard-modal").hidden; }
 
 function openHazardModal(goal, route) {
   state.pendingHazardGoal = goal;
+  state.pendingHazardRobot = route.robot || "";
   $("hazard-goal").textContent = roomLabel(state.roomsById[goal] || { name: goal });
   $("hazard-rooms").replaceChildren(...route.hazard_rooms.map((name) => {
     const li = document.createElement("li");
@@ -703,7 +813,7 @@ function closeHazardModal(confirmed) {
   const goal = state.pendingHazardGoal;
   state.pendingHazardGoal = null;
   $("hazard-modal").hidden = true;
-  if (confirmed && goal) return sendGoal(goal, true);
+  if (confirmed && goal) return sendGoal(goal, true, state.pendingHazardRobot);
   showMessage("not moving: the hazardous route was not confirmed", "info");
 }
 
@@ -733,16 +843,21 @@ function showStatus(s) {
   }
   drawRobot(s.pose);
   $("robot-room").textContent = s.room || "–";
+  populateRobots();
+  showFleet();
+  const fleetKey = JSON.stringify([s.robots, state.storey]);
+  if (fleetKey !== state.fleetKey) { state.fleetKey = fleetKey; drawFleet(); }
 
-  const nav = s.navigation || { state: "idle" };
+  const nav = s.navigation || { state: "idle" };  // a fleet: the last goal sent, of nav.robot
   const fb = nav.feedback;
   const active = nav.state === "active";
+  const who = nav.robot ? `${nav.robot}: ` : "";
   let text = nav.state;
-  if (active) text = `driving to ${nav.goal_label || nav.goal}`;
-  else if (nav.message && nav.state !== "idle") text = `${nav.state}: ${nav.message}`;
+  if (active) text = `${who}driving to ${nav.goal_label || nav.goal}`;
+  else if (nav.message && nav.state !== "idle") text = `${who}${nav.state}: ${nav.message}`;
   $("nav-state").textContent = text;
   $("nav-state").dataset.state = nav.state;
-  $("cancel").disabled = !active;
+  updateCancelButton();
   const bar = $("progress-bar");
   if (active && fb) {
     if (state.navStartRemaining === null || fb.distance_remaining_m > state.navStartRemaining) {
@@ -758,7 +873,7 @@ function showStatus(s) {
     $("progress-text").textContent = "";
   }
   if (nav.seq !== state.navSeq) {  // a goal ended: say how, once
-    if (state.navSeq !== null && !active && nav.state === "aborted") showMessage(`robot stopped: ${nav.message}`);
+    if (state.navSeq !== null && !active && nav.state === "aborted") showMessage(`${nav.robot || "robot"} stopped: ${nav.message}`);
     if (!active) state.navSeq = nav.seq;
   }
   const key = JSON.stringify([s.equipment, s.changes, s.route]);
@@ -802,6 +917,7 @@ function init() {
   $("replan").addEventListener("click", guarded(planRoute));
   $("move").addEventListener("click", guarded(moveRobot));
   $("cancel").addEventListener("click", guarded(cancelGoal));
+  $("robot").addEventListener("change", updateCancelButton);
   $("export").addEventListener("click", guarded(exportFindings));
   $("save-weights").addEventListener("click", guarded(saveWeights));
   $("reload-weights").addEventListener("click", guarded(async () => {

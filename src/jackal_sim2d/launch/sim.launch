@@ -12,6 +12,7 @@
   <arg name="anchors" default="$(find jackal_sim2d)/config/anchors_sample.yaml"/>
   <arg name="obstacles" default=""/>
   <arg name="robots" default="" doc="fleet YAML ({name, x, y, yaw} each, e.g. config/robots_sample.yaml); '' = one robot at x y yaw"/>
+  <arg name="robot_names" default="" doc="with robots: spawn only these ('jackal1 jackal2'); '' = all of the file"/>
   <arg name="closed_doors" default=""/>
   <arg name="storey" default="" doc="storey to drive on; '' = the shared storey parameter, else the one with most rooms"/>
   <arg name="real_time_factor" default="1.0"/>
@@ -30,6 +31,7 @@
     <param name="anchors" value="$(arg anchors)"/>
     <param name="obstacles" value="$(arg obstacles)"/>
     <param name="robots" value="$(arg robots)"/>
+    <param name="robot_names" type="str" value="$(arg robot_names)"/>
     <param name="closed_doors" type="str" value="$(arg closed_doors)"/>
     <param name="storey" type="str" value="$(arg storey)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>

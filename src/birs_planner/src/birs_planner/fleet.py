@@ -214,18 +214,19 @@ class Fleet:
     def reservations(self):
         return sorted(self.holders.items())
 
-    # -- dispatch ---------------------------------------------------------------------------
-    def nearest_free_robot(self, goal_room, route_length, now):
-        """(robot, length) of the free live robot with the shortest route to ``goal_room``;
-        ``route_length(robot_state) -> metres`` (None when it has no route). (None, None) if none."""
-        best = (None, None)
-        for name, state in sorted(self.live(now).items()):
-            if not state.free or not state.has_pose:
-                continue
-            length = route_length(state)
-            if length is not None and (best[1] is None or length < best[1]):
-                best = (name, length)
-        return best
+
+def nearest_free_robot(robots, route_length):
+    """(name, metres) of the free robot with a pose whose route is shortest; ``robots``:
+    RobotState objects, ``route_length(state) -> metres`` (None: no route from it).
+    (None, None) when no free robot can get there."""
+    best = (None, None)
+    for state in sorted(robots, key=lambda r: r.robot):
+        if not state.free or not state.has_pose:
+            continue
+        length = route_length(state)
+        if length is not None and (best[1] is None or length < best[1]):
+            best = (state.robot, length)
+    return best
 
 
 def route_length(start_xy, waypoints):

@@ -51,6 +51,9 @@ class FollowerParams:
     max_unlocalized_travel: float = 1.0
     #: fleet: s a robot waits before a narrow passage another robot holds before the goal aborts
     passage_wait_timeout: float = 300.0
+    #: fleet: m from a narrow passage's centre at which the robot asks for it and, while another
+    #: robot holds it, waits: the robot nearest the passage asks first, so a queue forms in order
+    passage_approach_distance: float = 3.0
     #: fleet: m from a narrow passage's centre, once through, at which the robot gives it back
     passage_release_distance: float = 1.5
     #: fleet: m between centres below which another robot ahead (within 60 degrees of the heading)

@@ -5,6 +5,7 @@ The server validates every request body strictly and answers:
 
 * 200 with a JSON object on success;
 * 400 ``{"error": ...}`` for bad input (the message names the field and the problem);
+* 409 ``{"error": ...}`` when the request is valid but the fleet cannot take it now (no free robot);
 * 503 ``{"error": "stack not running: <what> unavailable"}`` when the backend cannot reach ROS;
 * 404 / 405 for unknown paths and methods; 500 (logged, no traceback sent) for bugs;
 * 401 / 403 / 415 / 429 for requests refused by the access policy (birs_planner.web_access):
@@ -20,14 +21,28 @@ API::
                          full-resolution tiles (``tiles``: GET /api/map/tile.png?row=R&col=C)
     GET  /api/weights    {"weights": {name: value}, "names": [...]}
     POST /api/weights    {"weights": {every name: number}}           -> set_weights (persisted)
-    POST /api/plan       {"goal": room, "start": room or ""}         -> route ("" = robot's room)
-    POST /api/navigate   {"room": room, "confirm_hazard": bool}      -> NavigateToRoom goal
-    POST /api/cancel     {}                                          -> cancels the goal
-    GET  /api/status     robot pose and room, navigation progress, live route, equipment, changes
+    POST /api/plan       {"goal": room, "start": room or "", "robot": name or ""}
+                         -> route ("" start = the robot's room), with "robot": the one it is for
+    POST /api/navigate   {"room": room, "confirm_hazard": bool, "share_room": bool, "robot": name or ""}
+                         -> NavigateToRoom goal; answers {message, robot: the robot sent}
+    POST /api/cancel     {"robot": name}                             -> cancels that robot's goal
+    GET  /api/status     robot pose and room, navigation progress, live route, equipment, changes,
+                         robots (the fleet: name, x, y, yaw, room, room_id, state, detail,
+                         goal_room, route_rooms, holding, navigation) and reservations
+                         ([{link, robot}]); both [] for a lone robot
     POST /api/export     {}                                          -> the planner's export: the BCF
                          file and the as-found IFC; answers {message, files: [{name, url}]}
     GET  /api/export/ID/NAME   one of those files, as an attachment (only files an export
                          of this server returned: the URL names no path)
+
+Fleet (the backend's ``robots()`` names robots; [] = a lone robot: no "robot" needed, answers
+say "robot": ""). A robot's state is idle, driving, waiting, stopped (birs_planner.fleet) or
+unknown (never heard from). ``robot`` is validated as a robot name (birs_planner.fleet) of the
+fleet; "" or absent means: for plan and navigate, the nearest free robot (fleet.nearest_free_robot:
+idle, with a pose, shortest route from its room to the goal, fleet.route_length; a plan is
+previewed for it, not started), 409 when no robot is free; for cancel, nothing: a fleet's cancel
+names the robot. A lone robot accepts only "" (there is no robot to choose). ``share_room``
+sends the robot even when the goal room is another robot's mission (the supervisor's choice).
 """
 from dataclasses import dataclass
 import http.server
@@ -44,7 +59,7 @@ import zlib
 
 import numpy as np
 
-from . import bim, hypergraph, web_access
+from . import bim, fleet, hypergraph, web_access
 from .weights import Weights
 
 DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
@@ -74,6 +89,10 @@ class RequestError(ValueError):
     """Bad input from the page or refused by the stack; the message says why (HTTP 400)."""
 
 
+class Conflict(RequestError):
+    """A valid request the fleet cannot take now (no free robot); the message says why (HTTP 409)."""
+
+
 @dataclass(frozen=True)
 class GuiParams:
     """Parameters of the operator_gui node (``~<field>``)."""
@@ -91,6 +110,7 @@ class GuiParams:
     now: str = ""  #: fixed ISO date for scan ages (as the planner server's ~now); "" = wall clock
     web_root: str = ""  #: directory of index.html, app.js, style.css; "" = the package's web/
     overview_max_px: int = OVERVIEW_MAX_PX  #: longest side of the map overview; larger maps also get tiles
+    robots: str = ""  #: fleet: the robots' names ("jackal1 jackal2", or a list); "" = a lone robot
 
     def __post_init__(self):
         if not self.host.strip():
@@ -108,6 +128,12 @@ class GuiParams:
             raise ValueError(f"overview_max_px must be an integer >= 16, got {self.overview_max_px!r}")
         if self.web_root and not os.path.isfile(os.path.join(self.web_root, "index.html")):
             raise ValueError(f"web_root {self.web_root!r} has no index.html")
+        fleet.robot_names(self.robots, "robots")  # a bad or repeated name fails here, at start-up
+
+    @property
+    def robot_names(self):
+        """The fleet's robot names, in the given order ([] = a lone robot)."""
+        return fleet.robot_names(self.robots, "robots")
 
 
 class Backend:
@@ -142,25 +168,38 @@ class Backend:
         """Persist ``weights`` (a valid Weights); returns a message."""
         raise NotImplementedError
 
-    def plan(self, start, goal):
+    def robots(self):
+        """Names of the fleet's robots the page drives; [] = a lone robot (``robot`` is always "")."""
+        return []
+
+    def robot_states(self):
+        """birs_planner.fleet.RobotState of each robot of robots(), as last heard (a robot never
+        heard: NaN pose, state "unknown"); the nearest free robot is chosen among them."""
+        return []
+
+    def plan(self, start, goal, robot=""):
         """Route dict: semantic_path [{kind ("room", "door" or "passage"), id, name, position
         [x, y], weight, and passage_kind for a passage}], waypoints [[x, y]], total_weight,
         warning, hazard_rooms, avoided_hazards, message, start, goal, storey (the one the route
-        stays on). Start and goal on different storeys: RequestError with the planner's message."""
+        stays on). Start and goal on different storeys: RequestError with the planner's message.
+        ``robot`` (a fleet): the route is planned for it (the narrow links other robots' routes
+        cross weigh more) and ``start`` "" is its room; it is a preview: no mission starts."""
         raise NotImplementedError
 
-    def navigate(self, room, confirm_hazard):
-        """Send a NavigateToRoom goal; returns a message."""
+    def navigate(self, room, confirm_hazard, robot="", share_room=False):
+        """Send a NavigateToRoom goal (to ``robot``'s action server in a fleet); returns a message."""
         raise NotImplementedError
 
-    def cancel(self):
-        """Cancel the current goal; returns a message."""
+    def cancel(self, robot=""):
+        """Cancel the current goal (of ``robot`` in a fleet); returns a message."""
         raise NotImplementedError
 
     def status(self):
         """{"pose": {x, y, yaw} or None, "pose_error", "room" (label of the robot's room on the
         active storey, "" if none), "navigation": {state, goal, message, feedback}, "route":
-        [[x, y]], "equipment": [...], "changes": [...], "stack": {"ok", "message"}}."""
+        [[x, y]], "equipment": [...], "changes": [...], "stack": {"ok", "message"}}; a fleet adds
+        "robots" [{name, x, y, yaw, room, room_id, state, detail, goal_room, route_rooms, holding,
+        navigation}] and "reservations" [{link, robot}] (the server fills [] when absent)."""
         raise NotImplementedError
 
     def export(self):
@@ -225,6 +264,21 @@ def text_field(body, key, required=True):
     if required and not value:
         raise RequestError(f"{key} must not be empty")
     return value
+
+
+def bool_field(body, key):
+    """``body[key]``, false when absent; RequestError unless it is true or false."""
+    value = body.get(key, False)
+    if not isinstance(value, bool):
+        raise RequestError(f"{key} must be true or false, got {json.dumps(value)}")
+    return value
+
+
+def parse_reservations(entries):
+    """Fleet reservations "LINK ROBOT" (birs_msgs/Fleet) -> [{"link", "robot"}] (a link name may
+    hold spaces: the robot is the last word)."""
+    pairs = (str(e).strip().rsplit(" ", 1) for e in entries)
+    return [{"link": p[0], "robot": p[1]} for p in pairs if len(p) == 2]
 
 
 #: RGB of map cells: free, unknown, and occupied cells by material class.
@@ -415,23 +469,81 @@ class OperatorGuiServer:
         weights = parse_weights_body(body)
         return {"message": self.backend.set_weights(weights), "weights": weights.to_dict()}
 
+    def robot_field(self, body):
+        """The robot ``body`` names: "" (none given) or a robot of the fleet; RequestError naming a
+        bad or unknown one."""
+        try:
+            name = fleet.check_robot_name(text_field(body, "robot", required=False), "robot", empty_ok=True)
+        except ValueError as exc:
+            raise RequestError(str(exc)) from None
+        names = self.backend.robots()
+        if name and not names:
+            raise RequestError(f"robot: {name!r}: this operator GUI drives a lone robot (its ~robots is empty)")
+        if name and name not in names:
+            raise RequestError(f"robot: no robot {name!r} in the fleet ({', '.join(names)})")
+        return name
+
+    def nearest_free_robot(self, goal):
+        """(name, route) of the free robot whose route to ``goal`` is shortest (the route planned
+        for it from its room: a preview). RequestError when the planner refused ``goal`` for every
+        free robot (e.g. an unknown room); Conflict saying why each robot was passed over when no
+        robot is free."""
+        routes, refusals = {}, {}
+
+        def length(state):  # asked for the free robots with a pose only (fleet.nearest_free_robot)
+            if not state.room_id:
+                refusals[state.robot] = "in no room"
+                return None
+            try:
+                routes[state.robot] = self.backend.plan(state.room_id, goal, state.robot)
+            except RequestError as exc:
+                refusals[state.robot] = str(exc)
+                return None
+            return fleet.route_length((state.x, state.y), routes[state.robot]["waypoints"])
+
+        states = sorted(self.backend.robot_states(), key=lambda s: s.robot)
+        name, _ = fleet.nearest_free_robot(states, length)
+        if name is not None:
+            return name, routes[name]
+        planner_said = {text for text in refusals.values() if text != "in no room"}
+        if planner_said and all(r in refusals for r in (s.robot for s in states if s.free and s.has_pose)):
+            raise RequestError("; ".join(sorted(planner_said)))  # the goal, not the fleet, is the problem
+        reasons = [f"{s.robot} is {s.state}" + (f" ({s.detail})" if s.detail else "") if not s.free
+                   else f"{s.robot}'s position is unknown" if not s.has_pose else f"{s.robot}: {refusals[s.robot]}"
+                   for s in states]
+        raise Conflict(f"no free robot for {goal}: {'; '.join(reasons) or 'the fleet has no robot'} "
+                       "(choose a robot, or wait for one to be idle)")
+
     def api_plan(self, body):
-        check_keys(body, required={"goal"}, optional={"start"})
-        return self.backend.plan(text_field(body, "start", required=False), text_field(body, "goal"))
+        check_keys(body, required={"goal"}, optional={"start", "robot"})
+        start, goal, robot = text_field(body, "start", required=False), text_field(body, "goal"), self.robot_field(body)
+        if robot or not self.backend.robots():
+            return {**self.backend.plan(start, goal, robot), "robot": robot}
+        robot, route = self.nearest_free_robot(goal)
+        if start:  # planned from the robot's room to choose it; the supervisor asked from elsewhere
+            route = self.backend.plan(start, goal, robot)
+        return {**route, "robot": robot}
 
     def api_navigate(self, body):
-        check_keys(body, required={"room"}, optional={"confirm_hazard"})
-        confirm = body.get("confirm_hazard", False)
-        if not isinstance(confirm, bool):
-            raise RequestError(f"confirm_hazard must be true or false, got {json.dumps(confirm)}")
-        return {"message": self.backend.navigate(text_field(body, "room"), confirm)}
+        check_keys(body, required={"room"}, optional={"confirm_hazard", "share_room", "robot"})
+        room, robot = text_field(body, "room"), self.robot_field(body)
+        confirm, share = bool_field(body, "confirm_hazard"), bool_field(body, "share_room")
+        if not robot and self.backend.robots():
+            robot, _ = self.nearest_free_robot(room)
+        return {"message": self.backend.navigate(room, confirm, robot, share), "robot": robot}
 
     def api_cancel(self, body):
-        check_keys(body)
-        return {"message": self.backend.cancel()}
+        check_keys(body, optional={"robot"})
+        robot, names = self.robot_field(body), self.backend.robots()
+        if names and not robot:  # no "the current goal" in a fleet: each robot has its own
+            raise RequestError(f"missing field(s): robot (the robot whose goal to cancel: {', '.join(names)})")
+        return {"message": self.backend.cancel(robot)}
 
     def api_status(self):
-        return self.backend.status()
+        status = self.backend.status()
+        status.setdefault("robots", [])
+        status.setdefault("reservations", [])
+        return status
 
     def api_export(self, body):
         check_keys(body)
@@ -555,6 +667,8 @@ class OperatorGuiServer:
             def answer(self, call):
                 try:
                     self.send_json(200, call())
+                except Conflict as exc:
+                    self.send_json(409, {"error": str(exc)})
                 except RequestError as exc:
                     self.send_json(400, {"error": str(exc)})
                 except BackendUnavailable as exc:

@@ -6,6 +6,9 @@ The locator node feeds every UWB range, with the tag position at its time stamp,
 spread in two dimensions it is *ready* and can be solved with
 :func:`uwb_equipment.trilateration.locate_beacon_with_covariance`.
 
+A fleet: each sample remembers the robot whose tag measured it, so an estimate can say which
+robots' ranges located the anchor (:attr:`AnchorEstimate.robots`; a lone robot is "").
+
 Run this file to feed a simulated drive past two anchors into a collector.
 """
 from collections import deque
@@ -15,7 +18,8 @@ import math
 import numpy as np
 
 from uwb_equipment.survey import SpacingFilter, select_positions
-from uwb_equipment.trilateration import GeometryLimits, geometry_problem, locate_beacon_with_covariance
+from uwb_equipment.trilateration import (BeaconFit, GeometryLimits, geometry_problem,
+                                         locate_beacon_with_covariance)
 
 
 @dataclass(frozen=True)
@@ -33,8 +37,17 @@ class CollectorParams:
     limits: GeometryLimits = field(default_factory=GeometryLimits)
 
 
+@dataclass(frozen=True)
+class AnchorEstimate:
+    """An anchor located from some of its samples, and who measured them."""
+
+    fit: BeaconFit
+    #: Sorted names of the robots whose ranges the fit used; () when only a lone (unnamed) robot's.
+    robots: tuple
+
+
 class AnchorSamples:
-    """The kept samples of one anchor: rows (x, y, z_tag, range) in arrival order."""
+    """The kept samples of one anchor: rows (x, y, z_tag, range, robot) in arrival order."""
 
     def __init__(self, params):
         self.params = params
@@ -44,20 +57,27 @@ class AnchorSamples:
     def __len__(self):
         return len(self._rows)
 
-    def add(self, x, y, z, measured_range):
+    def add(self, x, y, z, measured_range, robot=""):
         """Keep the sample if its position is new enough; True when kept."""
         if not self._spacing.far_enough(x, y):
             return False
         if len(self._rows) >= self.params.max_positions:
             old = self._rows.popleft()
             self._spacing.remove(old[0], old[1])
-        self._rows.append((x, y, z, measured_range))
+        self._rows.append((x, y, z, measured_range, robot))
         self._spacing.add(x, y)
         return True
 
     def rows(self):
         """(N, 4) array of x, y, z_tag, range."""
-        return np.asarray(self._rows, dtype=float).reshape(-1, 4)
+        return np.asarray([row[:4] for row in self._rows], dtype=float).reshape(-1, 4)
+
+    def robots_at(self, positions):
+        """Sorted names of the robots that measured the samples at ``positions`` (rows starting
+        x, y, taken from :meth:`rows`); the lone robot's "" is left out. Kept positions are at least
+        min_spacing apart, so a position names exactly one sample."""
+        robot_at = {(row[0], row[1]): row[4] for row in self._rows}
+        return tuple(sorted({robot_at[(float(x), float(y))] for x, y in positions[:, :2]} - {""}))
 
     def clear(self):
         self._rows.clear()
@@ -77,8 +97,9 @@ class RangeCollector:
         self.params = params
         self._anchors = {}
 
-    def add(self, anchor_id, x, y, z, measured_range):
-        """Add one range (m) measured with the tag at (x, y, z); True when the sample is kept.
+    def add(self, anchor_id, x, y, z, measured_range, robot=""):
+        """Add one range (m) measured with ``robot``'s tag at (x, y, z) ("" = the lone robot);
+        True when the sample is kept.
 
         Raises ValueError for an empty anchor id, a non-finite position, or a non-finite or
         negative range, so the caller can log what was wrong with the measurement.
@@ -93,7 +114,7 @@ class RangeCollector:
         samples = self._anchors.get(anchor_id)
         if samples is None:
             samples = self._anchors[anchor_id] = AnchorSamples(self.params)
-        return samples.add(float(x), float(y), float(z), float(measured_range))
+        return samples.add(float(x), float(y), float(z), float(measured_range), str(robot))
 
     def anchors(self):
         return sorted(self._anchors)
@@ -115,16 +136,21 @@ class RangeCollector:
     def ready(self, anchor_id, min_positions=None):
         return self.problem(anchor_id, min_positions) is None
 
-    def solve(self, anchor_id, anchor_z, count=None, loss="linear", f_scale=0.3):
+    def estimate(self, anchor_id, anchor_z, count=None, loss="linear", f_scale=0.3):
         """Locate ``anchor_id`` at height ``anchor_z`` from ``count`` of its kept samples taken
-        evenly along the path (all when None); a :class:`BeaconFit`. Raises ValueError as
+        evenly along the path (all when None); an :class:`AnchorEstimate`. Raises ValueError as
         :func:`locate_beacon_with_covariance` does (e.g. colinear positions)."""
         samples = self._anchors.get(anchor_id)
         if not samples:
             raise ValueError(f"anchor {anchor_id}: no ranges collected")
         rows = select_positions(samples.rows(), self.params.min_spacing, count)
-        return locate_beacon_with_covariance(rows[:, :3], rows[:, 3], anchor_z, loss, f_scale=f_scale,
-                                             limits=self.params.limits)
+        fit = locate_beacon_with_covariance(rows[:, :3], rows[:, 3], anchor_z, loss, f_scale=f_scale,
+                                            limits=self.params.limits)
+        return AnchorEstimate(fit=fit, robots=samples.robots_at(rows))
+
+    def solve(self, anchor_id, anchor_z, count=None, loss="linear", f_scale=0.3):
+        """The :class:`BeaconFit` of :meth:`estimate`."""
+        return self.estimate(anchor_id, anchor_z, count, loss, f_scale).fit
 
     def clear(self, anchor_id=None):
         """Forget the samples of one anchor (after it was located), or of all."""
