@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from birs_planner import fleet
-from birs_planner.follower import robot_ahead
+from birs_planner.follower import mark_robots, robot_on_path
 from birs_planner.planner import Planner
 from bim_map_merge.fleet_mask import beams_clear_of_robots
 
@@ -161,9 +161,26 @@ def test_beams_that_end_on_another_robot_are_not_merged():
     assert beams_clear_of_robots((1.0, 1.0, 0.0), angles, ranges, [], 0.45).all()
 
 
-def test_a_robot_ahead_stops_the_follower_one_behind_does_not():
-    others = {"jackal2": (1.0, 0.0), "jackal3": (-0.8, 0.0)}
-    assert robot_ahead((0.0, 0.0, 0.0), others, clearance=1.2) == "jackal2"
-    assert robot_ahead((0.0, 0.0, math.pi), others, clearance=1.2) == "jackal3"
-    assert robot_ahead((0.0, 0.0, math.pi / 2), others, clearance=1.2) is None
-    assert robot_ahead((0.0, 0.0, 0.0), others, clearance=0.9) is None
+def test_a_robot_on_the_path_ahead_stops_the_follower_one_beside_or_behind_does_not():
+    path = np.column_stack([np.linspace(0.0, 1.5, 31), np.zeros(31)])  # straight ahead along +x
+    assert robot_on_path((0.0, 0.0, 0.0), path, {"jackal2": (1.0, 0.3)}, clearance=0.6) == "jackal2"
+    assert robot_on_path((0.0, 0.0, 0.0), path, {"jackal2": (1.0, 0.9)}, clearance=0.6) is None  # passing beside
+    assert robot_on_path((0.0, 0.0, 0.0), path, {"jackal3": (-0.5, 0.0)}, clearance=0.6) is None  # behind
+    assert robot_on_path((0.0, 0.0, 0.0), path, {"a": (1.2, 0.1), "b": (0.5, -0.2)}, clearance=0.6) == "b"
+    assert robot_on_path((0.0, 0.0, 0.0), path[:1], {"jackal2": (0.4, 0.2)}, clearance=0.6) == "jackal2"
+
+
+def test_other_robots_become_discs_of_obstacle_for_a_path_around_them(sample_building):
+    from birs_planner import grid as bim_grid
+    from birs_planner.astar import AStar, CostParams, Costmap
+    g = bim_grid.rasterize(sample_building)
+    planner = AStar(Costmap(g, CostParams()))
+    straight = planner.plan((30.0, 13.0), (30.0, 19.0))  # across the open space M103
+    marked = mark_robots(g, [(30.0, 16.0)], radius=0.35)
+    col, row = (int(v) for v in g.world_to_cell(30.0, 16.0))
+    assert marked.occupancy[row, col] == 100 and g.occupancy[row, col] != 100  # the input is left as it was
+    around = AStar(planner.costmap.updated(marked)).plan((30.0, 13.0), (30.0, 19.0))
+    around, straight = np.asarray(around.points), np.asarray(straight.points)
+    gap = np.min(np.hypot(around[:, 0] - 30.0, around[:, 1] - 16.0))
+    assert np.min(np.hypot(straight[:, 0] - 30.0, straight[:, 1] - 16.0)) < 0.1
+    assert gap > 0.6  # the check's clearance: the robot drives on around it

@@ -168,9 +168,13 @@ function showFleet() {
     ? "Narrow passages held: " + held.map((h) => `${h.link} by ${h.robot}`).join(", ") : "";
 }
 
+// What drawFleet drew from: the status poll redraws only when it changed.
+function fleetDrawKey() { return JSON.stringify([fleetRobots(), state.storey, Boolean(state.bounds)]); }
+
 // Each robot with a pose, its name and the rooms its route still crosses (a dashed line from
 // the robot through their centres), in its state's colour; the grid's storey only.
 function drawFleet() {
+  state.fleetKey = fleetDrawKey();
   const layer = $("fleet-layer");
   layer.replaceChildren();
   if (!state.bounds || !onActiveStorey()) return;
@@ -845,8 +849,7 @@ function showStatus(s) {
   $("robot-room").textContent = s.room || "–";
   populateRobots();
   showFleet();
-  const fleetKey = JSON.stringify([s.robots, state.storey]);
-  if (fleetKey !== state.fleetKey) { state.fleetKey = fleetKey; drawFleet(); }
+  if (fleetDrawKey() !== state.fleetKey) drawFleet();
 
   const nav = s.navigation || { state: "idle" };  // a fleet: the last goal sent, of nav.robot
   const fb = nav.feedback;

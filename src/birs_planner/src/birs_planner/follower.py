@@ -56,9 +56,15 @@ class FollowerParams:
     passage_approach_distance: float = 3.0
     #: fleet: m from a narrow passage's centre, once through, at which the robot gives it back
     passage_release_distance: float = 1.5
-    #: fleet: m between centres below which another robot ahead (within 60 degrees of the heading)
-    #: stops this one until it moves away: the costmap does not hold the other robots
-    robot_clearance: float = 1.2
+    #: fleet: m; another robot this close to the path ahead (or in front of the robot) stops it:
+    #: the costmap does not hold the other robots (two Jackals side by side touch at 0.43 m)
+    robot_clearance: float = 0.6
+    #: fleet: m of path ahead checked for other robots (about the distance to stop at cruise speed)
+    robot_lookahead: float = 1.5
+    #: fleet: s stopped for another robot after which the robot re-plans around it (and every
+    #: robot it knows of), each a disc of robot_radius_for_others m
+    robot_wait_replan: float = 3.0
+    robot_radius_for_others: float = 0.35
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
@@ -203,16 +209,36 @@ def backup_is_clear(costmap, pose, distance, half_width):
     return bool(np.all(costmap.clearance(row, col) >= half_width))
 
 
-def robot_ahead(pose, others, clearance, half_angle=math.radians(60)):
-    """The closest of ``others`` ({name: (x, y)}) within ``clearance`` of ``pose`` (x, y, yaw) and
-    within ``half_angle`` of its heading: the robot must not drive on (None: the way is free)."""
+def robot_on_path(pose, path_ahead, others, clearance):
+    """The closest of ``others`` ({name: (x, y)}) in front of the robot (``pose`` (x, y, yaw))
+    and within ``clearance`` of its path ahead (``path_ahead``: (N, 2) points, the next metres of
+    it) or of the robot itself: the robot must stop. None: the way is free (a robot behind or
+    beside it is left to stop for this one)."""
     x, y, yaw = pose
-    best = (None, clearance)
+    pts = np.asarray(path_ahead, dtype=np.float64).reshape(-1, 2)
+    best = (None, math.inf)
     for name, (ox, oy) in others.items():
-        d = math.hypot(ox - x, oy - y)
-        if d >= best[1] or not math.isfinite(d):
+        if not (math.isfinite(ox) and math.isfinite(oy)):
             continue
-        bearing = math.atan2(oy - y, ox - x) - yaw
-        if abs(math.atan2(math.sin(bearing), math.cos(bearing))) <= half_angle:
+        near_path = pts.size and float(np.min(np.hypot(pts[:, 0] - ox, pts[:, 1] - oy))) < clearance
+        d = math.hypot(ox - x, oy - y)
+        in_front = (ox - x) * math.cos(yaw) + (oy - y) * math.sin(yaw) > 0
+        if in_front and (near_path or d < clearance) and d < best[1]:
             best = (name, d)
     return best[0]
+
+
+def mark_robots(grid, others, radius):
+    """A copy of ``grid`` (gridmap.GridMap) with a disc of ``radius`` m occupied at each of
+    ``others`` [(x, y)]: the other robots as obstacles, for a path around them."""
+    from .gridmap import OCCUPIED
+    out = grid.copy()
+    r = int(math.ceil(radius / grid.resolution))
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = dx * dx + dy * dy <= (radius / grid.resolution) ** 2
+    for ox, oy in others:
+        col, row = (int(v) for v in grid.world_to_cell(ox, oy))
+        rows, cols = row + dy[disc], col + dx[disc]
+        inside = grid.inside(cols, rows)
+        out.occupancy[rows[inside], cols[inside]] = OCCUPIED
+    return out
