@@ -14,7 +14,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from std_srvs.srv import Trigger
 
 from birs_msgs.msg import Fleet, NavigateToRoomAction, NavigateToRoomGoal
-from birs_msgs.srv import GetBuilding, GetMapChanges
+from birs_msgs.srv import GetBuilding, GetMapChanges, PlanSemanticPath
 from birs_planner import bim
 
 GOALS = {"jackal1": "M106", "jackal2": "M103"}  # W -> D04 -> N -> ... for both
@@ -63,6 +63,13 @@ class FleetCheck(unittest.TestCase):
         # both goals at once
         for name, room in GOALS.items():
             clients[name].send_goal(NavigateToRoomGoal(room=room))
+        time.sleep(2.0)
+        # a third robot is not sent into a room another robot's mission goes to (unless asked)
+        plan = rospy.ServiceProxy("/birs/plan_semantic_path", PlanSemanticPath)
+        refused = plan(start="W", goal=GOALS["jackal1"], robot="jackal3", start_mission=True)
+        self.assertFalse(refused.success, "a second robot was sent into jackal1's mission room")
+        self.assertIn("jackal1's mission", refused.message)
+        self.assertTrue(plan(start="W", goal=GOALS["jackal1"]).success, "a plan to look at is never refused")
         results = {}
 
         def wait(name):
@@ -125,6 +132,18 @@ class FleetCheck(unittest.TestCase):
             goal = building.room(room)
             self.assertIn(goal.id, [v.room_id for v in mission.visits])
             self.assertEqual(goal.last_scan_by, name, f"{room}'s last scan is not tagged {name}")
+
+        if rospy.get_param("~swap", False):  # head-on: each to the other's room, both via N's centre
+            for name in GOALS:
+                other = next(n for n in GOALS if n != name)
+                clients[name].send_goal(NavigateToRoomGoal(room=GOALS[other]))
+            for name in GOALS:
+                clients[name].wait_for_result(rospy.Duration(300))
+                result = clients[name].get_result()
+                rospy.loginfo("fleet: swap %s: %s", name, result.message if result else "no result")
+                self.assertEqual(clients[name].get_state(), GoalStatus.SUCCEEDED, f"swap {name}")
+            self.assertEqual(rospy.get_param("/simulator/contact_steps", {}), {}, "contacts in the swap")
+            rospy.loginfo("fleet: closest approach with the swap %.2f m", separation["min"])
 
 
 if __name__ == "__main__":
