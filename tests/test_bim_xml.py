@@ -24,11 +24,13 @@ def test_ifc_to_xml_to_model_round_trip(tmp_path, sample_building):
 
 def test_round_trip_keeps_learned_knowledge(tmp_path, building):
     building.rooms[0].last_scan = bim.parse_time("2026-12-02T10:30:00Z")
+    building.rooms[0].last_scan_by = "jackal2"  # a fleet: who scanned it
     building.rooms[0].construction_activity = "Électricité — <tirage de câbles> & tests"
     building.rooms[0].equipment_ids = ["id34"]
     building.equipment.append(bim.Equipment(id="id34", name="Welder", position=(6.62, 1.44, 1.66),
                                             room_id=building.rooms[0].id, covariance_xy=(0.01, 0, 0, 0.02),
-                                            n_ranges=70, source="uwb", stamp=bim.parse_time("2026-12-02")))
+                                            n_ranges=70, source="uwb", stamp=bim.parse_time("2026-12-02"),
+                                            robots=["jackal1", "jackal2"]))
     building.changes.append(bim.MapChange(id="c1", kind="new_obstacle", center=(10.0, 5.5), size=(1.2, 0.8),
                                           room_id=building.rooms[3].id, cells=380,
                                           first_seen=bim.parse_time("2026-12-02T10:00:00"),
@@ -37,6 +39,13 @@ def test_round_trip_keeps_learned_knowledge(tmp_path, building):
     path = tmp_path / "db.birs.xml"
     bim.save(building, path)
     assert bim.read(str(path)) == building
+
+
+def test_xsd_rejects_a_robot_name_that_is_not_a_ros_name(tmp_path, building):
+    building.rooms[0].last_scan_by = "robot 1"
+    with pytest.raises(bim.BuildingError, match="last_scan_by"):
+        bim.save(building, tmp_path / "db.birs.xml")
+    assert not (tmp_path / "db.birs.xml").exists()
 
 
 def _corrupt(tmp_path, sample_building, old, new):

@@ -89,7 +89,7 @@ def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_
     assert store.record_mission(m) == [east]
     assert east.coverage == 0.75
     # a later merge that saw less keeps the best coverage; the same id replaces the record
-    m2 = bim.Mission(id="m2", kind="survey", goal=east.name, outcome="failed",
+    m2 = bim.Mission(id="m2", kind="survey", goal=east.name, outcome="failed", robot="jackal2",
                      coverage=[bim.RoomCoverage(east.id, 0.2, 0.3)])
     assert store.record_mission(m2) == [] and east.coverage == 0.75
     again = bim.read(path)
@@ -97,6 +97,10 @@ def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_
     assert again.missions == [m, m2] and again.room(east.id).coverage == 0.75
     assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m)) == m
     assert ros_convert.mission_from_msg(ros_convert.mission_to_msg(m2)) == m2
+    bad = ros_convert.mission_to_msg(m2)
+    bad.robot = "jackal 2"
+    with pytest.raises(ValueError, match="mission robot"):
+        ros_convert.mission_from_msg(bad)
     bad = ros_convert.mission_to_msg(m2)
     bad.coverage[0].total = 1.5
     with pytest.raises(ValueError, match="fractions"):

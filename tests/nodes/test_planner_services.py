@@ -8,8 +8,9 @@ import rospy
 import rostest
 
 from birs_msgs.msg import Equipment, MapChange, Mission, RoomCoverage, RoomVisit
+from birs_msgs.msg import Fleet, RobotStatus
 from birs_msgs.srv import (Export, GetBuilding, GetWeights, MarkVisited, PlanSemanticPath, RecordMission,
-                           RegisterEquipment, SetMapChanges, SetRoomAttributes, SetWeights)
+                           RegisterEquipment, ReservePassage, SetMapChanges, SetRoomAttributes, SetWeights)
 from birs_planner import bim
 
 
@@ -191,6 +192,54 @@ class PlannerServices(unittest.TestCase):
         parent = os.path.dirname(r.directory)
         self.assertFalse(os.path.exists(os.path.join(parent, "ok")), "a refused export made its directory")
         self.assertFalse(os.path.exists(os.path.join(os.path.dirname(parent), "escape")))
+
+
+    def test_10_fleet_reservations_busy_links_and_tagged_visits(self):
+        reserve = proxy("reserve_passage", ReservePassage)
+        status = rospy.Publisher("/birs/robot_status", RobotStatus, queue_size=5)
+        for name, y in (("jackal1", 24.5), ("jackal2", 23.0)):
+            msg = RobotStatus(robot=name, state="idle")
+            msg.pose.x, msg.pose.y = 2.0, y
+            rospy.sleep(0.5)
+            status.publish(msg)
+        held = reserve(robot="jackal1", link="D04", release=False)
+        self.assertTrue(held.granted and held.narrow, held.message)
+        refused = reserve(robot="jackal2", link="D04", release=False)
+        self.assertEqual((refused.granted, refused.holder), (False, "jackal1"), refused.message)
+        wide = reserve(robot="jackal2", link="D02", release=False)
+        self.assertTrue(wide.granted and not wide.narrow, wide.message)
+        for bad, expected in ((dict(robot="jackal 2", link="D04"), "not a robot name"),
+                              (dict(robot="jackal2", link="D99"), "no door or passage")):
+            r = reserve(release=False, **bad)
+            self.assertFalse(r.granted)
+            self.assertIn(expected, r.message)
+        fleet = rospy.wait_for_message("/birs/fleet", Fleet, timeout=5)
+        self.assertIn("D04 jackal1", list(fleet.reservations))
+        # jackal2 plans through the door jackal1 holds: w_busy on it, the route waits there
+        busy = self.plan(start="W", goal="M103", now="", robot="jackal2")
+        alone = self.plan(start="W", goal="M103", now="")
+        self.assertEqual(list(busy.busy_links), ["D04"], busy.message)
+        weights = self.get_weights().weights
+        self.assertAlmostEqual(busy.total_weight, alone.total_weight + weights.w_busy)
+        self.assertTrue(reserve(robot="jackal1", link="", release=True).granted)
+        self.assertTrue(reserve(robot="jackal2", link="D04", release=False).granted)
+        reserve(robot="jackal2", link="", release=True)
+        # a mission plan claims its goal room: another robot is refused it unless share_room
+        mine = self.plan(start="W", goal="M102", now="", robot="jackal1", start_mission=True)
+        self.assertTrue(mine.success, mine.message)
+        other = self.plan(start="W", goal="M102", now="", robot="jackal2", start_mission=True)
+        self.assertFalse(other.success)
+        self.assertIn("jackal1's mission", other.message)
+        shared = self.plan(start="W", goal="M102", now="", robot="jackal2", start_mission=True, share_room=True)
+        self.assertTrue(shared.success, shared.message)
+        self.assertFalse(self.plan(start="W", goal="M102", now="", start_mission=True).success)  # needs a robot
+        for name in ("jackal1", "jackal2"):
+            reserve(robot=name, link="", release=True)
+        # visits are tagged with the robot that made them, in the database
+        r = self.mark_visited(rooms=["M102"], time="2026-12-02", robot="jackal2")
+        self.assertTrue(r.success and "by jackal2" in r.message, r.message)
+        self.assertEqual(bim.read(self.database).room("M102").last_scan_by, "jackal2")
+        self.assertFalse(self.mark_visited(rooms=["M102"], time="", robot="jackal 2").success)
 
 
 if __name__ == "__main__":
