@@ -125,8 +125,14 @@ def test_the_nearest_free_robot_is_sent(building):
 
 
 @pytest.mark.parametrize("text, message", [
+    ("robots:\n  - {name: jackal1, x: 2, y: 10}\n  - {name: jackal1, x: 2, y: 14}\n", "duplicate robot name"),
+    ("- {name: 'robot 1', x: 2, y: 10}\n", "must be a ROS name"),
+    ("- {name: jackal1, x: 2}\n", "missing y"),
+    ("- {name: jackal1, x: 2, y: nowhere}\n", "y must be a number"),
+    ("- {name: jackal1, x: 2, y: 1, z: 0}\n", "unknown key"),
+    ("[]\n", "no robot listed"),
     ("- {name: jackal1, x: 2, y: 1, yaw: .nan}\n", "yaw must be a number"),
-    ("{fleet: []}\n", "expected a list of robots"),
+    ("{fleet: []}\n", "single key .robots."),
     ("- jackal1\n", "expected a mapping"),
     ("- {name: jackal1, x: 2, y: [1]}\n", "y must be a number"),
 ])

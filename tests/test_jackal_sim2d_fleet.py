@@ -102,18 +102,11 @@ def test_robot_groups_are_distinct_bits_apart_from_the_building():
         world.robot_group(world.MAX_ROBOTS)
 
 
-@pytest.mark.parametrize("text, message", [
-    ("robots:\n  - {name: jackal1, x: 2, y: 10}\n  - {name: jackal1, x: 2, y: 14}\n", "duplicate robot name"),
-    ("- {name: 'robot 1', x: 2, y: 10}\n", "must be a ROS name"),
-    ("- {name: jackal1, x: 2}\n", "missing y"),
-    ("- {name: jackal1, x: 2, y: nowhere}\n", "y must be a number"),
-    ("- {name: jackal1, x: 2, y: 1, z: 0}\n", "unknown key"),
-    ("[]\n", "no robot listed"),
-])
-def test_a_bad_fleet_file_names_the_file_the_robot_and_the_problem(tmp_path, text, message):
+def test_a_bad_fleet_file_is_a_config_error_naming_the_file(tmp_path):
+    """The simulator reads the fleet file with birs_planner.fleet.load_fleet (its cases: test_fleet)."""
     path = tmp_path / "fleet.yaml"
-    path.write_text(text)
-    with pytest.raises(config.ConfigError, match=message) as err:
+    path.write_text("- {name: jackal1, x: 2}\n")
+    with pytest.raises(config.ConfigError, match="missing y") as err:
         config.load_robots(str(path))
     assert str(path) in str(err.value)
 

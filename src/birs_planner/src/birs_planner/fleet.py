@@ -24,6 +24,8 @@ import math
 import re
 from typing import Dict, List
 
+from .params import read_yaml_list
+
 #: A robot's name is a ROS name: it is the namespace of its nodes and the prefix of its frames.
 ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
@@ -245,20 +247,7 @@ def load_fleet(path):
     """The robots of a fleet YAML: a list (or ``robots:``) of {name, x, y, yaw?, machine?} ->
     [(name, (x, y, yaw))], in file order. The simulator spawns them there and each robot's AMCL
     starts there. FleetFileError names the file, the entry and what was expected."""
-    import yaml  # here: most users of this module never read a fleet file
-    try:
-        with open(path, encoding="utf-8") as stream:
-            data = yaml.safe_load(stream)
-    except OSError as exc:
-        raise FleetFileError(f"{path}: cannot read the fleet file: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise FleetFileError(f"{path}: not valid YAML{where}") from None
-    if isinstance(data, dict) and set(data) == {"robots"}:
-        data = data["robots"]
-    if not isinstance(data, list):
-        raise FleetFileError(f"{path}: expected a list of robots (or a mapping 'robots:' holding one)")
+    data = read_yaml_list(path, "robots", FleetFileError)
     if not data:
         raise FleetFileError(f"{path}: no robot listed")
     robots = []

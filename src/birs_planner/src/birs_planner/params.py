@@ -38,3 +38,28 @@ def active_storey_param(get_param):
     storey with the most rooms, see ``Building.storey``). ``get_param`` is ``rospy.get_param``."""
     own = str(get_param("~storey", "") or "").strip()
     return own or str(get_param("storey", "") or "").strip()
+
+
+def read_yaml_list(path, key, error=ValueError):
+    """The list a YAML file holds, bare or as its single key ``key`` ([] for an empty file);
+    ``error`` (an exception class) names the file and, for bad YAML, the line."""
+    import yaml  # here: most users of this module never read a file
+    try:
+        with open(path, encoding="utf-8") as stream:
+            data = yaml.safe_load(stream)
+    except OSError as exc:
+        raise error(f"{path}: cannot read {key} file: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        raise error(f"{path}: not valid YAML{where}") from None
+    if data is None:
+        return []
+    if isinstance(data, dict):
+        if set(data) != {key}:
+            raise error(f"{path}: expected a list, or a mapping with the single key '{key}', "
+                        f"got keys {sorted(map(str, data))}")
+        data = data[key] or []
+    if not isinstance(data, list):
+        raise error(f"{path}: expected a list of {key}, got {type(data).__name__}")
+    return data

@@ -12,9 +12,8 @@ from dataclasses import dataclass, field, fields
 import math
 from typing import Tuple
 
-import yaml
-
 from birs_planner.fleet import FleetFileError, load_fleet
+from birs_planner.params import read_yaml_list
 
 #: Material classes an extra obstacle may have (birs_planner.bim.MATERIAL_CLASSES less "free").
 OBSTACLE_MATERIALS = ("concrete", "drywall", "glass", "door", "furniture", "other")
@@ -344,25 +343,7 @@ class Obstacle:
 
 
 def _read_list(path, key):
-    try:
-        with open(path, encoding="utf-8") as stream:
-            data = yaml.safe_load(stream)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read {key} file: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{path}: not valid YAML{where}") from None
-    if data is None:
-        return []
-    if isinstance(data, dict):
-        if set(data) != {key}:
-            raise ConfigError(f"{path}: expected a list, or a mapping with the single key '{key}', "
-                              f"got keys {sorted(map(str, data))}")
-        data = data[key] or []
-    if not isinstance(data, list):
-        raise ConfigError(f"{path}: expected a list of {key}, got {type(data).__name__}")
-    return data
+    return read_yaml_list(path, key, ConfigError)
 
 
 def _entry_fields(path, what, index, entry, required, optional):
