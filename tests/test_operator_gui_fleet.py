@@ -9,7 +9,7 @@ import math
 import pytest
 
 from birs_planner import fleet, operator_gui as gui
-from test_operator_gui_api import OUT, ROOM_S1, ROOM_W, FakeBackend, chromium_driver, load_node, request, start_server
+from test_operator_gui_api import OUT, ROOM_S1, ROOM_W, FakeBackend, chromium_driver, request, start_server
 
 ROOM_E = dict(ROOM_W, id="e-id", name="E", long_name="CORRIDOR EST", label="CORRIDOR EST", center=[40.0, 15.0],
               footprint=[[38, 0], [42, 0], [42, 30], [38, 30]], hazard_level="none", construction_activity="")
@@ -226,17 +226,21 @@ def test_robots_parameter_is_validated():
         gui.GuiParams(robots="/jackal1")
 
 
-def test_node_reads_a_fleet_entry_as_a_robot_state():
-    pytest.importorskip("rospy", reason="the node needs rospy (run pytest through tools/with_ros.sh)")
+def test_a_fleet_entry_converts_to_a_robot_state_and_back():
+    pytest.importorskip("genpy", reason="the messages need genpy (run pytest through tools/with_ros.sh)")
     from birs_msgs.msg import RobotStatus
+    from birs_planner import ros_convert
     msg = RobotStatus(robot="jackal1", room_id="w-id", state="waiting", detail="waiting for D01 (held by jackal2)",
                       goal_room="e-id", route_links=["D01"], route_rooms=["s1-id", "e-id"], holding="")
     msg.pose.x, msg.pose.y, msg.pose.theta = 1.0, 2.0, 0.5
-    state = load_node().robot_state_from_msg(msg)
+    msg.header.stamp.secs = 12
+    state = ros_convert.robot_state_from_msg(msg)
     assert state == fleet.RobotState(robot="jackal1", x=1.0, y=2.0, yaw=0.5, room_id="w-id", state="waiting",
                                      detail="waiting for D01 (held by jackal2)", goal_room="e-id",
-                                     route_links=["D01"], route_rooms=["s1-id", "e-id"])
+                                     route_links=["D01"], route_rooms=["s1-id", "e-id"], stamp=12.0)
     assert not state.free and state.has_pose
+    back = ros_convert.robot_state_to_msg(state, "map")
+    assert ros_convert.robot_state_from_msg(back) == state and back.header.frame_id == "map"
 
 
 # -- the page in a real browser ----------------------------------------------------------------------------

@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """rostest: two robots, one shared narrow door, one database (see fleet.test)."""
+import json
 import math
 import threading
 import time
 import unittest
+import urllib.error
+import urllib.request
 
 import actionlib
 import rospy
@@ -133,6 +136,29 @@ class FleetCheck(unittest.TestCase):
             self.assertIn(goal.id, [v.room_id for v in mission.visits])
             self.assertEqual(goal.last_scan_by, name, f"{room}'s last scan is not tagged {name}")
 
+        # the operator page: both robots listed; without a robot it sends the nearest free one
+        url = rospy.get_param("/operator_gui/url")
+        status = self.api(url, "GET", "/api/status")
+        self.assertEqual(sorted(r["name"] for r in status["robots"]), sorted(GOALS))
+        self.assertTrue(all(r["state"] == "idle" for r in status["robots"]), status["robots"])
+        sent = self.api(url, "POST", "/api/navigate", {"room": "N"})
+        # from M103 through D12 to N's centre is shorter than from M106 through D15
+        self.assertEqual(sent["robot"], "jackal2", sent)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            robots = {r["name"]: r for r in self.api(url, "GET", "/api/status")["robots"]}
+            if robots["jackal2"]["state"] == "driving":
+                break
+            time.sleep(0.5)
+        self.assertEqual(robots["jackal2"]["state"], "driving", robots["jackal2"])
+        self.assertEqual(robots["jackal1"]["state"], "idle")
+        self.api(url, "POST", "/api/cancel", {"robot": "jackal2"})
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and robots["jackal2"]["state"] != "idle":
+            time.sleep(0.5)
+            robots = {r["name"]: r for r in self.api(url, "GET", "/api/status")["robots"]}
+        self.assertEqual(robots["jackal2"]["state"], "idle", "the page's cancel did not stop jackal2")
+
         if rospy.get_param("~swap", False):  # head-on: each to the other's room, both via N's centre
             for name in GOALS:
                 other = next(n for n in GOALS if n != name)
@@ -144,6 +170,17 @@ class FleetCheck(unittest.TestCase):
                 self.assertEqual(clients[name].get_state(), GoalStatus.SUCCEEDED, f"swap {name}")
             self.assertEqual(rospy.get_param("/simulator/contact_steps", {}), {}, "contacts in the swap")
             rospy.loginfo("fleet: closest approach with the swap %.2f m", separation["min"])
+
+
+    def api(self, url, method, path, body=None):
+        req = urllib.request.Request(url.rstrip("/") + path, method=method,
+                                     data=json.dumps(body).encode() if body is not None else None,
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=10) as resp:
+                return json.loads(resp.read())
+        except urllib.error.HTTPError as err:
+            self.fail(f"{method} {path}: {err.code} {err.read().decode(errors='replace')}")
 
 
 if __name__ == "__main__":

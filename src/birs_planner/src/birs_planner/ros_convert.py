@@ -5,6 +5,7 @@ Every node uses these; no node builds these messages by hand.
 """
 import math
 
+import genpy
 import numpy as np
 from geometry_msgs.msg import Point, Point32, Polygon, Pose, PoseStamped, Quaternion, Vector3
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
@@ -16,6 +17,7 @@ from birs_msgs.msg import Mission as MissionMsg
 from birs_msgs.msg import RoomCoverage as RoomCoverageMsg
 from birs_msgs.msg import RoomVisit as RoomVisitMsg
 from birs_msgs.msg import Passage as PassageMsg
+from birs_msgs.msg import RobotStatus
 from birs_msgs.msg import Room as RoomMsg
 from birs_msgs.msg import SemanticMap, SemanticStep
 from birs_msgs.msg import Weights as WeightsMsg
@@ -278,6 +280,27 @@ def route_to_msgs(route, frame_id="map", stamp=None):
         ps.header = path.header
         path.poses.append(ps)
     return steps, path
+
+
+# -- fleet ------------------------------------------------------------------------------------------
+def robot_state_from_msg(msg):
+    """fleet.RobotState of a birs_msgs/RobotStatus (a follower's, or an entry of /birs/fleet)."""
+    return fleet.RobotState(robot=msg.robot, x=msg.pose.x, y=msg.pose.y, yaw=msg.pose.theta, room_id=msg.room_id,
+                            state=msg.state, detail=msg.detail, goal_room=msg.goal_room,
+                            route_links=list(msg.route_links), route_rooms=list(msg.route_rooms), holding=msg.holding,
+                            stamp=msg.header.stamp.to_sec())
+
+
+def robot_state_to_msg(state, frame_id, holding_name=None):
+    """birs_msgs/RobotStatus of a fleet.RobotState, stamped when it last reported;
+    ``holding_name``: the name to show for the passage it holds (default its id)."""
+    msg = RobotStatus(robot=state.robot, room_id=state.room_id, state=state.state, detail=state.detail,
+                      goal_room=state.goal_room, route_links=list(state.route_links),
+                      route_rooms=list(state.route_rooms), holding=holding_name or state.holding)
+    msg.header.stamp = genpy.Time.from_sec(max(0.0, state.stamp))
+    msg.header.frame_id = frame_id
+    msg.pose.x, msg.pose.y, msg.pose.theta = state.x, state.y, state.yaw
+    return msg
 
 
 # -- missions ---------------------------------------------------------------------------------------
