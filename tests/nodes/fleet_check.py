@@ -138,7 +138,12 @@ class FleetCheck(unittest.TestCase):
 
         # the operator page: both robots listed; without a robot it sends the nearest free one
         url = rospy.get_param("/operator_gui/url")
-        status = self.api(url, "GET", "/api/status")
+        deadline = time.monotonic() + 15  # the last idle status reaches the page through /birs/fleet (1 Hz)
+        while time.monotonic() < deadline:
+            status = self.api(url, "GET", "/api/status")
+            if all(r["state"] == "idle" for r in status["robots"]):
+                break
+            time.sleep(0.5)
         self.assertEqual(sorted(r["name"] for r in status["robots"]), sorted(GOALS))
         self.assertTrue(all(r["state"] == "idle" for r in status["robots"]), status["robots"])
         sent = self.api(url, "POST", "/api/navigate", {"room": "N"})
