@@ -233,3 +233,26 @@ def test_two_boxes_with_free_space_seen_between_them_stay_two_changes(world):
     truth = synthetic.with_box(synthetic.with_box(world, (2.5, 2.5), (0.3, 1.0)), (3.5, 2.5), (0.3, 1.0))
     regions = cd.detect(drive(MergedMap(world), truth, seed=6))  # the 0.7 m between them is crossed
     assert sorted(round(r.center[0], 1) for r in regions) == [2.5, 3.5], regions
+
+
+def test_a_change_says_which_robots_of_a_fleet_saw_it(world):
+    """One merged map for two robots: the box both scanned is one change seen by both; a box only
+    jackal2 scanned is seen by jackal2 alone; an earlier robot's sighting is kept."""
+    truth = synthetic.with_box(synthetic.with_box(world, (3.0, 2.5), (0.6, 0.4)), (9.0, 5.5), (0.6, 0.4))
+    merged, rng = MergedMap(world, robots=["jackal1", "jackal2"]), np.random.default_rng(7)
+    for robot, xs in (("jackal1", (1.5, 2.0, 4.0, 4.5)), ("jackal2", (3.5, 7.5, 8.0, 10.5))):
+        for x in xs:
+            for y in (1.5, 3.5, 4.5, 6.5):
+                pose = (x, y, 0.0)
+                ranges = synthetic.scan(truth, pose, ANGLES, 3.0, NOISE, rng)  # short: each robot sees what is near
+                merged.integrate_scan(pose, ANGLES, ranges, 3.0, robot=robot)
+    tracker = ct.ChangeTracker((), ct.TrackerParams())
+    changes = tracker.update(merged, cd.detect(merged), now=T0).added
+    by_place = {round(c.center[0]): c.seen_by for c in changes}
+    assert by_place == {3: ["jackal1", "jackal2"], 9: ["jackal2"]}, changes
+    # a respawned merger's new map has not seen it yet: the change keeps who saw it
+    again = tracker.update(MergedMap(world, robots=["jackal1", "jackal2"]), cd.detect(merged), now=T0).updated
+    assert {round(c.center[0]): c.seen_by for c in again} == by_place
+    with pytest.raises(ValueError, match="at most 8 robots"):
+        MergedMap(world, robots=[f"r{k}" for k in range(9)])
+    assert MergedMap(world).observed_by is None and MergedMap(world).robots_observing((0, 5, 0, 5)) == []

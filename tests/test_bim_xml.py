@@ -34,7 +34,8 @@ def test_round_trip_keeps_learned_knowledge(tmp_path, building):
     building.changes.append(bim.MapChange(id="c1", kind="new_obstacle", center=(10.0, 5.5), size=(1.2, 0.8),
                                           room_id=building.rooms[3].id, cells=380,
                                           first_seen=bim.parse_time("2026-12-02T10:00:00"),
-                                          last_seen=bim.parse_time("2026-12-02T10:05:00")))
+                                          last_seen=bim.parse_time("2026-12-02T10:05:00"),
+                                          seen_by=["jackal2", "jackal1"]))
     building.weights = building.weights.with_values(hazard_high=900.0)
     path = tmp_path / "db.birs.xml"
     bim.save(building, path)

@@ -190,3 +190,20 @@ def test_other_robots_become_discs_of_obstacle_for_a_path_around_them(sample_bui
     gap = np.min(np.hypot(around[:, 0] - 30.0, around[:, 1] - 16.0))
     assert np.min(np.hypot(straight[:, 0] - 30.0, straight[:, 1] - 16.0)) < 0.1
     assert gap > 0.6  # the check's clearance: the robot drives on around it
+
+
+def test_robot_tags_cross_the_messages_and_bad_names_are_refused():
+    pytest.importorskip("genpy", reason="the messages need genpy (run pytest through tools/with_ros.sh)")
+    import datetime as dt
+    from birs_planner import bim, ros_convert
+    when = dt.datetime(2026, 12, 2, 10, tzinfo=dt.timezone.utc)
+    change = bim.MapChange(id="chg1", kind="new_obstacle", center=(14.0, 29.2), size=(1.0, 0.8), cells=300,
+                           first_seen=when, last_seen=when, seen_by=["jackal1", "jackal2"])
+    assert ros_convert.change_from_msg(ros_convert.change_to_msg(change)) == change
+    item = bim.Equipment(id="id34", position=(1.0, 2.0, 1.5), covariance_xy=(0.01, 0.0, 0.0, 0.01), n_ranges=70,
+                         source="uwb", stamp=when, robots=["jackal2"])
+    assert ros_convert.equipment_from_msg(ros_convert.equipment_to_msg(item)).robots == ["jackal2"]
+    bad = ros_convert.change_to_msg(change)
+    bad.seen_by = ["jackal 1"]
+    with pytest.raises(ValueError, match="seen_by"):
+        ros_convert.change_from_msg(bad)

@@ -112,8 +112,9 @@ class FleetCheck(unittest.TestCase):
         rospy.loginfo("fleet: changes %s", [(c.kind, round(c.center.x, 2), round(c.center.y, 2)) for c in changes])
         self.assertEqual(len(near), 1, f"the pallet is not exactly one change: {[(c.center.x, c.center.y) for c in near]}")
         stored = rospy.ServiceProxy("/birs/get_building", GetBuilding)().changes
-        self.assertEqual(len([c for c in stored if math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 1.5]),
-                         1, "the database does not hold the pallet once")
+        stored = [c for c in stored if math.hypot(c.center.x - pallet["x"], c.center.y - pallet["y"]) < 1.5]
+        self.assertEqual(len(stored), 1, "the database does not hold the pallet once")
+        self.assertEqual(sorted(stored[0].seen_by), sorted(GOALS), "the pallet's change does not say both saw it")
         for name in GOALS:  # the robots are no change
             x, y = truth[name]
             self.assertFalse([c for c in changes if math.hypot(c.center.x - x, c.center.y - y) < 0.6],

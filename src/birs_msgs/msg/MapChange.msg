@@ -9,3 +9,4 @@ string room_id              # room containing the centre ("" if none)
 uint32 cells
 time first_seen
 time last_seen
+string[] seen_by            # the robots whose scans observed it (fleet); empty = unnamed

@@ -109,9 +109,13 @@ class ChangeTracker:
                     best, best_d = c, d
             room = building.room_at(*region.center, storey) if building is not None else None
             room_id = room.id if room is not None else ""
+            seen_by = merged.robots_observing(region.bbox)
+            if best is not None:  # who saw it before (this session or a snapshot's) still did
+                seen_by = [r for r in merged.robots if r in set(seen_by) | set(best.seen_by)] + \
+                    sorted(set(best.seen_by) - set(merged.robots))
             geometry = dict(center=(float(region.center[0]), float(region.center[1])),
                             size=(float(region.size[0]), float(region.size[1])), cells=int(region.cells),
-                            room_id=room_id, last_seen=now)
+                            room_id=room_id, last_seen=now, seen_by=seen_by)
             if best is None:
                 change = bim.MapChange(id=self._next_id(), kind=region.kind, first_seen=now, **geometry)
                 self._changes[change.id] = change

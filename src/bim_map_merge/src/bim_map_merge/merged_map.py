@@ -31,6 +31,8 @@ KEEP_CACHED_PRIORS = 4
 STATE_ARRAYS = ("log_odds", "hits", "misses", "observed_at")
 #: ``observed_at`` of a cell no scan has reached.
 NEVER = np.float32(-1.0)
+#: Robots of a fleet whose observations each cell keeps apart (one bit each of a uint8).
+MAX_TAGGED_ROBOTS = 8
 
 
 class MergedMap:
@@ -40,7 +42,9 @@ class MergedMap:
     log-odds parameters, and mapped copy-on-write (scans change this map's pages only)."""
 
     def __init__(self, prior_grid, log_odds_params=LogOddsParams(), sensor_params=ism.SensorModelParams(),
-                 cache_dir=None):
+                 cache_dir=None, robots=()):
+        """``robots``: a fleet's names (at most MAX_TAGGED_ROBOTS): each cell then keeps which of them
+        observed it (``observed_by``, one bit each), so a change says who saw it."""
         self.prior = prior_grid
         self.params = log_odds_params
         self.sensor = sensor_params
@@ -58,6 +62,11 @@ class MergedMap:
         self.observed_at = np.full(self.shape, NEVER, dtype=np.float32)
         self.time_base = None
         self.observed_latest = 0.0  #: the latest scan's time on that scale
+        if len(robots) > MAX_TAGGED_ROBOTS:
+            raise ValueError(f"at most {MAX_TAGGED_ROBOTS} robots are kept per cell, got {len(robots)}")
+        self.robots = list(robots)
+        #: bit k set: robots[k] observed the cell (None for a lone robot: no memory spent)
+        self.observed_by = np.zeros(self.shape, dtype=np.uint8) if self.robots else None
         names = list(prior_grid.class_names)
         unknown = [c for c in sensor_params.transparent_classes if c not in names]
         if unknown:
@@ -82,7 +91,7 @@ class MergedMap:
         return fn(self.shape, self.origin, self.resolution, pose, angles, ranges, range_max,
                   self.sensor, self.updatable, **kwargs)
 
-    def integrate_scan(self, pose, angles, ranges, range_max, method="fast", stamp=None):
+    def integrate_scan(self, pose, angles, ranges, range_max, method="fast", stamp=None, robot=None):
         """L <- clamp(L + l_hit) at hit cells, clamp(L + l_miss) at miss cells. Returns (n_hits, n_misses).
 
         ``pose`` is the laser's (x, y, yaw) in the map frame; ``angles`` the beam angles in the
@@ -92,6 +101,11 @@ class MergedMap:
         """
         hits, misses = self.scan_cells(pose, angles, ranges, range_max, method)
         self.apply(hits, misses, stamp)
+        if self.observed_by is not None and robot in self.robots:
+            bit = np.uint8(1 << self.robots.index(robot))
+            seen = self.observed_by.reshape(-1)
+            seen[hits] |= bit
+            seen[misses] |= bit
         return hits.size, misses.size
 
     def seconds_since_base(self, stamp):
@@ -157,6 +171,15 @@ class MergedMap:
         classes[contradicted] = 0
         return GridMap(occ, self.resolution, self.origin, classes, list(self.prior.class_names),
                        self.prior.origin_yaw)
+
+    def robots_observing(self, bbox):
+        """Names of the robots that observed any cell of ``bbox`` (row0, row1, col0, col1, end
+        exclusive), in fleet order; [] for a lone robot."""
+        if self.observed_by is None:
+            return []
+        r0, r1, c0, c1 = bbox
+        bits = int(np.bitwise_or.reduce(self.observed_by[r0:r1, c0:c1], axis=None)) if r1 > r0 and c1 > c0 else 0
+        return [name for k, name in enumerate(self.robots) if bits & (1 << k)]
 
     def state(self, out=None):
         """A copy of what the scans added (for a snapshot): log_odds, hits, misses, scans, touched.

@@ -43,14 +43,14 @@ def take(merged, tracker, map_digest, session, reuse=None):
 
 def _change_to_json(c):
     return {"id": c.id, "kind": c.kind, "center": list(c.center), "size": list(c.size), "room_id": c.room_id,
-            "cells": c.cells, **{k: bim.format_time(getattr(c, k)) for k in _CHANGE_TIMES}}
+            "cells": c.cells, "seen_by": list(c.seen_by), **{k: bim.format_time(getattr(c, k)) for k in _CHANGE_TIMES}}
 
 
 def _change_from_json(d):
     times = {k: bim.parse_time(d[k], k) if d.get(k) else None for k in _CHANGE_TIMES}
     return bim.MapChange(id=str(d["id"]), kind=str(d["kind"]), center=tuple(float(v) for v in d["center"]),
                          size=tuple(float(v) for v in d["size"]), room_id=str(d["room_id"]), cells=int(d["cells"]),
-                         **times)
+                         seen_by=[str(r) for r in d.get("seen_by", [])], **times)  # absent before fleets
 
 
 def write(snap, path):

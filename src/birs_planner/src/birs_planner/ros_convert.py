@@ -218,7 +218,7 @@ def change_to_msg(change):
     msg = MapChangeMsg(id=change.id, kind=bim.CHANGE_KINDS.index(change.kind),
                        center=Point(change.center[0], change.center[1], 0.0),
                        size=Vector3(change.size[0], change.size[1], 0.0), room_id=change.room_id,
-                       cells=int(change.cells))
+                       cells=int(change.cells), seen_by=list(change.seen_by))
     for attr in ("first_seen", "last_seen"):
         _set_time(getattr(msg, attr), getattr(change, attr))
     return msg
@@ -248,7 +248,8 @@ def change_from_msg(msg):
         raise ValueError("map change id must not be empty")
     return bim.MapChange(id=msg.id.strip(), kind=bim.CHANGE_KINDS[msg.kind], center=(msg.center.x, msg.center.y),
                          size=(msg.size.x, msg.size.y), room_id=msg.room_id, cells=int(msg.cells),
-                         first_seen=_time_from_msg(msg.first_seen), last_seen=_time_from_msg(msg.last_seen))
+                         first_seen=_time_from_msg(msg.first_seen), last_seen=_time_from_msg(msg.last_seen),
+                         seen_by=fleet.robot_names(list(msg.seen_by), f"map change {msg.id!r} seen_by"))
 
 
 def weights_to_msg(weights):

@@ -267,6 +267,7 @@ class MapChange:
     cells: int = 0
     first_seen: Optional[_dt.datetime] = None
     last_seen: Optional[_dt.datetime] = None
+    seen_by: List[str] = field(default_factory=list)  #: the robots whose scans observed it (fleet)
 
 
 MISSION_KINDS = ("navigate", "survey")

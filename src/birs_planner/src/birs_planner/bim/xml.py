@@ -111,10 +111,12 @@ def to_element_tree(building):
             e.set("robots", " ".join(q.robots))
     changes = etree.SubElement(root, "changes")
     for c in building.changes:
-        etree.SubElement(changes, "change", id=c.id, kind=c.kind, x=repr(float(c.center[0])),
-                         y=repr(float(c.center[1])), size_x=repr(float(c.size[0])),
-                         size_y=repr(float(c.size[1])), room_id=c.room_id, cells=str(int(c.cells)),
-                         first_seen=format_time(c.first_seen), last_seen=format_time(c.last_seen))
+        e = etree.SubElement(changes, "change", id=c.id, kind=c.kind, x=repr(float(c.center[0])),
+                             y=repr(float(c.center[1])), size_x=repr(float(c.size[0])),
+                             size_y=repr(float(c.size[1])), room_id=c.room_id, cells=str(int(c.cells)),
+                             first_seen=format_time(c.first_seen), last_seen=format_time(c.last_seen))
+        if c.seen_by:
+            e.set("seen_by", " ".join(c.seen_by))
     if building.missions:
         missions = etree.SubElement(root, "missions")
         for m in building.missions:
@@ -289,7 +291,7 @@ def from_element_tree(tree):
             id=e.get("id"), kind=e.get("kind"), center=(float(e.get("x")), float(e.get("y"))),
             size=(float(e.get("size_x")), float(e.get("size_y"))), room_id=e.get("room_id"),
             cells=int(e.get("cells")), first_seen=_opt_time(e.get("first_seen")),
-            last_seen=_opt_time(e.get("last_seen"))))
+            last_seen=_opt_time(e.get("last_seen")), seen_by=(e.get("seen_by") or "").split()))
     for e in root.find("missions") if root.find("missions") is not None else ():
         b.missions.append(Mission(
             id=e.get("id"), kind=e.get("kind"), goal=e.get("goal"), outcome=e.get("outcome"),
