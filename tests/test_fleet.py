@@ -100,6 +100,12 @@ def test_an_idle_status_ends_the_route_and_a_hold_not_reported_is_given_up(build
     assert f.reservations() == [(door(building, "D04").id, "jackal1")]
     f.update(fleet.RobotState("jackal1", x=2, y=20, state="idle"), now=2.0)
     assert f.reservations() == [] and f.busy_for("jackal2", now=2.0) == set()
+    # a status sent before the grant (it crossed the reservation on the way) keeps the hold
+    assert f.reserve("jackal1", "D04", now=3.0)[0]
+    f.update(fleet.RobotState("jackal1", state="driving", stamp=2.9), now=3.1)
+    assert f.reserve("jackal2", "D04", now=3.2) == (False, "jackal1", True)
+    f.update(fleet.RobotState("jackal1", state="driving", stamp=3.5), now=3.6)  # sent after: given up
+    assert f.reserve("jackal2", "D04", now=3.7)[0]
     with pytest.raises(ValueError, match="state 'flying'"):
         f.update(fleet.RobotState("jackal1", state="flying"), now=3.0)
 

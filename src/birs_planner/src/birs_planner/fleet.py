@@ -109,6 +109,7 @@ class Fleet:
                 self._links.setdefault(link.name, link.id)
         self.robots: Dict[str, RobotState] = {}
         self.holders: Dict[str, str] = {}  #: narrow link id -> robot holding it
+        self.granted_at: Dict[str, float] = {}  #: narrow link id -> when its holder got it
         self.claims: Dict[str, str] = {}  #: robot -> the room id of its running mission
 
     # -- lookups ----------------------------------------------------------------------------
@@ -135,17 +136,20 @@ class Fleet:
 
     # -- what the robots say ----------------------------------------------------------------
     def update(self, status, now):
-        """Take a robot's status (a RobotState; its stamp is set to ``now``)."""
+        """Take a robot's status (a RobotState whose stamp is when it was sent, 0 = unknown; it is
+        then set to ``now``)."""
         check_robot_name(status.robot)
         if status.state not in STATES:
             raise ValueError(f"robot {status.robot}: state {status.state!r} is not one of {', '.join(STATES)}")
+        sent = status.stamp if status.stamp > 0 else now
         state = replace(status, stamp=now, route_links=list(status.route_links), route_rooms=list(status.route_rooms))
         if state.free:
             state.route_links, state.route_rooms, state.goal_room = [], [], ""
         self.robots[state.robot] = state
-        # a robot only holds what it says it holds: a hold it no longer reports was given up
+        # a robot only holds what it says it holds: a hold it no longer reports was given up (a
+        # status sent before the hold was granted says nothing about it)
         for link, holder in list(self.holders.items()):
-            if holder == state.robot and link != state.holding:
+            if holder == state.robot and link != state.holding and sent > self.granted_at.get(link, 0.0):
                 del self.holders[link]
         if state.holding:
             try:
@@ -194,6 +198,8 @@ class Fleet:
         holder = self.holders.get(link_id)
         if holder is not None and holder != robot:
             return False, holder, True
+        if holder is None:
+            self.granted_at[link_id] = now
         self.holders[link_id] = robot
         if robot in self.robots:
             self.robots[robot].holding = link_id
