@@ -176,6 +176,7 @@ class FleetCheck(unittest.TestCase):
                 self.assertEqual(clients[name].get_state(), GoalStatus.SUCCEEDED, f"swap {name}")
             self.assertEqual(rospy.get_param("/simulator/contact_steps", {}), {}, "contacts in the swap")
             rospy.loginfo("fleet: closest approach with the swap %.2f m", separation["min"])
+            self.assertGreater(separation["min"], MIN_SEPARATION_M, "the robots came too close passing each other")
 
 
     def api(self, url, method, path, body=None):
