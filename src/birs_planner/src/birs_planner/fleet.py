@@ -52,6 +52,11 @@ def robot_of_namespace(namespace):
     return parts[-1] if parts and ROBOT_NAME.match(parts[-1]) else ""
 
 
+def robot_topic(robot, topic):
+    """``topic`` of ``robot``: /scan -> /jackal1/scan; a lone robot's ("") as given."""
+    return f"/{robot}/{topic.lstrip('/')}" if robot else topic
+
+
 def prefixed_frame(robot, frame):
     """tf frame of ``robot``: ``jackal1/base_link``; a lone robot's frames have no prefix."""
     return f"{robot}/{frame}" if robot else frame
@@ -264,8 +269,9 @@ def load_fleet(path):
         unknown = sorted(set(map(str, entry)) - {"name", "x", "y", "yaw", "machine"})
         missing = [k for k in ("name", "x", "y") if k not in entry]
         if unknown or missing:
-            raise FleetFileError(f"{label}: " + "; ".join(
-                ([f"missing {', '.join(missing)}"] if missing else []) + ([f"unknown key(s) {', '.join(unknown)}"] if unknown else [])))
+            problems = ([f"missing {', '.join(missing)}"] if missing else []) + \
+                ([f"unknown key(s) {', '.join(unknown)}"] if unknown else [])
+            raise FleetFileError(f"{label}: " + "; ".join(problems))
         name = str(entry["name"]).strip()
         if not ROBOT_NAME.match(name):
             raise FleetFileError(f"{label}: name must be a ROS name (a letter, then letters, digits or _), "
