@@ -25,7 +25,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 for src in sorted((ROOT / "src").glob("*/src")):
     sys.path.insert(0, str(src))
 
-import math  # noqa: E402
 import os  # noqa: E402
 import tempfile  # noqa: E402
 
@@ -38,7 +37,6 @@ from birs_planner.store import BuildingStore  # noqa: E402
 from bim_map_merge.fleet_mask import beams_clear_of_robots  # noqa: E402
 from bim_map_merge.merged_map import MergedMap  # noqa: E402
 from jackal_sim2d import config  # noqa: E402
-from jackal_sim2d.lidar import beam_angles  # noqa: E402
 from jackal_sim2d.simulation import Simulation  # noqa: E402
 
 SAMPLE_IFC = ROOT / "src/birs_planner/data/sample_floor.ifc"
@@ -50,19 +48,12 @@ SPAWNS = [(2.0, 3.0 + 4.0 * k, 1.5708) for k in range(6)] + [(60.0, 3.0 + 8.0 * 
 MASK_RADIUS = 0.45  #: m, the merger's ~robot_mask_radius
 
 
-def laser_pose(cfg, pose):
-    x, y, yaw = pose
-    ox, oy = cfg.lidar.offset_x, cfg.lidar.offset_y
-    return x + ox * math.cos(yaw) - oy * math.sin(yaw), y + ox * math.sin(yaw) + oy * math.cos(yaw), yaw
-
-
 def run(building, anchors, prior, count, seconds):
     """(simulator real-time factor, contacts, scans merged per wall second, merge load)."""
     cfg, _ = config.from_params({"cmd_vel_timeout": 0.0})
     robots = [(f"jackal{k + 1}", SPAWNS[k]) for k in range(count)]
     sim = Simulation(building, cfg, anchors, robots=robots)
     merged = MergedMap(prior)
-    angles = beam_angles(cfg.lidar)
     contacts, scans, merge_wall, sim_wall = 0, 0, 0.0, 0.0
     turning = {name: 0.0 for name in sim.names}
     while sim.time < seconds:
@@ -79,11 +70,12 @@ def run(building, anchors, prior, count, seconds):
             contacts += len(result.bumped_into)
             if result.scan is None:
                 continue
-            pose = laser_pose(cfg, poses[name])
+            lidar = sim.member(name).lidar
+            pose = (*lidar.origin(poses[name])[:2], poses[name][2])
             ranges = result.scan.astype(np.float64)
             others = [p[:2] for other, p in poses.items() if other != name]
-            keep = beams_clear_of_robots(pose, angles, ranges, others, MASK_RADIUS)
-            merged.integrate_scan(pose, angles[keep], ranges[keep], cfg.lidar.range_max, stamp=sim.time)
+            keep = beams_clear_of_robots(pose, lidar.angles, ranges, others, MASK_RADIUS)
+            merged.integrate_scan(pose, lidar.angles[keep], ranges[keep], cfg.lidar.range_max, stamp=sim.time)
             scans += 1
         merge_wall += time.perf_counter() - t1
     sim.close()

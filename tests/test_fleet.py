@@ -213,3 +213,9 @@ def test_robot_tags_cross_the_messages_and_bad_names_are_refused():
     bad.seen_by = ["jackal 1"]
     with pytest.raises(ValueError, match="seen_by"):
         ros_convert.change_from_msg(bad)
+
+
+def test_each_robots_surveys_are_reported_beside_the_locators_status():
+    from birs_planner.mission import robot_survey_status_topic
+    assert robot_survey_status_topic("/locator/survey_status", "jackal1") == "/locator/jackal1/survey_status"
+    assert robot_survey_status_topic("/locator/survey_status", "") == "/locator/survey_status"

@@ -126,8 +126,7 @@ class Fleet:
             raise KeyError(f"no door or passage {key!r} in {self.building.name}") from None
 
     def link_name(self, link_id):
-        link = next((k for k in self.building.links() if k.id == link_id), None)
-        return (link.name or link.id) if link is not None else link_id
+        return self.building.link_names([link_id])[0]
 
     def live(self, now):
         """Robots heard from within stale_s; the others are forgotten (routes, claims, holds)."""
@@ -289,12 +288,19 @@ def load_fleet(path):
     return robots
 
 
+def select_robots(path, robots, names):
+    """The entries of ``robots`` (load_fleet of ``path``) named ``names``, in that order;
+    FleetFileError naming those the file does not list."""
+    listed = dict(robots)
+    missing = [n for n in names if n not in listed]
+    if missing:
+        raise FleetFileError(f"{path}: no robot {', '.join(map(repr, missing))} (listed: {', '.join(listed)})")
+    return [(n, listed[n]) for n in names]
+
+
 def fleet_spawn(path, robot):
     """(x, y, yaw) of ``robot`` in the fleet file; FleetFileError when it is not listed."""
-    robots = dict(load_fleet(path))
-    if robot not in robots:
-        raise FleetFileError(f"{path}: no robot {robot!r} (listed: {', '.join(robots)})")
-    return robots[robot]
+    return select_robots(path, load_fleet(path), [robot])[0][1]
 
 
 def robot_names(value, what="robots"):

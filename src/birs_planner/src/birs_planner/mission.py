@@ -26,6 +26,15 @@ def survey_status(state, text):
     return f"{state}: {text}"
 
 
+def robot_survey_status_topic(topic, robot):
+    """Where ``robot``'s surveys are reported beside the locator's status ``topic``:
+    /locator/survey_status -> /locator/jackal1/survey_status; a lone robot ("") uses ``topic``."""
+    if not robot:
+        return topic
+    parent, _, name = topic.rpartition("/")
+    return f"{parent}/{robot}/{name}"
+
+
 def parse_survey_status(data):
     """(state, text) of a survey status string."""
     state, _, text = str(data).partition(":")

@@ -98,11 +98,6 @@ class Route:
         }
 
 
-def _link_names(building, link_ids):
-    names = {link.id: link.name or link.id for link in building.links()}
-    return ", ".join(names.get(i, i) for i in link_ids)
-
-
 def _describe(rooms):
     return ", ".join(f"{r.label}" + (f" ({r.construction_activity})" if r.construction_activity else "")
                      for r in rooms)
@@ -179,9 +174,9 @@ class Planner:
         if via_outside:
             route.message += " (no indoor route: goes outside through exterior doors)"
         if route.avoided_busy:
-            route.message += f" (goes around {_link_names(b, route.avoided_busy)}, in use by another robot)"
+            route.message += f" (goes around {', '.join(b.link_names(route.avoided_busy))}, in use by another robot)"
         if route.busy_links:
-            route.message += f" (waits for {_link_names(b, route.busy_links)}, in use by another robot)"
+            route.message += f" (waits for {', '.join(b.link_names(route.busy_links))}, in use by another robot)"
         return route
 
     # -- search ------------------------------------------------------------------------------

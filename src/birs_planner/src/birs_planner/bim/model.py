@@ -427,6 +427,11 @@ class Building:
         """Every way between two rooms: the doors, then the door-less passages."""
         return list(self.doors) + list(self.passages)
 
+    def link_names(self, link_ids):
+        """The name of each door or passage id (its id when it has no name or is unknown)."""
+        names = {link.id: link.name or link.id for link in self.links()}
+        return [names.get(i, i) for i in link_ids]
+
     def islands(self, storey):
         """Connected components of the rooms of ``storey`` joined by doors and passages, indoors
         (not through "outside"): lists of rooms, largest first, then by first room name."""
