@@ -5,6 +5,7 @@ robot, share_room passed through, the robots and reservations in /api/status; th
 API unchanged; the node's conversion of /birs/fleet entries; and the page in headless Chromium:
 the robot selector, every robot drawn in its state's colour and listed."""
 import math
+import time
 
 import pytest
 
@@ -244,6 +245,19 @@ def test_a_fleet_entry_converts_to_a_robot_state_and_back():
 
 
 # -- the page in a real browser ----------------------------------------------------------------------------
+def read_fresh(read, tries=10):
+    """``read()`` again when the page redrew the elements it was reading (the status poll
+    replaces lists and markers): a stale element is a reading too early, not a wrong page."""
+    from selenium.common.exceptions import StaleElementReferenceException
+    for attempt in range(tries):
+        try:
+            return read()
+        except StaleElementReferenceException:
+            if attempt == tries - 1:
+                raise
+            time.sleep(0.2)
+
+
 def test_page_draws_and_lists_every_robot_and_sends_the_nearest_free_one():
     driver = chromium_driver()
     from selenium.webdriver.common.by import By
@@ -255,22 +269,24 @@ def test_page_draws_and_lists_every_robot_and_sends_the_nearest_free_one():
         wait = WebDriverWait(driver, 15)
         wait.until(lambda d: len(d.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-robot")) == 2
                    and Select(d.find_element(By.ID, "destination")).options)
-        marker = {e.get_attribute("data-robot"): e.get_attribute("class")
-                  for e in driver.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-robot")}
+        marker = read_fresh(lambda: {e.get_attribute("data-robot"): e.get_attribute("class")
+                                     for e in driver.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-robot")})
         assert marker == {"jackal1": "fleet-robot robot-driving", "jackal2": "fleet-robot robot-idle"}
-        labels = [t.text for t in driver.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-label")]
+        labels = read_fresh(lambda: [t.text for t in driver.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-label")])
         assert labels == ["jackal1", "jackal2"]
-        route = driver.find_element(By.CSS_SELECTOR, "#fleet-layer .fleet-route[data-robot='jackal1']")
-        assert route.get_attribute("points").count(",") == 3  # the robot, then S1's and E's centres
+        points = read_fresh(lambda: driver.find_element(
+            By.CSS_SELECTOR, "#fleet-layer .fleet-route[data-robot='jackal1']").get_attribute("points"))
+        assert points.count(",") == 3  # the robot, then S1's and E's centres
         assert not driver.find_elements(By.CSS_SELECTOR, "#fleet-layer .fleet-route[data-robot='jackal2']")
         assert not driver.find_elements(By.ID, "robot-marker"), "no lone-robot marker in a fleet"
         robots = Select(driver.find_element(By.ID, "robot"))
         assert [o.text for o in robots.options] == ["nearest free robot", "jackal1", "jackal2"]
         assert robots.first_selected_option.text == "nearest free robot"
-        items = [li.text for li in driver.find_elements(By.CSS_SELECTOR, "#fleet-list li")]
+        items = read_fresh(lambda: [li.text for li in driver.find_elements(By.CSS_SELECTOR, "#fleet-list li")])
         assert items == ["jackal1: driving (to E), in CORRIDOR SUD 1, to CORRIDOR EST, holds D01",
                          "jackal2: idle, in CORRIDOR OUEST"]
-        assert driver.find_element(By.ID, "reservations").text == "Narrow passages held: D01 by jackal1"
+        assert read_fresh(lambda: driver.find_element(By.ID, "reservations").text) == \
+            "Narrow passages held: D01 by jackal1"
         assert not driver.find_element(By.ID, "pose").is_displayed()
 
         Select(driver.find_element(By.ID, "destination")).select_by_visible_text("CORRIDOR SUD 1 (S1)")
