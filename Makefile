@@ -1,6 +1,7 @@
 # BIRS — one-command setup, build, test and demo on a fresh Debian 12 machine.
 #   make demo    install what is missing, build, run the paper's scenario headless
 #   make test    install what is missing, build, run every pytest and rostest case
+#   make test-quick   the unit tests only (no ROS master): the developer's loop
 SHELL := /bin/bash
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 VENV := $(ROOT)/.venv
@@ -19,13 +20,13 @@ export SETUPTOOLS_USE_DISTUTILS := stdlib
 APT_PACKAGES := \
   catkin rosbash librostest-dev ros-message-generation ros-message-runtime \
   ros-std-msgs ros-geometry-msgs ros-nav-msgs ros-sensor-msgs ros-std-srvs \
-  ros-visualization-msgs ros-actionlib-msgs ros-move-base-msgs ros-tf2-msgs \
+  ros-visualization-msgs ros-actionlib-msgs ros-move-base-msgs ros-tf2-msgs ros-diagnostic-msgs \
   python3-rospy python3-roslaunch python3-rostest rosout python3-rosservice \
   python3-rostopic python3-rosnode python3-rosbag python3-tf2-ros \
   python3-nav-msgs python3-sensor-msgs python3-std-srvs python3-geometry-msgs \
-  python3-visualization-msgs python3-actionlib python3-tf2-geometry-msgs \
+  python3-visualization-msgs python3-actionlib python3-tf2-geometry-msgs python3-diagnostic-msgs \
   python3-numpy python3-scipy python3-networkx python3-lxml python3-yaml \
-  python3-matplotlib python3-pil python3-pytest python3-venv python3-pip python3-distutils \
+  python3-matplotlib python3-pil python3-pytest python3-pytest-xdist python3-venv python3-pip python3-distutils \
   libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libactionlib-msgs-dev \
   rviz xvfb imagemagick \
   chromium chromium-driver python3-selenium
@@ -33,9 +34,9 @@ APT_PACKAGES := \
 CATKIN_INPUTS := $(shell find $(ROOT)/src -name package.xml -o -name CMakeLists.txt -o -name setup.py \
   -o -name '*.msg' -o -name '*.srv' -o -name '*.action' -o -name '*.c' 2>/dev/null | grep -v '^$(ROOT)/src/CMakeLists.txt$$')
 
-.PHONY: setup build test demo bench clean help
+.PHONY: setup build test test-quick demo bench clean help
 help:
-	@echo "make setup | build | test | demo | bench | clean"
+	@echo "make setup | build | test | test-quick | demo | bench | clean"
 
 setup: $(STAMPS)/apt $(STAMPS)/venv $(STAMPS)/catkin
 
@@ -67,6 +68,9 @@ build: setup
 
 test: setup
 	@bash $(ROOT)/tests/run_all.sh
+
+test-quick: setup
+	@bash $(ROOT)/tests/run_all.sh --unit-only
 
 demo: setup
 	@bash $(ROOT)/tools/with_ros.sh python3 $(ROOT)/tools/demo.py --out $(ROOT)/out/demo

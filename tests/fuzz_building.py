@@ -3,10 +3,13 @@
 
 Every case must end in a valid model (one the BIRS XML writer accepts and the planner can be
 built on) or a ``BuildingError`` whose message names the file. A traceback, a crash of the
-interpreter or a hang longer than ``--case-timeout`` is a finding. Cases run in a worker
-subprocess, so a crash inside ifcopenshell (native code) is caught and counted, not fatal.
+interpreter or a hang is a finding: a case that burns more than ``--case-timeout`` s of CPU
+(an endless loop), or that gets no answer in ``WALL_LIMIT_FACTOR`` times that of wall time
+(a deadlock). CPU time, not wall time, so a busy machine does not turn a slow case into a
+"hang". Cases run in a worker subprocess, so a crash inside ifcopenshell (native code) is
+caught and counted, not fatal. With a seed and a case count the run is the same every time.
 
-    tests/fuzz_building.py --seconds 60 --seed 1        # what make test runs (via pytest)
+    tests/fuzz_building.py --cases 40 --seed 1          # what make test runs (via pytest)
     tests/fuzz_building.py --seconds 3600 --seed 7 -v   # a long hunt
 
 Exit status 1 when there is any finding.
@@ -26,7 +29,8 @@ from lxml import etree
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 SAMPLE_IFC = os.path.join(ROOT, "src", "birs_planner", "data", "sample_floor.ifc")
 SHARED_IFC = os.path.join(ROOT, "..", "shared", "data", "ifc")
-CASE_TIMEOUT_S = 20.0
+CASE_TIMEOUT_S = 20.0  #: CPU seconds of a case before it is a hang
+WALL_LIMIT_FACTOR = 6.0  #: wall seconds (times CASE_TIMEOUT_S) of a case that burns no CPU
 
 ENTITY_LINE = re.compile(rb"^#(\d+)\s*=\s*([A-Z0-9_]+)\s*\((.*)\);\s*$")
 REFERENCE = re.compile(rb"#\d+")
@@ -164,21 +168,50 @@ for line in sys.stdin:
 """
 
 
+def tree_cpu_seconds(pid):
+    """CPU seconds (user + system) of process ``pid`` and every live descendant (the reader may
+    parse in a child of its own, birs_planner.bim.isolated); 0.0 for a process that is gone."""
+    parents, cpu = {}, {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(entry)] = int(fields[1])
+        cpu[int(entry)] = (int(fields[11]) + int(fields[12])) / tick
+    total, todo = 0.0, [pid]
+    while todo:
+        p = todo.pop()
+        total += cpu.get(p, 0.0)
+        todo += [child for child, parent in parents.items() if parent == p]
+    return total
+
+
 class Worker:
     def __init__(self):
         self.proc = subprocess.Popen([sys.executable, "-c", WORKER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL, text=True, bufsize=1)
 
     def run(self, path, timeout):
-        """The worker's answer, {"outcome": "crash", ...} when it died, {"outcome": "hang"} on timeout."""
+        """The worker's answer, {"outcome": "crash", ...} when it died, {"outcome": "hang"} after
+        ``timeout`` CPU seconds (or WALL_LIMIT_FACTOR times that in wall seconds)."""
         import selectors
+        cpu_before = tree_cpu_seconds(self.proc.pid)
+        wall_deadline = time.monotonic() + WALL_LIMIT_FACTOR * timeout
         self.proc.stdin.write(path + "\n")
         self.proc.stdin.flush()
         with selectors.DefaultSelector() as sel:
             sel.register(self.proc.stdout, selectors.EVENT_READ)
-            if not sel.select(timeout):
-                self.close()
-                return {"outcome": "hang", "message": f"no answer within {timeout:.0f} s"}
+            while not sel.select(0.5):
+                burnt = tree_cpu_seconds(self.proc.pid) - cpu_before
+                if burnt > timeout or time.monotonic() > wall_deadline:
+                    self.close()
+                    return {"outcome": "hang", "message": f"no answer after {burnt:.0f} s of CPU"
+                            f" ({WALL_LIMIT_FACTOR * timeout:.0f} s of wall time at most)"}
         line = self.proc.stdout.readline()
         if not line:
             code = self.proc.wait()
@@ -199,8 +232,12 @@ def sources(include_shared=True):
     return found
 
 
-def fuzz(seconds, seed, case_timeout=CASE_TIMEOUT_S, include_shared=True, log=print, verbose=False):
-    """Run cases until ``seconds`` have passed; returns {"cases", "outcomes": {outcome: n}, "findings": [...]}."""
+def fuzz(seed, cases=None, seconds=None, case_timeout=CASE_TIMEOUT_S, include_shared=True, log=print,
+         verbose=False):
+    """Run ``cases`` cases (the same ones for the same seed), or as many as fit in ``seconds``;
+    returns {"cases", "outcomes": {outcome: n}, "findings": [...], "work_dir"}."""
+    if (cases is None) == (seconds is None):
+        raise ValueError("fuzz: give either a number of cases or a number of seconds")
     rng = random.Random(seed)
     work = tempfile.mkdtemp(prefix="birs_fuzz_")
     targets = sources(include_shared)
@@ -215,27 +252,30 @@ def fuzz(seconds, seed, case_timeout=CASE_TIMEOUT_S, include_shared=True, log=pr
                     f"{database!r})"], check=True)
     originals[database] = open(database, "rb").read()
     targets.append((database, XML_MUTATIONS))
-    outcomes, findings, cases = {}, [], 0
-    deadline = time.monotonic() + seconds
+    outcomes, findings, done = {}, [], 0
+    deadline = None if seconds is None else time.monotonic() + seconds
+
+    def more():
+        return done < cases if deadline is None else time.monotonic() < deadline
     try:
-        while time.monotonic() < deadline:
+        while more():
             # the small files most often: a case on a 2-4 MB model costs seconds
             source, mutations = rng.choice(targets[:1] * 3 + [targets[-1]] * 3 + targets[1:-1])
             mutation = rng.choice(mutations)
             data = mutation(rng, originals[source])
-            case = os.path.join(work, f"case{cases:05d}{os.path.splitext(source)[1]}")
+            case = os.path.join(work, f"case{done:05d}{os.path.splitext(source)[1]}")
             with open(case, "wb") as f:
                 f.write(data)
             started = time.monotonic()
             answer = worker.run(case, case_timeout)
             elapsed = time.monotonic() - started
-            cases += 1
+            done += 1
             outcome = answer["outcome"]
             if outcome == "error" and case not in answer["message"]:
                 outcome = "unnamed_error"
             outcomes[outcome] = outcomes.get(outcome, 0) + 1
             if verbose:
-                log(f"case {cases}: {os.path.basename(source)} {mutation.__name__}: {outcome} ({elapsed:.1f} s) "
+                log(f"case {done}: {os.path.basename(source)} {mutation.__name__}: {outcome} ({elapsed:.1f} s) "
                     f"{answer.get('message', '')[:160]}")
             if outcome not in ("model", "error"):
                 kept = os.path.join(work, f"finding{len(findings):03d}{os.path.splitext(source)[1]}")
@@ -248,18 +288,23 @@ def fuzz(seconds, seed, case_timeout=CASE_TIMEOUT_S, include_shared=True, log=pr
                 os.unlink(case)
     finally:
         worker.close()
-    return {"cases": cases, "outcomes": outcomes, "findings": findings, "work_dir": work}
+    return {"cases": done, "outcomes": outcomes, "findings": findings, "work_dir": work}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=60.0, help="how long to fuzz (default 60)")
+    how_long = parser.add_mutually_exclusive_group()
+    how_long.add_argument("--cases", type=int, help="how many cases (default 40; the same ones for the same seed)")
+    how_long.add_argument("--seconds", type=float, help="fuzz for this long instead")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--case-timeout", type=float, default=CASE_TIMEOUT_S, help="a hang after this (default 20 s)")
+    parser.add_argument("--case-timeout", type=float, default=CASE_TIMEOUT_S,
+                        help="a hang after this many CPU seconds (default 20)")
     parser.add_argument("--no-shared", action="store_true", help="only the bundled sample, not ../shared's IFC")
     parser.add_argument("-v", "--verbose", action="store_true", help="one line per case")
     args = parser.parse_args(argv)
-    result = fuzz(args.seconds, args.seed, args.case_timeout, not args.no_shared, verbose=args.verbose)
+    cases = args.cases if args.cases is not None or args.seconds is not None else 40
+    result = fuzz(args.seed, cases=cases, seconds=args.seconds, case_timeout=args.case_timeout,
+                  include_shared=not args.no_shared, verbose=args.verbose)
     print(f"{result['cases']} cases: " + ", ".join(f"{n} {k}" for k, n in sorted(result["outcomes"].items())))
     for f in result["findings"]:
         print(f"FINDING {f['outcome']}: {f['mutation']} of {f['source']} -> {f['file']}: {f['message']}\n"

@@ -1,18 +1,33 @@
 #!/usr/bin/env bash
-# Every test: pytest unit tests, then each rostest .test file under tests/.
-# Ends with one line "N passed, N failed, N skipped" summing both; exits 1 on any failure.
+# Every test: pytest unit tests (in parallel, one worker per core), then each rostest .test file
+# under tests/, one after another. Ends with a table of each suite's time and result (and, for
+# the simulated rostests, whether the stack kept up with the simulator: tests/nodes/stack_rates.py)
+# and one line "N passed, N failed, N skipped" summing both; exits 1 on any failure.
+#   tests/run_all.sh               everything (make test)
+#   tests/run_all.sh --unit-only   the unit tests only, no ROS master (make test-quick)
+#   tests/run_all.sh NAME...       the unit tests and only these rostests (e.g. e2e_scenario fleet)
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 results="$root/build/test_results"
+unit_only=false
+only=()
+for arg in "$@"; do
+  case "$arg" in
+    --unit-only) unit_only=true ;;
+    -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "run_all: unknown option $arg (see --help)" >&2; exit 2 ;;
+    *) [ -e "$root/tests/$arg.test" ] || { echo "run_all: no rostest tests/$arg.test" >&2; exit 2; }
+       only+=("$arg") ;;
+  esac
+done
 rm -rf "$results" && mkdir -p "$results/rostest"
+export BIRS_RATES_DIR="$results/rates"
 run() { "$root/tools/with_ros.sh" "$@"; }
+# one line per suite for the closing table: name, wall seconds, result
+record() { printf '%s\t%s\t%s\n' "$1" "$2" "$3" >> "$results/suites.tsv"; }
 
-echo "== pytest"
-run python3 -m pytest "$root/tests" -q -p no:cacheprovider --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" --junitxml="$results/pytest.xml" -o junit_family=xunit2
-pytest_rc=$?
-
-# the large floor of tests/large_floor.test is made at test time (3.5 MB, ~15 s), and again
-# when its generator changed
+# The large floor (tests/large_floor.test and tests/test_large_floor.py) is made at test time
+# (3.5 MB, ~15 s), and again when its generator changed; the unit tests read the same file.
 floor="$root/build/large_floor/large_floor.ifc"
 data="$root/src/birs_planner/data"
 if [ ! -e "$floor" ] || [ "$data/generate_large_floor.py" -nt "$floor" ] || [ "$data/ifc_floor.py" -nt "$floor" ]; then
@@ -20,30 +35,48 @@ if [ ! -e "$floor" ] || [ "$data/generate_large_floor.py" -nt "$floor" ] || [ "$
   mkdir -p "$(dirname "$floor")"
   run python3 "$data/generate_large_floor.py" -o "$floor.tmp.ifc" > /dev/null && mv "$floor.tmp.ifc" "$floor"
 fi
+export BIRS_LARGE_FLOOR="$floor"
+
+echo "== pytest"
+start=$(date +%s)
+# one worker per core (pytest-xdist); numpy's BLAS threads would only compete with the other worker
+OPENBLAS_NUM_THREADS=1 run python3 -m pytest "$root/tests" -q -p no:cacheprovider -n auto --durations=15 \
+  --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" \
+  --junitxml="$results/pytest.xml" -o junit_family=xunit2
+pytest_rc=$?
+record pytest $(( $(date +%s) - start )) "$([ $pytest_rc -eq 0 ] && echo ok || echo FAILED)"
 
 rostest_rc=0
-for t in "$root"/tests/*.test; do
-  [ -e "$t" ] || continue
-  name="$(basename "$t" .test)"
-  # a test on real data names it ("needs: ../shared/..." relative to the repo): skip it clearly without
-  needs="$(grep -o 'needs: [^ ]*' "$t" | head -1 | cut -d' ' -f2)"
-  if [ -n "$needs" ] && [ ! -e "$root/$needs" ]; then
-    echo "== rostest $name: SKIPPED, shared data not available: $root/$needs"
-    continue
-  fi
-  echo "== rostest $name"
-  start=$(date +%s)
-  if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \
-      > "$results/rostest-$name.log" 2>&1; then
-    rostest_rc=1
-    echo "   FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
-    grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
-    # what failed and why: the unittest report after each failure header (its message and traceback)
-    grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
-  else
-    echo "   ok ($(( $(date +%s) - start )) s)"
-  fi
-done
+if ! $unit_only; then
+  for t in "$root"/tests/*.test; do
+    [ -e "$t" ] || continue
+    name="$(basename "$t" .test)"
+    if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
+      continue
+    fi
+    # a test on real data names it ("needs: ../shared/..." relative to the repo): skip it clearly without
+    needs="$(grep -o 'needs: [^ ]*' "$t" | head -1 | cut -d' ' -f2)"
+    if [ -n "$needs" ] && [ ! -e "$root/$needs" ]; then
+      echo "== rostest $name: SKIPPED, shared data not available: $root/$needs"
+      record "rostest $name" 0 skipped
+      continue
+    fi
+    echo "== rostest $name"
+    start=$(date +%s)
+    if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \
+        > "$results/rostest-$name.log" 2>&1; then
+      rostest_rc=1
+      record "rostest $name" $(( $(date +%s) - start )) FAILED
+      echo "   FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
+      grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
+      # what failed and why: the unittest report after each failure header (its message and traceback)
+      grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
+    else
+      record "rostest $name" $(( $(date +%s) - start )) ok
+      echo "   ok ($(( $(date +%s) - start )) s)"
+    fi
+  done
+fi
 
 run python3 "$root/tools/junit_summary.py" "$results"
 summary_rc=$?

@@ -14,18 +14,19 @@ import fuzz_building
 from birs_planner import bim
 from birs_planner.bim import isolated
 
-FUZZ_SECONDS = 50.0
+#: seed 1's first cases, the same every run: the mix below (both outcomes) is fixed by the seed
+FUZZ_CASES = 40
 DUPLEX = os.path.join(fuzz_building.SHARED_IFC, "duplex.ifc")
 
 
 def test_fuzzed_building_files_never_break_the_reader(capsys):
-    result = fuzz_building.fuzz(FUZZ_SECONDS, seed=1)
+    result = fuzz_building.fuzz(seed=1, cases=FUZZ_CASES)
     with capsys.disabled():
-        print(f"\nfuzz: {result['cases']} cases in {FUZZ_SECONDS:.0f} s (seed 1): "
+        print(f"\nfuzz: {result['cases']} cases (seed 1): "
               + ", ".join(f"{n} {k}" for k, n in sorted(result["outcomes"].items())))
     assert not result["findings"], "\n".join(f"{f['outcome']}: {f['mutation']} of {f['source']} ({f['file']}): "
                                              f"{f['message']}\n{f['traceback']}" for f in result["findings"])
-    assert result["cases"] >= 40, "too few cases to mean anything"
+    assert result["cases"] == FUZZ_CASES
     assert result["outcomes"].get("error", 0) > 0 and result["outcomes"].get("model", 0) > 0, \
         "the mutations should both break files and leave some readable"
     shutil.rmtree(result["work_dir"], ignore_errors=True)

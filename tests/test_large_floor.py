@@ -2,6 +2,8 @@
 importer reads of it: >= 400 rooms over 200 x 150 m in one indoor island, every kind of door and
 door-less passage, glass curtain walls (a facade and an atrium)."""
 import hashlib
+import os
+import pathlib
 
 import pytest
 
@@ -14,7 +16,13 @@ GENERATOR = ROOT / "src/birs_planner/data/generate_large_floor.py"
 
 @pytest.fixture(scope="module")
 def large_floor(tmp_path_factory):
-    """(path, building) of the default 200 x 150 m floor, made and imported once."""
+    """(path, building) of the default 200 x 150 m floor, made and imported once: the file
+    tests/run_all.sh made for the rostests ($BIRS_LARGE_FLOOR, the generator's default output,
+    remade whenever the generator changes), imported through the stack's own model cache (which
+    large_floor.test then finds warm); else made here."""
+    made = os.environ.get("BIRS_LARGE_FLOOR", "")
+    if made and os.path.exists(made):
+        return pathlib.Path(made), bim.read(made, cache_dir=bim.default_cache_dir())
     out = tmp_path_factory.mktemp("large") / "large_floor.ifc"
     proc = run_file(GENERATOR, "-o", out)
     assert proc.returncode == 0, proc.stderr

@@ -6,8 +6,15 @@
 crashed or never reported (no rosunit cases, or a failed summary entry without a failed case),
 and when a .test file ran no test at all (e.g. a required node died at start-up).
 Exit 1 when anything failed, or when no test ran.
+
+Before that line, where the run left them (tests/run_all.sh), one table of where the time went:
+each suite's wall time and result from ``suites.tsv`` (name, seconds, result per line), sorted
+by time, with the total; and for the simulated rostests, from ``rates/<suite>.json``
+(tests/nodes/stack_rates.py), the simulator's real-time factor (asked and achieved) and the
+worst window of AMCL's share of scans, the follower's control rate and the merger's share.
 """
 import argparse
+import json
 import pathlib
 import sys
 import xml.etree.ElementTree as ET
@@ -62,11 +69,65 @@ def summarize(directory):
     return counts, problems
 
 
+def read_suites(directory):
+    """[(name, seconds, result)] from suites.tsv ([] without one)."""
+    path = pathlib.Path(directory) / "suites.tsv"
+    if not path.exists():
+        return []
+    rows = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        parts = line.split("\t")
+        if len(parts) == 3:
+            try:
+                rows.append((parts[0], float(parts[1]), parts[2]))
+            except ValueError:
+                continue
+    return rows
+
+
+def worst(robots, key):
+    values = [r[key] for r in robots.values() if r.get(key) is not None]
+    return min(values) if values else None
+
+
+def rates_columns(directory, suite):
+    """(factor, amcl, follower, merger) texts for a suite ("" where not measured)."""
+    path = pathlib.Path(directory) / "rates" / f"{suite}.json"
+    try:
+        rates = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return "", "", "", ""
+    asked, achieved, robots = rates.get("asked_factor"), rates.get("achieved_factor"), rates.get("robots", {})
+    factor = (f"{asked:g}x" if isinstance(asked, (int, float)) else "?") + (
+        f" ({achieved:.2f})" if isinstance(achieved, (int, float)) else "")
+    amcl, follower, merger = worst(robots, "amcl_worst"), worst(robots, "follower_worst_hz"), worst(robots, "merger_worst")
+    return (factor, "" if amcl is None else f"{100 * amcl:.0f} %", "" if follower is None else f"{follower:.1f} Hz",
+            "" if merger is None else f"{100 * merger:.0f} %")
+
+
+def time_table(directory):
+    """The lines of the table (none without suites.tsv)."""
+    suites = read_suites(directory)
+    if not suites:
+        return []
+    head = ("suite", "result", "time", "sim factor (achieved)", "amcl", "follower", "merger")
+    rows = [(name, result, f"{seconds:.0f} s", *rates_columns(directory, name.split()[-1]))
+            for name, seconds, result in sorted(suites, key=lambda r: -r[1])]
+    rows.append(("total", "", f"{sum(r[1] for r in suites):.0f} s", "", "", "", ""))
+    widths = [max(len(str(r[i])) for r in [head] + rows) for i in range(len(head))]
+    lines = ["where the time went (rates: the worst 10 s of simulated time)"]
+    for r in [head] + rows:
+        lines.append("  ".join(str(v).ljust(w) for v, w in zip(r, widths)).rstrip())
+    return lines
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("directory")
     args = p.parse_args()
     counts, problems = summarize(args.directory)
+    for line in time_table(args.directory):
+        print(line)
     for line in problems:
         print(f"junit_summary: {line}", file=sys.stderr)
     print(f"{counts['passed']} passed, {counts['failed']} failed, {counts['skipped']} skipped")

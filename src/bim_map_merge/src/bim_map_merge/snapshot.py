@@ -13,6 +13,7 @@ previous day's scans.
 """
 from dataclasses import dataclass
 import json
+import zipfile
 
 import numpy as np
 
@@ -22,6 +23,10 @@ from birs_planner.atomic_file import replacing
 from .merged_map import STATE_ARRAYS
 
 FORMAT = 1
+#: zlib level of the arrays: 1 writes a map 4x faster than numpy's default (6) for a file 1.5x
+#: larger (the sample floor after 200 scans: 0.04 s and 0.43 MB against 0.17 s and 0.28 MB); the
+#: merger writes one every few seconds, so time matters more than bytes. np.load reads any level.
+COMPRESS_LEVEL = 1
 _CHANGE_TIMES = ("first_seen", "last_seen")
 
 
@@ -60,9 +65,14 @@ def write(snap, path):
             "scans": int(snap.state["scans"]), "touched": snap.state["touched"],
             "time_base": snap.state["time_base"], "observed_latest": snap.state["observed_latest"],
             "changes": [_change_to_json(c) for c in snap.changes], "cleared_ids": list(snap.cleared_ids)}
+    arrays = {name: snap.state[name] for name in STATE_ARRAYS}
+    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     with replacing(path, mode=0o600) as f:
-        np.savez_compressed(f, **{name: snap.state[name] for name in STATE_ARRAYS},
-                            meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+        # what np.savez_compressed writes (one .npy member per array), at COMPRESS_LEVEL
+        with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=COMPRESS_LEVEL) as z:
+            for name, array in arrays.items():
+                with z.open(name + ".npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.asanyarray(array), allow_pickle=False)
 
 
 def read(path):
