@@ -8,7 +8,7 @@ import pytest
 from birs_planner.gridmap import GridMap
 
 from bim_map_merge import inverse_sensor_model as ism
-from bim_map_merge import raycasting, synthetic
+from bim_map_merge import raycasting, scan_native, synthetic
 from bim_map_merge.log_odds import LogOddsParams, logit, prior_log_odds, probability, to_occupancy
 from bim_map_merge.merged_map import MergedMap
 
@@ -105,11 +105,12 @@ def test_hit_margin_keeps_a_thin_wall_behind_which_a_beam_ends():
     shoot(careful, 2.08, times=10)
     assert careful.occupancy()[wall] == 100 and careful.misses[wall] == 0
     assert careful.misses[1, 5] == 10 and careful.hits[1, 21] == 10  # cleared before it, hit behind it
-    # with a margin the vectorised update still equals the per-beam reference
-    h1, m1 = careful.scan_cells((0.05, 0.15, 0.0), [0.0, 0.3, -0.2], [2.08, 1.0, 0.1], 10.0, method="fast")
+    # with a margin the vectorised and native updates still equal the per-beam reference
     h2, m2 = careful.scan_cells((0.05, 0.15, 0.0), [0.0, 0.3, -0.2], [2.08, 1.0, 0.1], 10.0, method="loop")
-    np.testing.assert_array_equal(np.sort(h1), h2)
-    np.testing.assert_array_equal(np.sort(m1), m2)
+    for method in ("fast", "native"):
+        h1, m1 = careful.scan_cells((0.05, 0.15, 0.0), [0.0, 0.3, -0.2], [2.08, 1.0, 0.1], 10.0, method=method)
+        np.testing.assert_array_equal(np.sort(h1), h2)
+        np.testing.assert_array_equal(np.sort(m1), m2)
     with pytest.raises(ValueError, match="hit_margin"):
         ism.SensorModelParams(hit_margin=-0.1)
 
@@ -203,28 +204,160 @@ def test_vectorised_traversal_equals_the_loop_on_random_beams():
         assert mine == sorted(raycasting.traverse_loop(sx, sy, ex[b], ey[b])), b
 
 
-def test_vectorised_scan_update_equals_the_per_beam_loop_on_random_scans():
+@pytest.mark.parametrize("method", ["fast", "native"])
+def test_vectorised_and_native_scan_updates_equal_the_per_beam_loop_on_random_scans(method):
     world = synthetic.floor(width=12.0, height=8.0)  # walls, a glass wall, unknown outside
     rng = np.random.default_rng(11)
     angles = np.linspace(-math.pi, math.pi, 360, endpoint=False)
-    fast, loop = MergedMap(world), MergedMap(world)
+    tested, loop = MergedMap(world), MergedMap(world)
     for i in range(12):
         pose = (rng.uniform(0.5, 11.5), rng.uniform(0.5, 7.5), rng.uniform(-math.pi, math.pi))
         ranges = rng.uniform(0.05, 9.0, angles.size)
         ranges[rng.random(angles.size) < 0.1] = math.inf
         ranges[rng.random(angles.size) < 0.05] = math.nan
         ranges[rng.random(angles.size) < 0.05] = -math.inf
-        h1, m1 = fast.scan_cells(pose, angles, ranges, 8.0, method="fast")
+        h1, m1 = tested.scan_cells(pose, angles, ranges, 8.0, method=method)
         h2, m2 = loop.scan_cells(pose, angles, ranges, 8.0, method="loop")
         np.testing.assert_array_equal(np.sort(h1), h2)
         np.testing.assert_array_equal(np.sort(m1), m2)
-        fast.apply(h1, m1)
+        tested.apply(h1, m1)
         loop.apply(h2, m2)
     # the same cells, hence bit-identical log-odds and counts after 12 scans
-    np.testing.assert_array_equal(fast.log_odds, loop.log_odds)
-    np.testing.assert_array_equal(fast.hits, loop.hits)
-    np.testing.assert_array_equal(fast.misses, loop.misses)
-    assert fast.hits.sum() > 1000 and fast.misses.sum() > 10000  # the scans did reach the map
+    np.testing.assert_array_equal(tested.log_odds, loop.log_odds)
+    np.testing.assert_array_equal(tested.hits, loop.hits)
+    np.testing.assert_array_equal(tested.misses, loop.misses)
+    assert tested.hits.sum() > 1000 and tested.misses.sum() > 10000  # the scans did reach the map
+
+
+def native_equals_loop(shape, sx, sy, ex, ey, mx=None, my=None, is_return=None, updatable=None, scratch=None):
+    """The C kernel's cells of these beams (cell coordinates) against the per-beam reference
+    loop; returns the reference (sorted hits, sorted misses)."""
+    ex, ey = np.atleast_1d(np.asarray(ex, dtype=float)), np.atleast_1d(np.asarray(ey, dtype=float))
+    mx = ex if mx is None else np.atleast_1d(np.asarray(mx, dtype=float))
+    my = ey if my is None else np.atleast_1d(np.asarray(my, dtype=float))
+    is_return = np.ones(ex.size, dtype=bool) if is_return is None else np.asarray(is_return, dtype=bool)
+    want_h, want_m = ism.beam_cells_loop(shape, sx, sy, ex, ey, mx, my, is_return, updatable)
+    h, m = scan_native.beam_cells_native(shape, sx, sy, ex, ey, mx, my, is_return, updatable, scratch)
+    assert h.dtype == m.dtype == np.int64
+    np.testing.assert_array_equal(np.sort(h), want_h, err_msg=f"hits from ({sx}, {sy})")
+    np.testing.assert_array_equal(np.sort(m), want_m, err_msg=f"misses from ({sx}, {sy})")
+    return want_h, want_m
+
+
+def test_native_cells_through_grid_corners_along_grid_lines_and_from_outside():
+    """Beams whose every coordinate is a binary fraction, so many cross grid corners exactly (the
+    tie rule decides the cell), run along grid lines, start on a line, have zero length, or start
+    outside the 12 x 9 grid (on its edge lines, beyond them) and enter, leave or pass it by."""
+    shape = (9, 12)
+    scratch = ism.Scratch(9 * 12)  # one for all starts: consecutive calls reuse the stamps
+    p, q = np.meshgrid(np.arange(-14, 15) / 2.0, np.arange(-14, 15) / 2.0)
+    p, q = p.ravel(), q.ravel()  # end offsets: axis-parallel, diagonal, zero, any slope
+    for sx in (-1.5, -1.0, 0.0, 0.5, 3.0, 5.25, 11.5, 12.0, 13.0):
+        for sy in (-2.0, 0.0, 0.5, 2.0, 4.75, 8.5, 9.0, 10.5):
+            ex, ey = sx + p, sy + q
+            is_return = (np.arange(p.size) % 3) != 0
+            # cleared part: the whole beam, half of it (exact) or nothing
+            frac = np.choose(np.arange(p.size) % 4, [1.0, 0.5, 0.0, 1.0])
+            native_equals_loop(shape, sx, sy, ex, ey, sx + frac * p, sy + frac * q, is_return, None, scratch)
+    # rows step first through an exact corner (traverse_loop's tie rule), kept by the kernel
+    _, misses = native_equals_loop(shape, 0.5, 0.5, 2.5, 2.5, is_return=[False])
+    assert sorted(misses.tolist()) == [0, 12, 13, 25, 26]  # (0, 0), (0, 1), (1, 1), (1, 2), (2, 2)
+    _, misses = native_equals_loop(shape, 3.0, 2.5, 0.5, 2.5, is_return=[False])  # from a line, leftwards
+    assert sorted(misses.tolist()) == [24, 25, 26, 27]
+    hits, misses = native_equals_loop(shape, 4.5, 4.5, 4.5, 4.5)  # zero length: the start cell, hit
+    assert hits.tolist() == [4 * 12 + 4] and misses.size == 0
+
+
+def test_native_cells_of_thousands_of_random_beams_with_and_without_transparent_cells():
+    rng = np.random.default_rng(5)
+    shape = (13, 17)
+    updatable = rng.random(shape) > 0.2
+    scratch = ism.Scratch(13 * 17)
+    for trial in range(10):
+        sx, sy = rng.uniform(-4.0, 21.0), rng.uniform(-4.0, 17.0)  # often outside the grid
+        n = 500
+        ex, ey = sx + rng.normal(0.0, 12.0, n), sy + rng.normal(0.0, 12.0, n)
+        frac = rng.uniform(0.0, 1.0, n)
+        frac[::5], frac[1::5] = 0.0, 1.0
+        ex[::11], ey[1::11] = sx, sy  # axis-parallel
+        is_return = rng.random(n) < 0.7
+        native_equals_loop(shape, sx, sy, ex, ey, sx + frac * (ex - sx), sy + frac * (ey - sy), is_return,
+                           updatable if trial % 2 else None, scratch)
+    # every cell transparent: nothing at all
+    hits, misses = native_equals_loop(shape, 5.5, 6.5, rng.uniform(-5, 20, 200), rng.uniform(-5, 20, 200),
+                                      updatable=np.zeros(shape, dtype=bool), scratch=scratch)
+    assert hits.size == misses.size == 0
+
+
+@pytest.mark.parametrize("params", [
+    ism.SensorModelParams(),
+    ism.SensorModelParams(range_min=0.1, hit_margin=0.12),
+    ism.SensorModelParams(max_range=3.0, max_clear_range=2.0),
+    ism.SensorModelParams(nan_is_no_return=False, no_return_clears=False, hit_margin=0.5),
+], ids=["default", "margin", "capped", "sick"])
+def test_native_scan_update_equals_the_loop_for_every_kind_of_reading(params):
+    world = synthetic.floor(width=6.0, height=4.0)  # the map spans -1..7 x -1..5 m
+    m = MergedMap(world, sensor_params=params)
+    rng = np.random.default_rng(2)
+    angles = np.linspace(-math.pi, math.pi, 240, endpoint=False)
+    specials = [0.0, 0.04, 0.1, 0.3, 2.0, 3.0, 5.0, 5.5, 6.0, math.inf, -math.inf, math.nan, -1.0, 1e9]
+    for pose in [(3.0, 2.0, 0.3), (0.0, 0.0, 0.0), (-3.0, 2.0, 0.1), (9.5, -2.5, 2.0), (2.999, 1.0, -1.0)]:
+        ranges = rng.uniform(0.0, 6.5, angles.size)
+        ranges[::3] = rng.choice(specials, ranges[::3].size)
+        want = m.scan_cells(pose, angles, ranges, 5.5, method="loop")
+        got = m.scan_cells(pose, angles, ranges, 5.5, method="native")
+        np.testing.assert_array_equal(np.sort(got[0]), want[0])
+        np.testing.assert_array_equal(np.sort(got[1]), want[1])
+
+
+def test_native_stamps_survive_consecutive_calls_and_the_wrap_around():
+    world = synthetic.floor(width=6.0, height=4.0)
+    m = MergedMap(world)
+    angles = np.linspace(-math.pi, math.pi, 360, endpoint=False)
+    poses = [(3.0, 2.0, 0.0), (1.0, 1.0, 0.5), (3.0, 2.0, 0.0), (5.0, 3.0, -1.0), (1.0, 1.0, 0.5)]
+    scans = [(pose, synthetic.scan(world, pose, angles, 8.0)) for pose in poses]
+    want = [m.scan_cells(pose, angles, ranges, 8.0, method="loop") for pose, ranges in scans]
+
+    def check(i):
+        pose, ranges = scans[i]
+        hits, misses = m.scan_cells(pose, angles, ranges, 8.0, method="native")
+        np.testing.assert_array_equal(np.sort(hits), want[i][0], err_msg=f"scan {i}")
+        np.testing.assert_array_equal(np.sort(misses), want[i][1], err_msg=f"scan {i}")
+
+    for i in range(len(scans)):  # the same scratch each time, cells left marked by the previous scans
+        check(i)
+    scratch = m._scratch
+    int32_max = np.iinfo(np.int32).max
+    scratch.stamp = int32_max - 1  # the next call uses the last stamp there is
+    check(0)
+    assert scratch.stamp == int32_max and scratch.marks.max() == int32_max
+    check(1)  # wraps around: the marks are zeroed, the stamps start again
+    assert scratch.stamp == 1 and set(np.unique(scratch.marks).tolist()) == {0, 1}
+    for i in range(len(scans)):
+        check(i)
+    # the fast path's use of the same Scratch leaves the native marks alone
+    m.scan_cells(scans[3][0], angles, scans[3][1], 8.0, method="fast")
+    check(3)
+
+
+def test_native_rejects_a_scratch_or_mask_of_another_grid():
+    with pytest.raises(ValueError, match="scratch"):
+        scan_native.beam_cells_native((4, 5), 1.5, 1.5, [3.0], [3.0], [3.0], [3.0], [True], None, ism.Scratch(19))
+    with pytest.raises(ValueError, match="updatable"):
+        scan_native.beam_cells_native((4, 5), 1.5, 1.5, [3.0], [3.0], [3.0], [3.0], [True], np.ones((4, 4), bool))
+    with pytest.raises(ValueError, match="out of range"):
+        scan_native.beam_cells_native((4, 5), 1.5, 1.5, [1e300], [3.0], [3.0], [3.0], [True])
+
+
+def test_the_native_kernel_is_the_default_update(monkeypatch):
+    calls = []
+    real = scan_native.scan_cells_native
+    monkeypatch.setattr(scan_native, "scan_cells_native", lambda *a, **kw: calls.append(1) or real(*a, **kw))
+    m = MergedMap(corridor())
+    shoot(m, 2.0)
+    assert calls and m.hits[1, 20] == 1
+    with pytest.raises(ValueError, match="unknown scan update method"):
+        m.scan_cells((0.05, 0.15, 0.0), [0.0], [2.0], 10.0, method="numpy")
 
 
 def test_beams_leaving_the_map_are_clipped():

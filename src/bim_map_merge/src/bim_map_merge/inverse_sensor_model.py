@@ -141,11 +141,48 @@ def _unique(flat, scratch):
     return flat[scratch[flat] == pos]
 
 
+#: The largest stamp an int32 mark can hold.
+_MARK_MAX = np.iinfo(np.int32).max
+
+
 class Scratch:
-    """A reusable int32 work array of one grid's size (avoids a 16 MB allocation per scan)."""
+    """Reusable work arrays of one grid's size (avoid a 16 MB allocation per scan).
+
+    ``array`` (int32, uninitialised) is the vectorised :func:`scan_cells`' (it never reads an
+    entry it has not written in the same call). The native kernel (:mod:`.scan_native`) gets
+    its own arrays on first use, so the two never see each other's values: ``marks`` (int32,
+    zeroed once when made), where a call leaves its ``stamp`` in each cell it reported, and
+    ``cells`` (int64), its output buffer. Untouched pages of either array cost no memory, so a
+    map served by one method pays for that one only.
+    """
 
     def __init__(self, n_cells):
-        self.array = np.empty(int(n_cells), dtype=np.int32)
+        self.n_cells = int(n_cells)
+        self.array = np.empty(self.n_cells, dtype=np.int32)
+        self.marks = None
+        self.cells = None
+        self.stamp = 0  #: the stamp of the last native call (0: none yet)
+
+    def next_stamp(self):
+        """The marks and a stamp for the next native call: a value no mark holds.
+
+        Stamps go up by one a call, from 1; past INT32_MAX (two billion scans) the marks are
+        zeroed and the stamps start again."""
+        if self.marks is None:
+            self.marks = np.zeros(self.n_cells, dtype=np.int32)
+            self.stamp = 0
+        stamp = self.stamp + 1
+        if stamp > _MARK_MAX:
+            self.marks.fill(0)
+            stamp = 1
+        self.stamp = stamp
+        return self.marks, stamp
+
+    def cell_buffer(self):
+        """The native kernel's output: room for every cell of the grid (hits and misses are disjoint)."""
+        if self.cells is None:
+            self.cells = np.empty(self.n_cells, dtype=np.int64)
+        return self.cells
 
 
 def scan_cells(shape, grid_origin, resolution, pose, angles, ranges, range_max,
@@ -190,9 +227,14 @@ def scan_cells(shape, grid_origin, resolution, pose, angles, ranges, range_max,
 def scan_cells_loop(shape, grid_origin, resolution, pose, angles, ranges, range_max,
                     params=SensorModelParams(), updatable=None):
     """The same as :func:`scan_cells`, one beam at a time in plain Python (the reference)."""
+    return beam_cells_loop(shape, *_beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max, params),
+                           updatable)
+
+
+def beam_cells_loop(shape, sx, sy, ex, ey, mx, my, is_return, updatable=None):
+    """:func:`scan_cells_loop` from the beam geometry :func:`_beam_geometry` returns (start, return
+    ends, ends of the cleared parts, which beams are returns; in cells): sorted hits and misses."""
     H, W = shape
-    sx, sy, ex, ey, mx, my, is_return = _beam_geometry(grid_origin, resolution, pose, angles, ranges, range_max,
-                                                       params)
     hits, crossed = set(), set()
     for b in range(ex.size):
         if is_return[b]:

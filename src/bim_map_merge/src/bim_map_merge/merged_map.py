@@ -18,6 +18,7 @@ from birs_planner.cache_files import cached_array, key_of
 from birs_planner.gridmap import GridMap
 
 from . import inverse_sensor_model as ism
+from . import scan_native
 from .log_odds import LogOddsParams, prior_log_odds, probability, to_occupancy
 
 
@@ -84,20 +85,28 @@ class MergedMap:
         self._l_max = np.float32(log_odds_params.l_max)
 
     # -- updates -------------------------------------------------------------------------------
-    def scan_cells(self, pose, angles, ranges, range_max, method="fast"):
-        """(hits, misses) flat cell indices of one scan; ``method`` "fast" (numpy) or "loop"."""
-        fn = ism.scan_cells if method == "fast" else ism.scan_cells_loop
-        kwargs = {"scratch": self._scratch} if method == "fast" else {}
+    def scan_cells(self, pose, angles, ranges, range_max, method="native"):
+        """(hits, misses) flat cell indices of one scan; ``method`` "native" (the C kernel), "fast"
+        (numpy) or "loop" (plain Python, the reference): all give the same cells. "native" raises
+        RuntimeError when the kernel was not built (make setup)."""
+        if method == "native":
+            fn, kwargs = scan_native.scan_cells_native, {"scratch": self._scratch}
+        elif method == "fast":
+            fn, kwargs = ism.scan_cells, {"scratch": self._scratch}
+        elif method == "loop":
+            fn, kwargs = ism.scan_cells_loop, {}
+        else:
+            raise ValueError(f"unknown scan update method {method!r} (known: native, fast, loop)")
         return fn(self.shape, self.origin, self.resolution, pose, angles, ranges, range_max,
                   self.sensor, self.updatable, **kwargs)
 
-    def integrate_scan(self, pose, angles, ranges, range_max, method="fast", stamp=None, robot=None):
+    def integrate_scan(self, pose, angles, ranges, range_max, method="native", stamp=None, robot=None):
         """L <- clamp(L + l_hit) at hit cells, clamp(L + l_miss) at miss cells. Returns (n_hits, n_misses).
 
         ``pose`` is the laser's (x, y, yaw) in the map frame; ``angles`` the beam angles in the
         laser frame (radians), ``ranges`` metres; ``stamp`` the scan's time (s; None: that of the
-        previous scan). Raises ValueError for mismatched or non-finite pose input; individual bad
-        readings are ignored (see inverse_sensor_model).
+        previous scan); ``method`` as for :meth:`scan_cells`. Raises ValueError for mismatched or
+        non-finite pose input; individual bad readings are ignored (see inverse_sensor_model).
         """
         hits, misses = self.scan_cells(pose, angles, ranges, range_max, method)
         self.apply(hits, misses, stamp)
