@@ -100,15 +100,20 @@ def master_online():
         return False
 
 
-def node_rss_mib(caller):
+#: nodes a rostest runs beside the stack to watch it (tests/nodes/stack_rates.py): not the stack's
+TEST_HELPER_NODES = ("/stack_rates",)
+
+
+def node_rss_mib(caller, exclude=TEST_HELPER_NODES):
     """{node: resident MiB} of every node registered with the master (each asked for its pid
-    over its own XML-RPC API; read from /proc), ``caller`` (this client's node name) excepted.
+    over its own XML-RPC API; read from /proc), ``caller`` (this client's node name) and the
+    nodes in ``exclude`` (a test's own helpers) excepted.
     The master and roslaunch are not nodes: they are not in it."""
     import xmlrpc.client
     import rosgraph
     master = rosgraph.Master(caller)
     publishers, subscribers, services = master.getSystemState()
-    nodes = {n for _, names in publishers + subscribers + services for n in names} - {caller}
+    nodes = {n for _, names in publishers + subscribers + services for n in names} - {caller} - set(exclude)
     rss = {}
     for node in sorted(nodes):
         try:

@@ -3,7 +3,8 @@
 
 Each trial starts planner_server on the same database, runs 100 concurrent writers against it
 (15 mark_visited and 15 set_room_attributes writers, one per room each, and 70 register_equipment
-writers, each with ids of its own), and kills the server with SIGKILL at a random moment.
+writers, each with ids of its own), and kills the server with SIGKILL at a random moment once
+the writes are being answered.
 The database must then load, and hold every write whose response said success before the kill:
 
 * an equipment id that was acknowledged is stored, at the position it was registered with;
@@ -33,7 +34,9 @@ from birs_planner import bim
 
 TRIALS = 20
 EQUIPMENT_WRITERS = 70
-KILL_AFTER_S = (0.3, 2.5)  #: the kill lands uniformly in this window after the writers start
+#: the kill lands uniformly in this window after the first acknowledged write of a trial (not
+#: after the writers start: on a busy machine their first answer may take longer than that)
+KILL_AFTER_FIRST_ACK_S = (0.0, 1.0)
 NAMESPACE = "/durable"
 FIRST_VISIT = datetime.datetime(2026, 1, 1, tzinfo=datetime.timezone.utc)
 SEED = 17
@@ -139,7 +142,10 @@ class DurableWrites(unittest.TestCase):
             self.assertEqual(len(everyone), 100)
             for writer in everyone:
                 writer.start()
-            time.sleep(self.rng.uniform(*KILL_AFTER_S))
+            deadline = time.monotonic() + 60
+            while not any(ack for writer in everyone for _, ack in list(writer.history)) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(self.rng.uniform(*KILL_AFTER_FIRST_ACK_S))
             os.killpg(proc.pid, signal.SIGKILL)  # rosrun's child is the node: kill the whole group
             proc.wait()
             stop.set()

@@ -47,6 +47,11 @@ class Respawn(unittest.TestCase):
         cls.nav = actionlib.SimpleActionClient("navigate_to_room", NavigateToRoomAction)
         assert cls.nav.wait_for_server(rospy.Duration(120)), "navigate_to_room never came up"
         rospy.wait_for_message("/amcl_pose", PoseWithCovarianceStamped, timeout=120)
+        # the truth of the first drive's start: our own subscription may not have had a message yet
+        deadline = time.monotonic() + 60
+        while not cls.truth and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert cls.truth, "no /ground_truth/pose within 60 s"
 
     @classmethod
     def on_truth(cls, msg):
@@ -81,7 +86,8 @@ class Respawn(unittest.TestCase):
         time.sleep(seconds)
 
     def test_1_kill_amcl_mid_drive(self):
-        self.drive("E", 3.0)
+        # corridor N: 40 m from W through door D04 and along the glass wall, 37 m of them after the kill
+        self.drive("N", 3.0)
         old = node_pid("/amcl")
         os.kill(old, signal.SIGKILL)
         killed = time.monotonic()

@@ -7,8 +7,9 @@ import math
 import os
 import sys
 import threading
-import time
 import unittest
+
+import itertools
 
 import actionlib
 import rosnode
@@ -28,7 +29,9 @@ import fuzz_requests
 
 NODES = ("/map_server", "/planner_server", "/waypoint_follower", "/amcl", "/merger", "/locator", "/simulator",
          "/operator_gui")
-FUZZ_SECONDS = 25.0  # each, services and GUI
+#: requests of each fuzz, the same ones every run (fixed seeds): about 8 s each on an idle 2-core machine
+FUZZ_SERVICE_REQUESTS = 1500
+FUZZ_GUI_REQUESTS = 6000
 
 
 class RuntimeBadInput(unittest.TestCase):
@@ -124,10 +127,8 @@ class RuntimeBadInput(unittest.TestCase):
 
     def test_5_fuzzed_service_requests(self):
         proxies, answered, refused, failures = {}, 0, 0, []
-        deadline = time.monotonic() + FUZZ_SECONDS
-        for name, srv, request in fuzz_requests.service_cases(fuzz_requests.rng_for(5)):
-            if time.monotonic() > deadline:
-                break
+        count = int(rospy.get_param("~fuzz_service_requests", FUZZ_SERVICE_REQUESTS))
+        for name, srv, request in itertools.islice(fuzz_requests.service_cases(fuzz_requests.rng_for(5)), count):
             proxy = proxies.get(name) or proxies.setdefault(name, rospy.ServiceProxy(name, srv, persistent=False))
             try:
                 response = proxy(**request)
@@ -139,7 +140,7 @@ class RuntimeBadInput(unittest.TestCase):
         print(f"service fuzz: {answered} requests answered ({refused} refused with a message), "
               f"{len(failures)} handler failures", flush=True)
         self.assertEqual(failures, [])
-        self.assertGreater(answered, 50)
+        self.assertEqual(answered, count)
         bim.read(os.path.join(os.environ["ROS_HOME"], "rostest_robustness.birs.xml"))  # still loads, finite
         self.assert_stack_alive()
 
@@ -147,10 +148,9 @@ class RuntimeBadInput(unittest.TestCase):
         url = rospy.get_param("/operator_gui/url")
         port = int(url.rstrip("/").rsplit(":", 1)[1])
         statuses, failures = {}, []
-        deadline = time.monotonic() + FUZZ_SECONDS
-        for method, path, body, headers in fuzz_requests.gui_cases(fuzz_requests.rng_for(6), port):
-            if time.monotonic() > deadline:
-                break
+        count = int(rospy.get_param("~fuzz_gui_requests", FUZZ_GUI_REQUESTS))
+        for method, path, body, headers in itertools.islice(fuzz_requests.gui_cases(fuzz_requests.rng_for(6), port),
+                                                            count):
             status = fuzz_requests.send_http(port, method, path, body, headers)
             statuses[status] = statuses.get(status, 0) + 1
             if not isinstance(status, int) or status >= 500 and status != 503:
@@ -158,7 +158,7 @@ class RuntimeBadInput(unittest.TestCase):
         print(f"GUI fuzz: {sum(statuses.values())} requests, statuses {sorted(statuses.items(), key=str)}",
               flush=True)
         self.assertEqual(failures[:10], [])
-        self.assertGreater(sum(statuses.values()), 100)
+        self.assertEqual(sum(statuses.values()), count)
         self.assertEqual(fuzz_requests.send_http(port, "GET", "/api/status", None, {"Host": f"127.0.0.1:{port}"}), 200)
         self.assert_stack_alive()
 

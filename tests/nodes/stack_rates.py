@@ -13,13 +13,15 @@ for each robot:
 * the merger: the share of scans it merged or skipped (its ``/diagnostics`` counts), i.e. did not
   drop for lack of time.
 
-Each over the whole run and over its worst ``~window`` s. It logs a line every ``~log_period``
+Each over the whole run and over its worst ``~window`` s, from the node's first message on (a
+node that is still starting is not behind). It logs a line every ``~log_period``
 wall s and the totals at shutdown; with ``$BIRS_RATES_DIR`` set (tests/run_all.sh sets it) it
 writes them to ``<dir>/<~suite>.json`` for the run's summary table. It only reports: the tests
 assert on what the product did, not on how much CPU the machine gave it.
 
 Parameters: ~suite (name of the .test), ~robots ("" = one robot on the root topics; "jackal1
 jackal2" = a fleet's namespaces), ~merger [/merger] (the merger node whose counts are read),
+~clock_node [/simulator] (the node publishing /clock: its ~real_time_factor is the one asked),
 ~controller_frequency [10], ~window [10 s], ~log_period [30 s].
 """
 import bisect
@@ -105,7 +107,10 @@ class RobotRates:
         if len(self.scans) > 1:
             out["scan_hz"] = (len(self.scans) - 1) / (self.scans[-1] - self.scans[0])
         if self.amcl:
-            out["amcl_processed"], out["amcl_worst"] = share_in_windows(self.scans, sorted(self.amcl), window)
+            # from AMCL's first status on: before it, the node was still starting, not behind
+            amcl = sorted(self.amcl)
+            scans = self.scans[bisect.bisect_left(self.scans, amcl[0]):]
+            out["amcl_processed"], out["amcl_worst"] = share_in_windows(scans, amcl, window)
             out["amcl_lag_p99_s"] = percentile(self.amcl_lag, 99)
         if self.commands:
             rate, worst, gap = driving_rate(self.commands, window)
@@ -178,7 +183,9 @@ def main():
     robots = {name: RobotRates() for name in names or [""]}
     by_hardware = {name: robots[name] for name in robots}
     lock = threading.Lock()
-    clock_pairs = []  # (wall s, simulated s) at each scan of the first robot
+    clock_pairs = []  # (wall s, simulated s), sampled by the main loop
+    clock_node = rospy.get_param("~clock_node", "/simulator")
+    asked = {}  # the clock node's ~real_time_factor, read once it is up (not at shutdown: the master may be gone)
 
     def topic(robot, name):
         return f"/{robot}/{name}" if robot else f"/{name}"
@@ -186,8 +193,6 @@ def main():
     def on_scan(msg, rates):
         with lock:
             rates.scans.append(msg.header.stamp.to_sec())
-            if rates is robots[next(iter(robots))]:
-                clock_pairs.append((time.monotonic(), msg.header.stamp.to_sec()))
 
     def on_status(msg, rates):
         with lock:
@@ -223,7 +228,7 @@ def main():
         achieved = None
         if len(pairs) > 1 and pairs[-1][0] > pairs[0][0]:
             achieved = (pairs[-1][1] - pairs[0][1]) / (pairs[-1][0] - pairs[0][0])
-        return {"suite": suite, "asked_factor": rospy.get_param("/simulator/real_time_factor", None),
+        return {"suite": suite, "asked_factor": asked.get("factor"),
                 "achieved_factor": achieved, "window_s": window, "controller_frequency": frequency,
                 "robots": summaries}
 
@@ -249,7 +254,13 @@ def main():
     while not rospy.is_shutdown():
         deadline = time.monotonic() + log_period
         while time.monotonic() < deadline and not rospy.is_shutdown():
-            time.sleep(0.2)
+            sim = rospy.get_time()
+            if sim > 0:  # the clock has started
+                with lock:
+                    clock_pairs.append((time.monotonic(), sim))
+                if "factor" not in asked:
+                    asked["factor"] = rospy.get_param(clock_node + "/real_time_factor", None)
+            time.sleep(0.5)
         if not rospy.is_shutdown():
             log(report())
 
