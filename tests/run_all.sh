@@ -39,8 +39,9 @@ export BIRS_LARGE_FLOOR="$floor"
 
 echo "== pytest"
 start=$(date +%s)
-# one worker per core (pytest-xdist); numpy's BLAS threads would only compete with the other worker
-OPENBLAS_NUM_THREADS=1 run python3 -m pytest "$root/tests" -q -p no:cacheprovider -n auto --durations=15 \
+# one worker per core (pytest-xdist), a test file per worker (its module fixtures made once); numpy's
+# BLAS threads would only compete with the other worker
+OPENBLAS_NUM_THREADS=1 run python3 -m pytest "$root/tests" -q -p no:cacheprovider -n auto --dist loadfile --durations=15 \
   --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" \
   --junitxml="$results/pytest.xml" -o junit_family=xunit2
 pytest_rc=$?
