@@ -21,6 +21,14 @@ for arg in "$@"; do
   esac
 done
 rm -rf "$results" && mkdir -p "$results/rostest"
+# how fast this machine is right now: shared machines are noisy, and every time below scales with it
+speed() { /usr/bin/python3 -c '
+import time
+t, n = time.perf_counter(), 0
+for i in range(5_000_000):
+    n += i
+print(f"{time.perf_counter() - t:.2f}")'; }
+echo "machine: $(nproc) cores; a 5M-step Python loop took $(speed | tee "$results/speed_before") s"
 export BIRS_RATES_DIR="$results/rates"
 run() { "$root/tools/with_ros.sh" "$@"; }
 # one line per suite for the closing table: name, wall seconds, result
@@ -79,6 +87,7 @@ if ! $unit_only; then
   done
 fi
 
+speed > "$results/speed_after"
 run python3 "$root/tools/junit_summary.py" "$results"
 summary_rc=$?
 if [ $pytest_rc -ne 0 ] || [ $rostest_rc -ne 0 ] || [ $summary_rc -ne 0 ]; then

@@ -158,3 +158,34 @@ def test_the_export_service_directory_has_the_report(tmp_path, building):
     names = sorted(os.path.basename(f) for f in files)
     assert names == sorted([export.AS_FOUND_FILE, export.BCF_FILE, report.HTML_FILE, report.JSON_FILE])
     assert all(os.path.isfile(f) for f in files) and any("report.html" in line for line in lines)
+
+
+def test_a_superseded_mission_held_back_gets_its_own_late_outcome(building):
+    """The merger hears of a survey's end and of the next goal on two topics: the goal may come
+    first. The survey is held back and its "succeeded" is its own, not the new goal's."""
+    recorder = MissionRecorder(building, building.storey_name())
+    x, y = building.room("CORRIDOR EST").center
+    recorder.start("survey", "CORRIDOR EST", "survey-1", at(0))
+    recorder.add_pose(at(1), x, y)
+    recorder.add_pose(at(2), x + 5.0, y)
+    assert recorder.start("navigate", "CORRIDOR OUEST", "goal-2", at(10), hold_for=2.0) is None
+    late = recorder.finish(at(10.1), "succeeded", "E: 2 anchors", mission_id="survey-1")
+    assert (late.id, late.outcome, late.message, late.distance_m) == ("survey-1", "succeeded", "E: 2 anchors", 5.0)
+    assert late.ended == at(10)  # it ended when the next mission began
+    assert recorder.current.id == "goal-2" and recorder.current.outcome == "aborted"  # still running
+    assert recorder.release(at(20)) == []  # nothing left to release
+    assert recorder.finish(at(30), "succeeded", "reached W", mission_id="goal-2").id == "goal-2"
+
+
+def test_an_outcome_for_another_mission_never_ends_the_running_one(building):
+    recorder = MissionRecorder(building, building.storey_name())
+    recorder.start("survey", "CORRIDOR EST", "survey-1", at(0))
+    recorder.start("navigate", "CORRIDOR OUEST", "goal-2", at(10), hold_for=2.0)
+    assert recorder.finish(at(10), "succeeded", mission_id="goal-1") is None  # unknown: ignored
+    assert recorder.current.id == "goal-2"
+    # no outcome came for the held survey: released as superseded once its time is up
+    assert recorder.release(at(11)) == []
+    (overdue,) = recorder.release(at(12))
+    assert overdue.id == "survey-1" and overdue.outcome == "aborted" and "superseded" in overdue.message
+    assert recorder.finish(at(13), "succeeded", mission_id="survey-1") is None  # too late: already recorded
+    assert recorder.current.id == "goal-2"

@@ -76,3 +76,12 @@ def test_make_test_prints_each_suite_by_time_with_its_rates(tmp_path):
     assert "2x (1.97)" in table[0] and "95 %" in table[0] and "9.7 Hz" in table[0] and "90 %" in table[0]
     assert "FAILED" in table[2]
     assert lines[-1] == "0 passed, 0 failed, 0 skipped" and proc.returncode == 1  # no junit files: nothing ran
+
+
+def test_a_respawned_merger_counting_from_zero_again_is_not_a_negative_share():
+    scans = ticks(0.0, 20.0, 10.0)
+    # 10 scans a second; killed at 10 s, back at 11 s counting from 0
+    samples = [(float(t), 10 * t) for t in range(0, 11)] + [(float(t), 10 * (t - 11)) for t in range(11, 21)]
+    whole, worst = stack_rates.cumulative_share(scans, samples, 10.0)
+    assert whole == pytest.approx(190 / 200, abs=0.02)
+    assert 0.85 < worst <= 1.0

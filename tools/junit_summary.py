@@ -105,6 +105,19 @@ def rates_columns(directory, suite):
             "" if merger is None else f"{100 * merger:.0f} %")
 
 
+def machine_speed(directory):
+    """' (the machine: ...)' from speed_before / speed_after (s of a fixed Python loop), or ''."""
+    seconds = []
+    for name in ("speed_before", "speed_after"):
+        try:
+            seconds.append(float((pathlib.Path(directory) / name).read_text().strip()))
+        except (OSError, ValueError):
+            pass
+    if not seconds:
+        return ""
+    return f"; a 5M-step Python loop took {' s, then '.join(f'{s:.2f}' for s in seconds)} s"
+
+
 def time_table(directory):
     """The lines of the table (none without suites.tsv)."""
     suites = read_suites(directory)
@@ -115,7 +128,7 @@ def time_table(directory):
             for name, seconds, result in sorted(suites, key=lambda r: -r[1])]
     rows.append(("total", "", f"{sum(r[1] for r in suites):.0f} s", "", "", "", ""))
     widths = [max(len(str(r[i])) for r in [head] + rows) for i in range(len(head))]
-    lines = ["where the time went (rates: the worst 10 s of simulated time)"]
+    lines = [f"where the time went (rates: the worst 10 s of simulated time{machine_speed(directory)})"]
     for r in [head] + rows:
         lines.append("  ".join(str(v).ljust(w) for v, w in zip(r, widths)).rstrip())
     return lines

@@ -3,7 +3,8 @@
 
 The merger on jackal_sim2d: the robot drives east along corridor S2 past a pallet the BIM does
 not have; the merger must report it (and nothing else) as one new obstacle in S2, show
-it as markers, persist it in the BIRS database and save the merged map; bad scans are skipped."""
+it as markers, persist it in the BIRS database and save the merged map; bad scans are skipped.
+Missions: a survey whose end is heard after the next goal keeps its own outcome."""
 import math
 import os
 import shutil
@@ -14,12 +15,15 @@ import unittest
 import rospy
 import rostest
 import yaml
+from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Twist, Vector3
+from std_msgs.msg import String
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from birs_msgs.msg import NavigateToRoomActionGoal, NavigateToRoomActionResult
 from birs_msgs.srv import GetBuilding, GetMapChanges, SaveMap
 from birs_planner import bim, gridmap
 
@@ -158,6 +162,38 @@ class MergerWithSim(unittest.TestCase):
         self.assertEqual(c.room_id, self.building.room("S2").id)
         self.assertTrue(commit().success)  # committing again keeps the one change (same id)
         self.assertEqual([x.id for x in proxy("get_building", GetBuilding, "/birs/")().changes], [c.id])
+
+    def test_07_a_survey_whose_end_is_heard_after_the_next_goal_keeps_its_outcome(self):
+        """The locator's "succeeded" and the next NavigateToRoom goal come on two topics: here the
+        goal first. The survey is recorded as succeeded, the goal as its own result says."""
+        database = rospy.get_param("/planner_server/database")
+        before = len(bim.read(database).missions)
+        status = rospy.Publisher("/locator/survey_status", String, queue_size=5)
+        goals = rospy.Publisher("/navigate_to_room/goal", NavigateToRoomActionGoal, queue_size=5)
+        results = rospy.Publisher("/navigate_to_room/result", NavigateToRoomActionResult, queue_size=5)
+        deadline = rospy.Time.now() + rospy.Duration(20)
+        while min(p.get_num_connections() for p in (status, goals, results)) < 2 and rospy.Time.now() < deadline:
+            rospy.sleep(0.1)  # both mergers record missions
+        status.publish(String("running: S2"))
+        rospy.sleep(1.0)
+        goal = NavigateToRoomActionGoal()
+        goal.goal_id.id = "goal-after-the-survey"
+        goal.goal.room = "W"
+        goals.publish(goal)
+        rospy.sleep(0.3)
+        status.publish(String("succeeded: S2: 1 anchor located"))
+        rospy.sleep(0.3)
+        result = NavigateToRoomActionResult()
+        result.status.goal_id.id = goal.goal_id.id
+        result.status.status = GoalStatus.SUCCEEDED
+        result.result.message = "reached W"
+        results.publish(result)
+        deadline = rospy.Time.now() + rospy.Duration(30)
+        while len(bim.read(database).missions) < before + 2 and rospy.Time.now() < deadline:
+            rospy.sleep(0.5)
+        missions = [(m.kind, m.goal, m.outcome, m.message) for m in bim.read(database).missions[before:]]
+        self.assertEqual(missions, [("survey", "S2", "succeeded", "S2: 1 anchor located"),
+                                    ("navigate", "W", "succeeded", "reached W")])
 
 
 if __name__ == "__main__":

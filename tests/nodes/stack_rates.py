@@ -56,6 +56,7 @@ def cumulative_share(reference, samples, window):
     covered: ``samples`` are (time, count so far), sorted. None without two samples."""
     if len(samples) < 2:
         return None, None
+    samples = monotonic_counts(samples)
 
     def share(a, b):
         n_ref = bisect.bisect_right(reference, b[0]) - bisect.bisect_right(reference, a[0])
@@ -70,6 +71,18 @@ def cumulative_share(reference, samples, window):
                 worst = part
             i = j
     return whole, worst
+
+
+def monotonic_counts(samples):
+    """(time, count) samples of a counter that starts again from 0 when its node respawns, as one
+    count that only grows: after a drop, the new node's count adds to what the old one reached."""
+    out, offset, last = [], 0, 0
+    for t, count in samples:
+        if count < last:
+            offset += last
+        last = count
+        out.append((t, offset + count))
+    return out
 
 
 def driving_rate(stamps, window):
@@ -129,11 +142,12 @@ class RobotRates:
         if not self.scans:
             return rows
         amcl = sorted(self.amcl)
-        merger_times = [t for t, _ in self.merger]
+        merger = monotonic_counts(self.merger)
+        merger_times = [t for t, _ in merger]
 
         def handled_at(t):  # the merger's count at its last report before t
             i = bisect.bisect_right(merger_times, t)
-            return self.merger[i - 1][1] if i else None
+            return merger[i - 1][1] if i else None
         start = self.scans[0]
         while start < self.scans[-1]:
             def count(times):

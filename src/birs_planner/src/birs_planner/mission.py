@@ -10,8 +10,16 @@ bim.Mission for the database and the mission report (birs_planner.report).
     mission = recorder.finish(when, "succeeded", "reached S4", coverage, rooms_crossed)
 
 A mission is a NavigateToRoom goal or a survey (bim.MISSION_KINDS); one runs at a time, so a
-mission started while another runs ends that one as aborted.
+mission started while another runs ends that one as aborted ("superseded").
+
+Its own outcome may still come after that: the merger hears of a survey's end and of the next
+goal on two topics, in either order. So ``start(..., hold_for=s)`` keeps the superseded mission
+back for ``s`` seconds instead of returning it; ``finish(..., mission_id=...)`` names the mission
+an outcome is for, and gives a held one its real outcome (an outcome for a mission that is
+neither running nor held is ignored: it can never end another one); ``release(when)`` returns the
+held missions whose time is up, as aborted.
 """
+import datetime
 import math
 import re
 
@@ -75,24 +83,35 @@ class MissionRecorder:
         self.storey = storey
         self.min_step = float(min_step)
         self.current = None
+        self.held = []  # [(mission, until)]: superseded, waiting for their own outcome
 
     @property
     def active(self):
         return self.current is not None
 
-    def start(self, kind, goal, identifier, when, coverage=(), robot=""):
+    def start(self, kind, goal, identifier, when, coverage=(), robot="", hold_for=0.0):
         """Begin a mission of ``robot`` ("" = the lone robot); returns the one it ended (as
-        aborted, with ``coverage``: see finish) when another was running."""
+        aborted, with ``coverage``: see finish) when another was running, or None: none was, or
+        ``hold_for`` > 0 s and it is held back for its own outcome (see the module docstring)."""
         if kind not in bim.MISSION_KINDS:
             raise ValueError(f"mission kind {kind!r} is not one of {', '.join(bim.MISSION_KINDS)}")
         ended = None
         if self.current is not None:
             ended = self.finish(when, "aborted", f"superseded by the {kind} mission to {goal}", coverage)
+            if hold_for > 0:
+                self.held.append((ended, when + datetime.timedelta(seconds=float(hold_for))))
+                ended = None
         self.current = bim.Mission(id=mission_id(identifier), kind=kind, goal=str(goal), outcome="aborted",
                                    started=when, robot=robot)
         self._last_xy = None  # the last pose counted into the distance
         self._std, self._error = _Series(), _Series()
         return ended
+
+    def release(self, when):
+        """The held missions whose time is up at ``when``, as they ended (aborted: superseded)."""
+        due = [m for m, until in self.held if until <= when]
+        self.held = [(m, until) for m, until in self.held if until > when]
+        return due
 
     def add_pose(self, when, x, y):
         m = self.current
@@ -123,16 +142,25 @@ class MissionRecorder:
         if self.current is not None:
             self._error.add(error_m)
 
-    def finish(self, when, outcome, message="", coverage=(), rooms_crossed=()):
+    def finish(self, when, outcome, message="", coverage=(), rooms_crossed=(), mission_id=None):
         """End the mission: a bim.Mission. ``coverage``: [(room_id, mission, total)] from the
         merger (rooms the lidar saw during the mission are kept); ``rooms_crossed``: the rooms the
         follower reports, any the pose samples missed (a quick pass through a door) are added
-        as visits without times. None when no mission runs."""
-        m = self.current
-        if m is None:
-            return None
+        as visits without times. ``mission_id``: the mission this outcome is for (None: the running
+        one); a held one gets the outcome and message and is returned as it ended, with the
+        coverage of then. None when that mission is neither running nor held."""
         if outcome not in bim.MISSION_OUTCOMES:
             raise ValueError(f"mission outcome {outcome!r} is not one of {', '.join(bim.MISSION_OUTCOMES)}")
+        m = self.current
+        if mission_id is not None and (m is None or m.id != mission_id):
+            for k, (held, _) in enumerate(self.held):
+                if held.id == mission_id:
+                    del self.held[k]
+                    held.outcome, held.message = outcome, str(message)
+                    return held
+            return None
+        if m is None:
+            return None
         self.current = None
         m.outcome, m.message, m.ended = outcome, str(message), when
         if m.visits and m.visits[-1].exited is None:
