@@ -28,8 +28,12 @@ def shared_path(*parts):
 
 @pytest.fixture(scope="session")
 def model_cache(tmp_path_factory):
-    """A model cache directory shared by this test session (each real IFC is imported once)."""
-    return str(tmp_path_factory.mktemp("model_cache"))
+    """A model cache directory shared by this test run (each real IFC is imported once), by every
+    pytest-xdist worker too: the cache is safe for readers in several processes at once."""
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "model_cache"
+    shared.mkdir(exist_ok=True)
+    return str(shared)
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test: pytest unit tests (in parallel, one worker per core), then each rostest .test file
-# under tests/, one after another. Ends with a table of each suite's time and result (and, for
+# Every test: pytest unit tests (in parallel, one worker per core; beside them, in a second lane,
+# the rostests that measure no timing), then each other rostest .test file under tests/, one
+# after another. Ends with a table of each suite's time and result (and, for
 # the simulated rostests, whether the stack kept up with the simulator: tests/nodes/stack_rates.py)
 # and one line "N passed, N failed, N skipped" summing both; exits 1 on any failure.
 #   tests/run_all.sh               everything (make test)
@@ -21,6 +22,7 @@ for arg in "$@"; do
   esac
 done
 rm -rf "$results" && mkdir -p "$results/rostest"
+run_start=$(date +%s)
 # how fast this machine is right now: shared machines are noisy, and every time below scales with it
 speed() { /usr/bin/python3 -c '
 import time
@@ -45,6 +47,57 @@ if [ ! -e "$floor" ] || [ "$data/generate_large_floor.py" -nt "$floor" ] || [ "$
 fi
 export BIRS_LARGE_FLOOR="$floor"
 
+# one rostest: its log, its junit file, a line in suites.tsv; prints "ok (N s)" or "FAILED ..."
+# after $3 (a prefix); returns 1 when it failed
+rostest_one() {
+  local t="$1" label="rostest $(basename "$1" .test)${2:+ ($2)}" prefix="$3" name start needs
+  name="$(basename "$t" .test)"
+  # a test on real data names it ("needs: ../shared/..." relative to the repo): skip it clearly without
+  needs="$(grep -o 'needs: [^ ]*' "$t" | head -1 | cut -d' ' -f2)"
+  if [ -n "$needs" ] && [ ! -e "$root/$needs" ]; then
+    echo "${prefix}SKIPPED, shared data not available: $root/$needs"
+    record "$label" 0 skipped
+    return 0
+  fi
+  start=$(date +%s)
+  if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \
+      > "$results/rostest-$name.log" 2>&1; then
+    record "$label" $(( $(date +%s) - start )) FAILED
+    echo "${prefix}FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
+    grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
+    # what failed and why: the unittest report after each failure header (its message and traceback)
+    grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
+    return 1
+  fi
+  record "$label" $(( $(date +%s) - start )) ok
+  echo "${prefix}ok ($(( $(date +%s) - start )) s)"
+}
+
+# the rostests to run: all, or those named on the command line; a file that measures no timing
+# says "make test: beside pytest" and runs in a second lane while the unit tests run
+beside=() alone=()
+if ! $unit_only; then
+  for t in "$root"/tests/*.test; do
+    [ -e "$t" ] || continue
+    name="$(basename "$t" .test)"
+    if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
+      continue
+    fi
+    if grep -q "make test: beside pytest" "$t"; then beside+=("$t"); else alone+=("$t"); fi
+  done
+fi
+
+rostest_rc=0
+lane_pid=""
+if [ ${#beside[@]} -gt 0 ]; then
+  ( rc=0
+    for t in "${beside[@]}"; do
+      rostest_one "$t" "beside pytest" "== rostest $(basename "$t" .test) (beside pytest): " || rc=1
+    done
+    exit $rc ) &
+  lane_pid=$!
+fi
+
 echo "== pytest"
 start=$(date +%s)
 # one worker per core (pytest-xdist), a test file per worker (its module fixtures made once); numpy's
@@ -54,40 +107,17 @@ OPENBLAS_NUM_THREADS=1 run python3 -m pytest "$root/tests" -q -p no:cacheprovide
   --junitxml="$results/pytest.xml" -o junit_family=xunit2
 pytest_rc=$?
 record pytest $(( $(date +%s) - start )) "$([ $pytest_rc -eq 0 ] && echo ok || echo FAILED)"
-
-rostest_rc=0
-if ! $unit_only; then
-  for t in "$root"/tests/*.test; do
-    [ -e "$t" ] || continue
-    name="$(basename "$t" .test)"
-    if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
-      continue
-    fi
-    # a test on real data names it ("needs: ../shared/..." relative to the repo): skip it clearly without
-    needs="$(grep -o 'needs: [^ ]*' "$t" | head -1 | cut -d' ' -f2)"
-    if [ -n "$needs" ] && [ ! -e "$root/$needs" ]; then
-      echo "== rostest $name: SKIPPED, shared data not available: $root/$needs"
-      record "rostest $name" 0 skipped
-      continue
-    fi
-    echo "== rostest $name"
-    start=$(date +%s)
-    if ! run rostest --results-base-dir="$results/rostest" --results-filename="rostest-$name.xml" birs_tests "$(basename "$t")" \
-        > "$results/rostest-$name.log" 2>&1; then
-      rostest_rc=1
-      record "rostest $name" $(( $(date +%s) - start )) FAILED
-      echo "   FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
-      grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
-      # what failed and why: the unittest report after each failure header (its message and traceback)
-      grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
-    else
-      record "rostest $name" $(( $(date +%s) - start )) ok
-      echo "   ok ($(( $(date +%s) - start )) s)"
-    fi
-  done
+if [ -n "$lane_pid" ]; then
+  wait "$lane_pid" || rostest_rc=1
 fi
 
+for t in "${alone[@]}"; do
+  echo "== rostest $(basename "$t" .test)"
+  rostest_one "$t" "" "   " || rostest_rc=1
+done
+
 speed > "$results/speed_after"
+echo $(( $(date +%s) - run_start )) > "$results/wall_seconds"
 run python3 "$root/tools/junit_summary.py" "$results"
 summary_rc=$?
 if [ $pytest_rc -ne 0 ] || [ $rostest_rc -ne 0 ] || [ $summary_rc -ne 0 ]; then

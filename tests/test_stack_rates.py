@@ -85,3 +85,17 @@ def test_a_respawned_merger_counting_from_zero_again_is_not_a_negative_share():
     whole, worst = stack_rates.cumulative_share(scans, samples, 10.0)
     assert whole == pytest.approx(190 / 200, abs=0.02)
     assert 0.85 < worst <= 1.0
+
+
+def test_the_total_is_the_run_s_wall_time_when_suites_ran_side_by_side(tmp_path):
+    (tmp_path / "suites.tsv").write_text("pytest\t120\tok\nrostest durable_writes (beside pytest)\t60\tok\n")
+    (tmp_path / "wall_seconds").write_text("131\n")
+    (tmp_path / "speed_before").write_text("0.61\n")
+    (tmp_path / "rates").mkdir()
+    (tmp_path / "rates" / "durable_writes.json").write_text(json.dumps({"asked_factor": None, "robots": {}}))
+    proc = subprocess.run([sys.executable, str(ROOT / "tools" / "junit_summary.py"), str(tmp_path)],
+                          capture_output=True, text=True)
+    lines = proc.stdout.splitlines()
+    assert "a 5M-step Python loop took 0.61 s" in lines[0]
+    assert [line for line in lines if line.startswith("total")][0].split()[1] == "131"
+    assert any(line.startswith("rostest durable_writes (beside pytest)  ok") for line in lines), lines

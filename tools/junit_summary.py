@@ -9,7 +9,8 @@ Exit 1 when anything failed, or when no test ran.
 
 Before that line, where the run left them (tests/run_all.sh), one table of where the time went:
 each suite's wall time and result from ``suites.tsv`` (name, seconds, result per line), sorted
-by time, with the total; and for the simulated rostests, from ``rates/<suite>.json``
+by time, and the run's wall time (``wall_seconds``; without it, the sum: suites run beside
+pytest overlap it); and for the simulated rostests, from ``rates/<suite>.json``
 (tests/nodes/stack_rates.py), the simulator's real-time factor (asked and achieved) and the
 worst window of AMCL's share of scans, the follower's control rate and the merger's share.
 """
@@ -118,15 +119,25 @@ def machine_speed(directory):
     return f"; a 5M-step Python loop took {' s, then '.join(f'{s:.2f}' for s in seconds)} s"
 
 
+def suite_of(label):
+    """'rostest fleet (beside pytest)' -> 'fleet' (the name its rates file has); 'pytest' -> 'pytest'."""
+    words = label.split()
+    return words[1] if words[0] == "rostest" and len(words) > 1 else words[0]
+
+
 def time_table(directory):
     """The lines of the table (none without suites.tsv)."""
     suites = read_suites(directory)
     if not suites:
         return []
     head = ("suite", "result", "time", "sim factor (achieved)", "amcl", "follower", "merger")
-    rows = [(name, result, f"{seconds:.0f} s", *rates_columns(directory, name.split()[-1]))
+    rows = [(name, result, f"{seconds:.0f} s", *rates_columns(directory, suite_of(name)))
             for name, seconds, result in sorted(suites, key=lambda r: -r[1])]
-    rows.append(("total", "", f"{sum(r[1] for r in suites):.0f} s", "", "", "", ""))
+    try:
+        total = float((pathlib.Path(directory) / "wall_seconds").read_text())
+    except (OSError, ValueError):
+        total = sum(r[1] for r in suites)
+    rows.append(("total", "", f"{total:.0f} s", "", "", "", ""))
     widths = [max(len(str(r[i])) for r in [head] + rows) for i in range(len(head))]
     lines = [f"where the time went (rates: the worst 10 s of simulated time{machine_speed(directory)})"]
     for r in [head] + rows:
