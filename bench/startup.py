@@ -27,6 +27,7 @@ import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.join(ROOT, "tools"))  # scenario.py: start and stop the stack
+from proc_tree import children_of, process_table  # noqa: E402
 OFFICE_A = os.path.normpath(os.path.join(ROOT, "..", "shared", "data", "ifc", "Office_A_20110811.ifc"))
 SAMPLE = os.path.join(ROOT, "src", "birs_planner", "data", "sample_floor.ifc")
 READY_SERVICES = ("/birs/plan_semantic_path", "/birs/get_building", "/static_map", "/merger/get_changes",
@@ -154,28 +155,18 @@ def node_processes(root_pid):
     """{pid: (name, CPU seconds used)} of every process under ``root_pid``: by ROS node name
     (``__name:=``), else by program name; a child of a node (the IFC import) counts under the
     node's name."""
-    tick = os.sysconf("SC_CLK_TCK")
-    children, stat, names = {}, {}, {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-            with open(f"/proc/{entry}/cmdline", "rb") as f:
-                argv = f.read().decode(errors="replace").split("\0")
-        except OSError:
-            continue
-        pid = int(entry)
-        children.setdefault(int(fields[1]), []).append(pid)
-        stat[pid] = sum(int(v) for v in fields[11:15]) / tick  # its own and its reaped children's
+    table = process_table()
+    children = children_of(table)
+    names = {}
+    for pid, process in table.items():
+        argv = process.argv
         node = next((a.split(":=", 1)[1] for a in argv if a.startswith("__name:=")), None)
         names[pid] = node or os.path.basename(argv[1] if len(argv) > 1 and "python" in argv[0] else argv[0])
     found, todo = {}, [(root_pid, "roslaunch")]
     while todo:
         pid, owner = todo.pop()
         name = names.get(pid, owner) if owner in ("roslaunch", "rosmaster") or pid == root_pid else owner
-        found[pid] = (name, stat.get(pid, 0.0))
+        found[pid] = (name, table[pid].cpu_seconds if pid in table else 0.0)
         todo.extend((c, name) for c in children.get(pid, []))
     return found
 

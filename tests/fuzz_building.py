@@ -26,6 +26,9 @@ import time
 
 from lxml import etree
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+from proc_tree import tree_cpu_seconds  # noqa: E402  (the reader may parse in a child of its own)
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 SAMPLE_IFC = os.path.join(ROOT, "src", "birs_planner", "data", "sample_floor.ifc")
 SHARED_IFC = os.path.join(ROOT, "..", "shared", "data", "ifc")
@@ -166,29 +169,6 @@ for line in sys.stdin:
         answer = {"outcome": "traceback", "message": repr(exc), "traceback": traceback.format_exc()}
     print(json.dumps(answer), flush=True)
 """
-
-
-def tree_cpu_seconds(pid):
-    """CPU seconds (user + system) of process ``pid`` and every live descendant (the reader may
-    parse in a child of its own, birs_planner.bim.isolated); 0.0 for a process that is gone."""
-    parents, cpu = {}, {}
-    tick = os.sysconf("SC_CLK_TCK")
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        parents[int(entry)] = int(fields[1])
-        cpu[int(entry)] = (int(fields[11]) + int(fields[12])) / tick
-    total, todo = 0.0, [pid]
-    while todo:
-        p = todo.pop()
-        total += cpu.get(p, 0.0)
-        todo += [child for child, parent in parents.items() if parent == p]
-    return total
 
 
 class Worker:
