@@ -64,9 +64,10 @@ rostest_one() {
       > "$results/rostest-$name.log" 2>&1; then
     record "$label" $(( $(date +%s) - start )) FAILED
     echo "${prefix}FAILED ($(( $(date +%s) - start )) s), log: build/test_results/rostest-$name.log"
-    grep -E "FAIL|ERROR|Error|error:|AssertionError" "$results/rostest-$name.log" | grep -v "^\[ROSUNIT\]" | head -20 | sed 's/^/   | /'
-    # what failed and why: the unittest report after each failure header (its message and traceback)
-    grep -A14 -E "\]\[(FAILURE|ERROR)\]-+$" "$results/rostest-$name.log" | head -40 | sed 's/^/   > /'
+    # what failed and why: the unittest reports, dead nodes, each distinct error once
+    /usr/bin/python3 "$root/tools/rostest_excerpt.py" "$results/rostest-$name.log" \
+      --results "$(ls "$results"/rostest/*/rostest*-"$name".xml 2>/dev/null | head -1)" \
+      --ros-log-dir "${ROS_HOME:-$root/build/ros_home}/log" | sed 's/^/   /'
     return 1
   fi
   record "$label" $(( $(date +%s) - start )) ok

@@ -22,15 +22,24 @@ import xml.etree.ElementTree as ET
 
 
 def cases(path):
-    """[(name, outcome)] with outcome 'passed' | 'failed' | 'skipped'."""
+    """[(name, outcome)] with outcome 'passed' | 'failed' | 'skipped'.
+
+    A fixture that failed (setUpClass, a module's setup) has no testcase of its own: rosunit
+    writes ``<testsuite errors="1" tests="0">``. Each error or failure a suite reports beyond
+    its failed testcases counts as one failed 'fixture' case."""
     out = []
-    for case in ET.parse(path).getroot().iter("testcase"):
-        if case.find("failure") is not None or case.find("error") is not None:
-            out.append((case.get("name", ""), "failed"))
-        elif case.find("skipped") is not None:
-            out.append((case.get("name", ""), "skipped"))
-        else:
-            out.append((case.get("name", ""), "passed"))
+    for suite in ET.parse(path).getroot().iter("testsuite"):
+        failed_cases = 0
+        for case in suite.findall("testcase"):
+            if case.find("failure") is not None or case.find("error") is not None:
+                out.append((case.get("name", ""), "failed"))
+                failed_cases += 1
+            elif case.find("skipped") is not None:
+                out.append((case.get("name", ""), "skipped"))
+            else:
+                out.append((case.get("name", ""), "passed"))
+        reported = sum(int(suite.get(k) or 0) for k in ("errors", "failures"))
+        out += [("fixture", "failed")] * max(0, reported - failed_cases)
     return out
 
 
@@ -54,8 +63,10 @@ def summarize(directory):
     if pytest_xml.exists():
         add(safe_cases(pytest_xml))
     unit = {p.stem[len("rosunit-"):]: safe_cases(p) for p in directory.rglob("rosunit-*.xml")}
-    for outcomes in unit.values():
+    for name, outcomes in sorted(unit.items()):
         add(outcomes)
+        if ("fixture", "failed") in outcomes:
+            problems.append(f"rosunit-{name}.xml: a fixture failed (setUpClass): its tests never ran")
     for summary in sorted(directory.rglob("rostest-*.xml")):
         entries = safe_cases(summary)
         if not entries:

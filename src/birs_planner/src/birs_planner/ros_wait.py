@@ -1,4 +1,4 @@
-"""Waiting for another node's service, for the nodes (rospy is imported when called, so the
+"""Waiting for another node: its service, its latched topic (rospy is imported when called, so the
 core stays importable without ROS).
 
 ``rospy.wait_for_service`` sleeps 0.3 s between tries: a node that waits for another at start-up
@@ -28,3 +28,80 @@ def wait_for_service(name, timeout, period=POLL_PERIOD):
             raise rospy.ROSException(f"timeout exceeded while waiting for service {resolved}")
         time.sleep(period)
     raise rospy.ROSInterruptException(f"shutdown while waiting for service {resolved}")
+
+
+#: s between checks that a latched topic's message came (LatchedSubscriber).
+LATCHED_RECHECK_PERIOD = 5.0
+
+
+class LatchedSubscriber:
+    """``rospy.Subscriber`` for a latched topic a node cannot work without (the BIM map), which
+    subscribes again when the message never comes over a connection that was lost.
+
+    rospy gives up on a publisher for good when a connection to it fails in its handshake (a
+    non-socket error: ``conn.done``), and the master announces a publisher once. A node that
+    lost that one connection (seen in CI: AMCL waited 240 s for /semantic_map while the merger
+    had it) would wait forever. Every ``recheck`` s (wall time: a stopped sim clock must not
+    stop the check) until the first message, this looks whether the topic has a publisher at
+    the master and this subscriber no connection; then it drops the subscription and makes a
+    new one, whose registration connects afresh and gets the latched message.
+
+    ``callback(msg)`` or ``callback(msg, callback_args)`` as rospy. ``name``/``resolved_name``
+    as rospy's; ``resubscriptions`` counts the recoveries.
+    """
+
+    def __init__(self, topic, data_class, callback, callback_args=None, queue_size=1, recheck=LATCHED_RECHECK_PERIOD):
+        import threading
+
+        import rospy
+        self._rospy = rospy
+        self._topic, self._data_class, self._queue_size = topic, data_class, queue_size
+        self._callback, self._callback_args = callback, callback_args
+        self.received = threading.Event()
+        self.resubscriptions = 0
+        self._sub = self._subscribe()
+        self.name, self.resolved_name = self._sub.name, self._sub.resolved_name
+        threading.Thread(target=self._watch, args=(float(recheck),), daemon=True,
+                         name=f"latched {self.resolved_name}").start()
+
+    def _subscribe(self):
+        return self._rospy.Subscriber(self._topic, self._data_class, self._on_message, queue_size=self._queue_size)
+
+    def _on_message(self, msg):
+        self.received.set()
+        if self._callback_args is None:
+            self._callback(msg)
+        else:
+            self._callback(msg, self._callback_args)
+
+    def get_num_connections(self):
+        return self._sub.get_num_connections()
+
+    def publishers(self):
+        """The nodes the master lists as publishing this topic ([] when it cannot be asked)."""
+        import rosgraph
+        try:
+            publishers, _, _ = rosgraph.Master(self._rospy.get_name()).getSystemState()
+        except (rosgraph.MasterException, OSError):
+            return []
+        return next((nodes for topic, nodes in publishers if topic == self.resolved_name), [])
+
+    def _watch(self, recheck):
+        rospy = self._rospy
+        while not rospy.is_shutdown() and not self.received.wait(recheck):
+            if self._sub.get_num_connections() > 0:
+                continue  # connected: the message is on its way (or not published yet)
+            publishers = self.publishers()
+            if not publishers or self.received.is_set():
+                continue
+            rospy.logwarn("%s: no message on the latched %s and no connection to its publisher %s: "
+                          "subscribing again", rospy.get_name(), self.resolved_name, ", ".join(publishers))
+            # rospy shares one subscription per topic among a process's Subscribers: drop ours
+            # first, so the new one registers (and connects) afresh
+            self._sub.unregister()
+            self._sub = self._subscribe()
+            self.resubscriptions += 1
+
+    def unregister(self):
+        self.received.set()  # ends the watch
+        self._sub.unregister()
