@@ -107,6 +107,25 @@ def test_missions_and_coverage_round_trip_through_the_database_and_messages(tmp_
         ros_convert.mission_from_msg(bad)
 
 
+def test_missions_are_kept_in_the_order_they_started_whatever_order_they_end(tmp_path, building):
+    # a survey superseded by the next goal: its end is heard after the goal's (issue 32, seen
+    # under load in bim_map_merge.test); the report must still list the survey first
+    store = BuildingStore(building, str(tmp_path / "site.birs.xml"))
+    goal = bim.Mission(id="goal", kind="navigate", goal="W", outcome="succeeded", started=at(10), ended=at(20))
+    survey = bim.Mission(id="survey", kind="survey", goal="S2", outcome="succeeded", started=at(0), ended=at(21))
+    undated = bim.Mission(id="old", kind="navigate", goal="E", outcome="aborted")
+    later = bim.Mission(id="later", kind="navigate", goal="E", outcome="succeeded", started=at(30), ended=at(40))
+    for m in (goal, survey, undated, later):
+        store.record_mission(m)
+    assert [m.id for m in bim.read(str(tmp_path / "site.birs.xml")).missions] == ["survey", "goal", "old", "later"]
+    assert [m["id"] for m in report.build_report(store.snapshot(), now=at(100))["missions"]] == \
+        ["survey", "goal", "old", "later"]
+    # a mission that started before an undated one stays after it: only dated ones are passed
+    early = bim.Mission(id="early", kind="navigate", goal="E", outcome="succeeded", started=at(5), ended=at(6))
+    store.record_mission(early)
+    assert [m.id for m in store.snapshot().missions] == ["survey", "goal", "old", "early", "later"]
+
+
 def test_the_report_lists_missions_rooms_findings_and_shades_the_map(tmp_path, building):
     west, east = building.room("CORRIDOR OUEST"), building.room("CORRIDOR EST")
     _, m = recorded_mission(building, coverage=[(west.id, 0.6, 0.7), (east.id, 0.5, 0.5)])
@@ -175,6 +194,30 @@ def test_a_superseded_mission_held_back_gets_its_own_late_outcome(building):
     assert recorder.current.id == "goal-2" and recorder.current.outcome == "aborted"  # still running
     assert recorder.release(at(20)) == []  # nothing left to release
     assert recorder.finish(at(30), "succeeded", "reached W", mission_id="goal-2").id == "goal-2"
+
+
+def test_a_result_heard_before_its_goal_ends_that_goal_when_it_begins(building):
+    """A busy merger may run the result's callback before the goal's (seen under load in
+    bim_map_merge.test: the goal's record never came). The outcome waits for its mission."""
+    recorder = MissionRecorder(building, building.storey_name())
+    recorder.start("survey", "CORRIDOR EST", "survey-1", at(0))
+    assert recorder.finish(at(9), "succeeded", "reached W", rooms_crossed=["r1"], mission_id="goal-2",
+                           keep_early_for=2.0) is None
+    assert recorder.current.id == "survey-1"  # it ends nothing else
+    recorder.start("navigate", "W", "goal-2", at(10), hold_for=2.0)
+    done = recorder.finish_early(at(10))
+    assert (done.id, done.outcome, done.message, done.started, done.ended) == ("goal-2", "succeeded", "reached W", at(10), at(10))
+    assert [v.room_id for v in done.visits] == ["r1"] and recorder.current is None
+    # without an early outcome, or once it expired, the new mission runs on
+    recorder.start("navigate", "E", "goal-3", at(20))
+    assert recorder.finish_early(at(20)) is None and recorder.current.id == "goal-3"
+    assert recorder.finish(at(21), "succeeded", mission_id="goal-4", keep_early_for=2.0) is None
+    recorder.release(at(24))  # forgotten: its goal never came
+    recorder.start("navigate", "E", "goal-4", at(25))
+    assert recorder.finish_early(at(25)) is None and recorder.current.id == "goal-4"
+    assert recorder.finish(at(26), "succeeded", mission_id="goal-5", keep_early_for=1.0) is None
+    recorder.start("navigate", "E", "goal-5", at(28))  # too late (not released yet)
+    assert recorder.finish_early(at(28)) is None
 
 
 def test_an_outcome_for_another_mission_never_ends_the_running_one(building):

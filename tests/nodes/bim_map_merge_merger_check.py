@@ -26,6 +26,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from birs_msgs.msg import NavigateToRoomActionGoal, NavigateToRoomActionResult
 from birs_msgs.srv import GetBuilding, GetMapChanges, SaveMap
 from birs_planner import bim, gridmap
+from birs_planner.mission import mission_id
 
 from node_control import node_pid, wait_for_new_pid
 
@@ -191,10 +192,39 @@ class MergerWithSim(unittest.TestCase):
         deadline = rospy.Time.now() + rospy.Duration(30)
         while len(bim.read(database).missions) < before + 2 and rospy.Time.now() < deadline:
             rospy.sleep(0.5)
+        # in the order they started, whichever end the merger heard first (two topics)
         missions = [(m.kind, m.goal, m.outcome, m.message) for m in bim.read(database).missions[before:]]
         self.assertEqual(missions, [("survey", "S2", "succeeded", "S2: 1 anchor located"),
                                     ("navigate", "W", "succeeded", "reached W")])
 
+
+    def test_08_a_result_heard_before_its_goal_is_that_goal_s_outcome(self):
+        """A goal refused at once, or a busy merger: the result's callback runs first."""
+        database = rospy.get_param("/planner_server/database")
+        before = {m.id for m in bim.read(database).missions}
+        goals = rospy.Publisher("/navigate_to_room/goal", NavigateToRoomActionGoal, queue_size=5)
+        results = rospy.Publisher("/navigate_to_room/result", NavigateToRoomActionResult, queue_size=5)
+        deadline = rospy.Time.now() + rospy.Duration(20)
+        while min(p.get_num_connections() for p in (goals, results)) < 2 and rospy.Time.now() < deadline:
+            rospy.sleep(0.1)
+        result = NavigateToRoomActionResult()
+        result.status.goal_id.id = "goal-whose-result-came-first"
+        result.status.status = GoalStatus.REJECTED
+        result.result.message = "no room named Nowhere"
+        results.publish(result)
+        rospy.sleep(0.5)
+        goal = NavigateToRoomActionGoal()
+        goal.goal_id.id = result.status.goal_id.id
+        goal.goal.room = "Nowhere"
+        goals.publish(goal)
+        deadline = rospy.Time.now() + rospy.Duration(30)
+        while rospy.Time.now() < deadline:
+            new = [m for m in bim.read(database).missions if m.id not in before]
+            if new:
+                break
+            rospy.sleep(0.5)
+        self.assertEqual([(m.id, m.kind, m.goal, m.outcome, m.message) for m in new],
+                         [(mission_id(goal.goal_id.id), "navigate", "Nowhere", "failed", "no room named Nowhere")])
 
 if __name__ == "__main__":
     rostest.rosrun("birs_tests", "merger_with_sim", MergerWithSim)

@@ -18,6 +18,11 @@ back for ``s`` seconds instead of returning it; ``finish(..., mission_id=...)`` 
 an outcome is for, and gives a held one its real outcome (an outcome for a mission that is
 neither running nor held is ignored: it can never end another one); ``release(when)`` returns the
 held missions whose time is up, as aborted.
+
+A goal's result can also be heard before the goal itself (a goal refused at once, a busy merger
+whose two subscriptions run out of order): ``finish(..., mission_id=..., keep_early_for=s)``
+keeps an outcome for a mission not begun yet for ``s`` seconds, and ``finish_early(when)``, right
+after ``start``, ends the new mission with it.
 """
 import datetime
 import math
@@ -84,6 +89,7 @@ class MissionRecorder:
         self.min_step = float(min_step)
         self.current = None
         self.held = []  # [(mission, until)]: superseded, waiting for their own outcome
+        self.early = {}  # mission id -> (outcome, message, rooms_crossed, until): heard before its start
 
     @property
     def active(self):
@@ -108,10 +114,22 @@ class MissionRecorder:
         return ended
 
     def release(self, when):
-        """The held missions whose time is up at ``when``, as they ended (aborted: superseded)."""
+        """The held missions whose time is up at ``when``, as they ended (aborted: superseded);
+        early outcomes whose mission never began are forgotten."""
         due = [m for m, until in self.held if until <= when]
         self.held = [(m, until) for m, until in self.held if until > when]
+        self.early = {k: v for k, v in self.early.items() if v[3] > when}
         return due
+
+    def finish_early(self, when, coverage=()):
+        """The mission just started, ended with the outcome heard before it began (see the module
+        docstring), or None when none was."""
+        m = self.current
+        early = self.early.pop(m.id, None) if m is not None else None
+        if early is None or early[3] <= when:
+            return None
+        outcome, message, rooms_crossed, _ = early
+        return self.finish(when, outcome, message, coverage, rooms_crossed)
 
     def add_pose(self, when, x, y):
         m = self.current
@@ -142,13 +160,15 @@ class MissionRecorder:
         if self.current is not None:
             self._error.add(error_m)
 
-    def finish(self, when, outcome, message="", coverage=(), rooms_crossed=(), mission_id=None):
+    def finish(self, when, outcome, message="", coverage=(), rooms_crossed=(), mission_id=None, keep_early_for=0.0):
         """End the mission: a bim.Mission. ``coverage``: [(room_id, mission, total)] from the
         merger (rooms the lidar saw during the mission are kept); ``rooms_crossed``: the rooms the
         follower reports, any the pose samples missed (a quick pass through a door) are added
         as visits without times. ``mission_id``: the mission this outcome is for (None: the running
         one); a held one gets the outcome and message and is returned as it ended, with the
-        coverage of then. None when that mission is neither running nor held."""
+        coverage of then. None when that mission is neither running nor held; with
+        ``keep_early_for`` > 0 s such an outcome is kept that long for a mission of that id to
+        begin (finish_early)."""
         if outcome not in bim.MISSION_OUTCOMES:
             raise ValueError(f"mission outcome {outcome!r} is not one of {', '.join(bim.MISSION_OUTCOMES)}")
         m = self.current
@@ -158,6 +178,9 @@ class MissionRecorder:
                     del self.held[k]
                     held.outcome, held.message = outcome, str(message)
                     return held
+            if keep_early_for > 0:
+                self.early[mission_id] = (outcome, str(message), tuple(rooms_crossed),
+                                          when + datetime.timedelta(seconds=float(keep_early_for)))
             return None
         if m is None:
             return None

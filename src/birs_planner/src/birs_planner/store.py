@@ -38,6 +38,18 @@ def _add_passages(building, imported, database_path):
     return f"{database_path}: added {len(imported.passages)} door-less passage(s) from the IFC (older database)"
 
 
+def in_start_order(missions, mission):
+    """``missions`` with ``mission`` inserted after the last one that started no later than it
+    (at the end when it has no start time, or missions after it have none)."""
+    position = len(missions)
+    if mission.started is not None:
+        start = bim.parse_time(mission.started)
+        while position and missions[position - 1].started is not None and \
+                bim.parse_time(missions[position - 1].started) > start:
+            position -= 1
+    return missions[:position] + [mission] + missions[position:]
+
+
 class BuildingStore:
     """``storey`` is the active storey (a name or GlobalId; "" = the one with the most rooms):
     the room of registered equipment is looked up on it. ``clock`` (a clock.DateClock) dates
@@ -213,15 +225,20 @@ class BuildingStore:
             self._commit(undo)
 
     def record_mission(self, mission):
-        """Append a finished mission (bim.Mission; one of the same id is replaced) and raise each
-        room's stored coverage to the mission's total where that is larger (a new merge starts
-        from nothing, so the stored value is the best any merge saw). Returns the rooms raised."""
+        """Add a finished mission (bim.Mission; one of the same id is replaced) in the order the
+        missions started, and raise each room's stored coverage to the mission's total where that
+        is larger (a new merge starts from nothing, so the stored value is the best any merge
+        saw). Returns the rooms raised.
+
+        Missions end in any order (a survey's end can be heard after the next goal's, on another
+        topic): the new one goes after every mission that started before it, so the database and
+        the mission report read in the order the missions began."""
         with self.lock:
             b = self.building
             rooms = {r.id: r for r in b.rooms}
             old_missions = list(b.missions)
             old_coverage = [(r, r.coverage) for r in b.rooms]
-            b.missions = [m for m in b.missions if m.id != mission.id] + [mission]
+            b.missions = in_start_order([m for m in b.missions if m.id != mission.id], mission)
             raised = []
             for c in mission.coverage:
                 r = rooms.get(c.room_id)
