@@ -107,8 +107,15 @@ class AmclAlongTheGlass(unittest.TestCase):
         p = pose_to_xyyaw(self.amcl_poses[seen].pose.pose)
         self.assertLess(math.hypot(p[0] - tx, p[1] - ty + 0.35), 0.25)
         rospy.sleep(0.3)
-        est = estimate(self.tf)  # tf follows the estimate at once
-        latest = pose_to_xyyaw(self.amcl_pose.pose.pose)
+        # tf follows the estimate at once: within 0.1 s of an estimate, tf shows it (the next
+        # scan's update moves both, up to 0.35 m: compare when none came in between)
+        for _ in range(30):
+            shown = self.amcl_pose
+            rospy.sleep(0.1)
+            est = estimate(self.tf)
+            if self.amcl_pose is shown:
+                break
+        latest = pose_to_xyyaw(shown.pose.pose)
         self.assertLess(math.hypot(est[0] - latest[0], est[1] - latest[1]), 0.1)
         # no-motion updates pull it back onto the truth without moving the robot
         nomotion = rospy.ServiceProxy("/request_nomotion_update", Empty)
