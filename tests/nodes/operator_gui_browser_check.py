@@ -379,7 +379,9 @@ class OperatorGuiBrowser(unittest.TestCase):
             def log_message(self, *_args):
                 pass
 
-        attacker = http.server.HTTPServer(("127.0.0.1", 0), AttackPage)  # another origin than localhost:PORT
+        # another origin than localhost:PORT; threaded, because Chromium keeps a spare connection open
+        # that sends nothing: a one-thread server sits in it and shutdown() waits until the browser drops it (~60 s)
+        attacker = http.server.ThreadingHTTPServer(("127.0.0.1", 0), AttackPage)
         threading.Thread(target=attacker.serve_forever, daemon=True).start()
         try:
             self.driver.get(self.url)  # the supervisor's own page is open in the same browser (cookie too)
@@ -394,6 +396,7 @@ class OperatorGuiBrowser(unittest.TestCase):
             statuses = self.navigate_statuses()
         finally:
             attacker.shutdown()
+            attacker.server_close()
         for target in targets:
             self.assertEqual(results[target + " cors"], "blocked", "a CORS preflight must never be granted")
         self.assertGreaterEqual(len(statuses), 4, f"the browser's requests were not seen: {statuses}")
