@@ -38,7 +38,7 @@ def assert_round_trip(building, source, tmp_path, cache_dir=None):
     original = bim.read(str(source), cache_dir=cache_dir)
     before = digest(source)
     out = tmp_path / "as_found.ifc"
-    model = as_found.write_as_found(building, str(out), str(source))
+    model = as_found.write_as_found(building, str(out), str(source), now=WHEN)
     assert digest(source) == before, "the source IFC is never modified"
     back = bim.read(str(out))
     assert back.schema == model.schema == original.schema
@@ -66,8 +66,16 @@ def assert_round_trip(building, source, tmp_path, cache_dir=None):
     assert ue.get_container(item).GlobalId == building.storey(building.storey_name()).id
     assert building.equipment[0].room_id in [r.RelatingStructure.GlobalId for r in item.ReferencedInStructures]
     props = ue.get_pset(item, "Pset_BIRS")
-    assert props["ErrorEstimate"] == pytest.approx(0.1732, abs=1e-3) and props["EstimatedAt"].startswith("2026-12-01")
+    # the one error figure of BIRS (register_equipment's sd, the page, the BCF): the largest standard deviation
+    from birs_planner.equipment import uncertainty_m
+    assert props["ErrorEstimate"] == pytest.approx(uncertainty_m((0.01, 0.001, 0.001, 0.02)), abs=1e-9)
+    assert props["ErrorEstimate"] == pytest.approx(0.14177, abs=1e-4) and props["EstimatedAt"].startswith("2026-12-01")
     assert ifc.by_type("IfcOwnerHistory") or ifc.schema != "IFC2X3"
+    # the owner histories BIRS added are dated by the stack's clock (WHEN), not the wall clock
+    source_histories = {h.id() for h in ifcopenshell.open(str(source)).by_type("IfcOwnerHistory")}
+    added = [h for h in ifc.by_type("IfcOwnerHistory") if h.id() not in source_histories]
+    assert added or ifc.schema != "IFC2X3"
+    assert all(h.CreationDate == int(WHEN.timestamp()) for h in added), [h.CreationDate for h in added]
     for proxy in ifc.by_type("IfcBuildingElementProxy"):
         if ue.get_pset(proxy, "Pset_BIRS_Change") or ue.get_pset(proxy, "Pset_BIRS"):
             assert proxy.OwnerHistory is not None or ifc.schema != "IFC2X3"

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from birs_planner import bcf_export, bim
+from birs_planner.equipment import describe
 from conftest import run_script, shared_path
 
 SEEN = dt.datetime(2026, 12, 1, 10, 30, tzinfo=dt.timezone.utc)
@@ -88,7 +89,10 @@ def test_bcf_reads_back_one_topic_per_finding_with_viewpoint_and_snapshot(tmp_pa
         assert "CORRIDOR OUEST" in obstacle.title and "1.20 m x 0.80 m" in obstacle.description
         assert obstacle.creation_date.to_datetime() == SEEN
         item = by_title[expected["equipment/UWB-7"].title].topic
-        assert "CORRIDOR EST" in item.title and "estimated error 0.17 m" in item.description
+        # sqrt(0.02): the largest standard deviation, the figure register_equipment answers (equipment.describe)
+        assert "CORRIDOR EST" in item.title
+        assert "uncertainty 0.14 m (largest standard deviation, 1 sigma)" in item.description
+        assert "sd 0.141 m" in describe(building.equipment[0])
 
 
 @pytest.mark.parametrize("version", bcf_export.BCF_VERSIONS)

@@ -231,6 +231,38 @@ def test_birs_import_cli_writes_database_and_summary(tmp_path):
     assert bim.read(str(out)) == bim.read(str(SAMPLE_IFC))
 
 
+@pytest.mark.parametrize("script,args", [
+    ("birs_import", ["-q", SAMPLE_IFC, "-o", "{file}/sub/out.birs.xml"]),
+    ("birs_rasterize", [SAMPLE_IFC, "-o", "{file}/map"]),
+    ("birs_export", [SAMPLE_IFC, "--bcf", "{file}/findings.bcfzip"]),
+    ("birs_export", [SAMPLE_IFC, "--report", "{file}/report"]),
+])
+def test_an_output_under_a_regular_file_says_it_is_a_file(tmp_path, script, args):
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("a file, not a directory\n")
+    proc = run_script("birs_planner", script, *[str(a).replace("{file}", str(blocker)) for a in args])
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].endswith(f"{blocker} is a file, not a directory"), proc.stderr
+    assert "does not exist" not in proc.stderr and "Traceback" not in proc.stderr
+    assert blocker.read_text() == "a file, not a directory\n"
+
+
+def test_atomic_writes_and_directories_name_the_file_in_the_way(tmp_path):
+    from birs_planner.atomic_file import FileInTheWay, ensure_directory, file_in_the_way, write_bytes
+    blocker = tmp_path / "a"
+    blocker.write_bytes(b"x")
+    assert file_in_the_way(tmp_path / "a" / "b" / "c") == str(blocker)
+    assert file_in_the_way(tmp_path / "new" / "dir") is None
+    with pytest.raises(FileInTheWay, match=f"{blocker} is a file, not a directory"):
+        write_bytes(str(blocker / "out.bin"), b"data")
+    with pytest.raises(OSError, match=f"{blocker} is a file, not a directory"):
+        ensure_directory(str(blocker / "b"))
+    with pytest.raises(OSError, match=f"^{blocker} is a file, not a directory$"):
+        ensure_directory(str(blocker))
+    ensure_directory(str(tmp_path / "new" / "dir"))
+    assert (tmp_path / "new" / "dir").is_dir()
+
+
 def test_birs_import_help():
     proc = run_script("birs_planner", "birs_import", "--help")
     assert proc.returncode == 0 and "BIRS XML database" in proc.stdout

@@ -174,3 +174,54 @@ def test_new_database_file_is_readable_by_others(tmp_path, building):
     finally:
         os.umask(old)
     assert (path.stat().st_mode & 0o777) == 0o644
+
+
+# -- the source IFC of a database that was moved -------------------------------------------------
+def _database_beside_its_ifc(folder):
+    """A copy of the sample IFC and a database made from it, in ``folder``."""
+    import shutil
+    from conftest import SAMPLE_IFC
+    folder.mkdir(parents=True)
+    ifc = folder / "house.ifc"
+    shutil.copyfile(SAMPLE_IFC, ifc)
+    database = folder / "house.birs.xml"
+    bim.save(bim.read(str(ifc)), database)
+    return ifc, database
+
+
+def test_a_database_moved_with_its_ifc_still_finds_it(tmp_path):
+    from birs_planner.bim import source
+    ifc, database = _database_beside_its_ifc(tmp_path / "site-a" / "model")
+    root = bxml.etree.parse(str(database)).getroot()
+    assert root.get("source") == str(ifc) and root.get("source_relative") == "house.ifc"
+    assert root.get("source_sha256") == source.file_sha256(str(ifc))
+    moved = tmp_path / "laptop" / "copy"
+    (tmp_path / "site-a").rename(tmp_path / "laptop")  # the old absolute path is gone
+    (tmp_path / "laptop" / "model").rename(moved)
+    again = bim.read(str(moved / "house.birs.xml"))
+    assert again.source == str(moved / "house.ifc")
+    assert source.locate(again) == str(moved / "house.ifc")
+    # moved apart, but the IFC copied beside the database under its name: found by name, checked by hash
+    alone = tmp_path / "elsewhere"
+    alone.mkdir()
+    (moved / "house.birs.xml").rename(alone / "house.birs.xml")
+    (moved / "house.ifc").rename(alone / "house.ifc")
+    assert source.locate(bim.read(str(alone / "house.birs.xml"))) == str(alone / "house.ifc")
+
+
+def test_a_different_or_missing_source_ifc_is_a_clear_error(tmp_path):
+    from birs_planner.bim import source
+    ifc, database = _database_beside_its_ifc(tmp_path / "a")
+    ifc.write_bytes(ifc.read_bytes() + b"\n/* edited */\n")  # same name, other content
+    with pytest.raises(bim.BuildingError) as err:
+        source.locate(bim.read(str(database)))
+    text = str(err.value)
+    assert "with SHA-256" in text and f"{ifc} (another file: SHA-256" in text
+    ifc.unlink()
+    with pytest.raises(bim.BuildingError, match=f"looked for {ifc} \\(not found\\)"):
+        source.locate(bim.read(str(database)))
+    # birs_export says the same, and which option fixes it
+    from conftest import run_script
+    proc = run_script("birs_planner", "birs_export", database, "--as-found", tmp_path / "out.ifc")
+    assert proc.returncode == 2 and f"{ifc} (not found)" in proc.stderr and "--ifc" in proc.stderr, proc.stderr
+    assert not (tmp_path / "out.ifc").exists()

@@ -146,6 +146,30 @@ def test_wall_clock_ros_time_is_the_date_itself_or_counts_from_the_scenario_now(
     assert fixed.date(t0 + 60) == dt.datetime(2026, 12, 1, 0, 1, tzinfo=UTC)
 
 
+def test_a_node_in_a_robot_namespace_dates_by_the_launchs_now_not_the_wall_clock():
+    """rospy resolves "now" in the node's namespace (/jackal1/now): the launch's /now is found by
+    search_param, so the merger's change dates and the planner server's equipment dates agree."""
+    from birs_planner.clock import ros_date_clock
+    server = {"/now": "2026-12-01", "/use_sim_time": True}
+
+    def get_param(name, default=None):
+        key = name if name.startswith("/") else "/jackal1/merger/" + name[1:] if name.startswith("~") \
+            else "/jackal1/" + name
+        return server.get(key, default)
+
+    def search_param(name):
+        for ns in ("/jackal1/", "/"):
+            if ns + name in server:
+                return ns + name
+        return None
+    wall = dt.datetime(2026, 12, 21, 9, 0, tzinfo=UTC).timestamp()
+    assert ros_date_clock(get_param, lambda: 26.0, search_param).now() == dt.datetime(2026, 12, 1, 0, 0, 26, tzinfo=UTC)
+    # without the search the node would count from the wall clock's day (the bug of issue 33)
+    assert DateClock.for_ros(get_param("now", ""), lambda: 26.0, True, wall_time=lambda: wall).now().day == 21
+    server["/jackal1/merger/now"] = "2026-11-30"  # its own ~now wins
+    assert ros_date_clock(get_param, lambda: 0.0, search_param).now().day == 30
+
+
 def test_a_registered_sim_stamp_is_stored_as_a_scenario_date(store):
     from birs_msgs.msg import Equipment
     msg = Equipment(id="id34", name="Generator", covariance_xy=[0.001, 0.0, 0.0, 0.001], n_ranges=70, source="uwb")

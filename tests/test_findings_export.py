@@ -27,6 +27,16 @@ def test_export_to_directory_with_and_without_a_source_ifc(tmp_path, building):
                                                                  *export.REPORT_FILES])
     assert all(os.path.isfile(f) for f in files) and len(lines) == 3
     assert [q.id for q in bim.read(os.path.join(directory, export.AS_FOUND_FILE)).equipment] == ["T1"]
+    # every date written is the stack's clock (NOW), also the owner histories ifcopenshell adds
+    import ifcopenshell
+    model = ifcopenshell.open(os.path.join(directory, export.AS_FOUND_FILE))
+    original = {h.CreationDate for h in ifcopenshell.open(str(SAMPLE_IFC)).by_type("IfcOwnerHistory")}
+    added = [h for h in model.by_type("IfcOwnerHistory") if h.CreationDate not in original]
+    assert added or model.schema != "IFC2X3"
+    assert {h.CreationDate for h in added} <= {int(NOW.timestamp())}, [h.CreationDate for h in added]
+    import json
+    with open(os.path.join(directory, "report.json")) as f:
+        assert json.load(f)["generated"].startswith("2026-12-01T10:30:05")
     # a database not made from an IFC: the BCF only, and the reply says why
     building.source = ""
     directory, files, lines = export.export_to_directory(building, str(tmp_path), "m2", "3.0", now=NOW)

@@ -161,6 +161,20 @@ def test_default_storey_is_the_one_with_most_rooms_and_unknown_names_are_errors(
         b.storey("L9")
 
 
+def test_a_tie_for_most_rooms_goes_to_the_storey_with_an_entrance_then_the_lowest():
+    b = stacked()  # two rooms on each storey, an exterior door on each
+    assert b.default_storey()[0].name == "L0"
+    assert b.default_storey()[1] == "most rooms (2, tied with L1), the lowest with an entrance"
+    b.doors = [d for d in b.doors if d.id != "x0"]  # only L1 has an entrance now
+    assert b.default_storey()[0].name == "L1" and b.storey_name() == "L1"
+    assert b.default_storey()[1] == "most rooms (2, tied with L0), has an entrance"
+    b.doors = [d for d in b.doors if d.id != "x1"]  # no entrance anywhere: the lowest
+    assert b.default_storey() == (b.storeys[0], "most rooms (2, tied with L1), the lowest")
+    b.rooms.append(bim.Room(id="E", name="E", storey="L1", footprint=rect(8, 0, 9, 1), center=(8.5, 0.5)))
+    assert b.default_storey() == (b.storeys[1], "most rooms (3)")
+    assert bim.Building(name="empty").default_storey() == (None, "no storeys")
+
+
 def test_a_plan_across_storeys_fails_naming_both_storeys():
     planner = Planner(stacked())
     with pytest.raises(PlanningError, match="A is on storey L0 and D on storey L1"):
@@ -258,7 +272,7 @@ def test_birs_import_reports_islands_per_storey():
     r = run_script("birs_planner", "birs_import", "-q", path)
     assert r.returncode == 0, r.stderr
     out = r.stdout
-    assert "storey Level 1 (active by default: most rooms): 10 rooms; passages: 6 doors, 0 openings, " \
-           "10 virtual boundaries, 0 open boundaries" in out
+    assert "storey Level 1 (active by default: most rooms (10" in out
+    assert "): 10 rooms; passages: 6 doors, 0 openings, 10 virtual boundaries, 0 open boundaries" in out
     assert "2 islands" in out
     assert "B101 Foyer, B102 Living Room, B103 Kitchen, B104 Bathroom 1, B105 Room" in out

@@ -28,14 +28,14 @@ def scenario_truth():
     return obstacles, anchors
 
 
-def launch_stack(launch_args, log):
-    """``roslaunch launch/birs.launch`` with its own master on a free port (ROS_MASTER_URI of
+def launch_stack(launch_args, log, launch_file="birs.launch"):
+    """``roslaunch launch/<launch_file>`` with its own master on a free port (ROS_MASTER_URI of
     this process is set to it); returns the Popen. Stop it with :func:`stop_stack`."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     os.environ.update(ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
-    return subprocess.Popen(["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", "birs.launch"), *launch_args],
+    return subprocess.Popen(["roslaunch", "-p", str(port), os.path.join(ROOT, "launch", launch_file), *launch_args],
                             stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ), start_new_session=True)
 
 
@@ -236,7 +236,7 @@ def scenario_clock():
     """The clock the stack dates the database with (same parameters, see birs_planner.clock)."""
     import rospy
     from birs_planner.clock import ros_date_clock
-    return ros_date_clock(rospy.get_param, rospy.get_time)
+    return ros_date_clock(rospy.get_param, rospy.get_time, rospy.search_param)
 
 
 def check_database(path, before, anchors, span, surveyed=None, storey=None):

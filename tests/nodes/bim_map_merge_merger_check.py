@@ -170,7 +170,7 @@ class MergerWithSim(unittest.TestCase):
         database = rospy.get_param("/planner_server/database")
         before = len(bim.read(database).missions)
         status = rospy.Publisher("/locator/survey_status", String, queue_size=5)
-        goals = rospy.Publisher("/navigate_to_room/goal", NavigateToRoomActionGoal, queue_size=5)
+        goals = rospy.Publisher("/navigate_to_room/accepted_goal", NavigateToRoomActionGoal, queue_size=5)
         results = rospy.Publisher("/navigate_to_room/result", NavigateToRoomActionResult, queue_size=5)
         deadline = rospy.Time.now() + rospy.Duration(20)
         while min(p.get_num_connections() for p in (status, goals, results)) < 2 and rospy.Time.now() < deadline:
@@ -202,7 +202,7 @@ class MergerWithSim(unittest.TestCase):
         """A goal refused at once, or a busy merger: the result's callback runs first."""
         database = rospy.get_param("/planner_server/database")
         before = {m.id for m in bim.read(database).missions}
-        goals = rospy.Publisher("/navigate_to_room/goal", NavigateToRoomActionGoal, queue_size=5)
+        goals = rospy.Publisher("/navigate_to_room/accepted_goal", NavigateToRoomActionGoal, queue_size=5)
         results = rospy.Publisher("/navigate_to_room/result", NavigateToRoomActionResult, queue_size=5)
         deadline = rospy.Time.now() + rospy.Duration(20)
         while min(p.get_num_connections() for p in (goals, results)) < 2 and rospy.Time.now() < deadline:

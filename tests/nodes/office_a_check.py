@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseStamped
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from scenario import StackClient, node_rss_mib  # noqa: E402
+from navigate_cli import navigate_in_new_process  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
 from birs_planner import bim, ros_convert as rc  # noqa: E402
@@ -106,6 +107,24 @@ class OfficeALevel1(unittest.TestCase):
         self.assertTrue({"/" + name for name in ISSUE_19_NODE_RSS_MB} <= set(rss), rss)
         total_mb = sum(rss.values()) * 2 ** 20 / 1e6  # rosout (11 MiB) included
         self.assertLessEqual(total_mb, sum(ISSUE_19_NODE_RSS_MB.values()) / 2, rss)
+
+    def test_6_goals_from_new_client_processes_all_arrive_and_are_recorded(self):
+        """Ten goals in a row between corridor 121 and the room behind its door, each from a new
+        client process (a shell loop): each is reached and recorded as its own succeeded mission."""
+        import time
+        before = len(bim.read(self.database).missions)
+        rooms = ["121", ROOM_BEHIND_A_DOOR] * 5
+        for k, room in enumerate(rooms):
+            outcome, code = navigate_in_new_process(room)
+            self.assertEqual((outcome["state"], code), ("SUCCEEDED", 0), f"goal {k + 1} to {room}: {outcome}")
+            self.assertEqual(self.truth_room()[0], room, f"goal {k + 1}")
+        deadline = time.time() + 30
+        stored = bim.read(self.database)
+        while len(stored.missions) < before + len(rooms) and time.time() < deadline:
+            time.sleep(0.5)
+            stored = bim.read(self.database)
+        recorded = [(m.kind, m.goal, m.outcome) for m in stored.missions[before:]]
+        self.assertEqual(recorded, [("navigate", room, "succeeded") for room in rooms])
 
 
 if __name__ == "__main__":

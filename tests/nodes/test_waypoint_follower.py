@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
 """rostest: move_base goals, a NavigateToRoom goal and a cancel, with a kinematic robot."""
+import json
 import math
+import subprocess
 import sys
+import threading
+import time
 import unittest
 
 import actionlib
@@ -12,8 +16,10 @@ from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 
-from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
+from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomActionGoal, NavigateToRoomActionResult, NavigateToRoomGoal
 from birs_planner import bim, ros_convert as rc
+
+from navigate_cli import navigate_in_new_process
 
 
 class WaypointFollowing(unittest.TestCase):
@@ -111,6 +117,58 @@ class WaypointFollowing(unittest.TestCase):
         self.assertEqual(self.nav.get_state(), GoalStatus.ABORTED)
         self.assertIn("confirm_hazard", self.nav.get_result().message)
 
+    def assert_in_room(self, name):
+        x, y, _ = self.pose()
+        room = bim.read(rospy.get_param("~database")).room(name)
+        self.assertTrue(room.contains(x, y), f"robot at ({x:.2f}, {y:.2f}) is not in {name}")
+
+    def test_6_goals_from_new_client_processes_all_arrive(self):
+        """Ten goals in a row, each from a new process (`birs_navigate`, as a shell loop runs it),
+        between S2 and R003 (7 m through a door)."""
+        for k, room in enumerate(["S2", "R003"] * 5):
+            outcome, code = navigate_in_new_process(room)
+            self.assertEqual((outcome["state"], code), ("SUCCEEDED", 0), f"goal {k + 1} to {room}: {outcome}")
+            self.assert_in_room(room)
+
+    def test_7_goals_on_the_goal_topic_without_id_or_with_a_reused_id_arrive(self):
+        """Goals published on the goal topic: by `rostopic pub` (no id, no stamp), twice; then twice
+        with the id a fresh script with a fixed node name makes before its first /clock
+        (``/send_goal-1-0.0``): actionlib would ignore the second as a duplicate of the finished first."""
+        results = []
+        arrived = threading.Condition()
+
+        def on_result(msg):
+            with arrived:
+                results.append(msg)
+                arrived.notify_all()
+        sub = rospy.Subscriber("navigate_to_room/result", NavigateToRoomActionResult, on_result)
+        pub = rospy.Publisher("navigate_to_room/goal", NavigateToRoomActionGoal, queue_size=2)
+        try:
+            goals = [("rostopic", "S2"), ("rostopic", "R003"), ("/send_goal-1-0.0", "S2"), ("/send_goal-1-0.0", "R003")]
+            for how, room in goals:
+                before = len(results)
+                if how == "rostopic":
+                    proc = subprocess.run(["rostopic", "pub", "-1", "/navigate_to_room/goal",
+                                           "birs_msgs/NavigateToRoomActionGoal",
+                                           json.dumps({"goal": {"room": room, "confirm_hazard": True}})],
+                                          capture_output=True, text=True, timeout=60)
+                    self.assertEqual(proc.returncode, 0, proc.stderr[-2000:])
+                else:
+                    deadline = time.monotonic() + 10
+                    while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+                        time.sleep(0.05)
+                    msg = NavigateToRoomActionGoal(goal=NavigateToRoomGoal(room=room, confirm_hazard=True))
+                    msg.goal_id.id = how  # stamp 0, as sent before the client's first /clock
+                    pub.publish(msg)
+                with arrived:
+                    arrived.wait_for(lambda: len(results) > before, timeout=120)
+                self.assertGreater(len(results), before, f"no result for the goal to {room} ({how})")
+                result = results[-1]
+                self.assertEqual(result.status.status, GoalStatus.SUCCEEDED, f"{room} ({how}): {result.status.text}")
+                self.assert_in_room(room)
+        finally:
+            sub.unregister()
+            pub.unregister()
 
 if __name__ == "__main__":
     rostest.rosrun("birs_tests", "test_waypoint_follower", WaypointFollowing, sys.argv)

@@ -5,9 +5,9 @@ and IFC4 sources alike:
 
 * each located equipment item becomes an ``IfcBuildingElementProxy`` (no geometry: a BIM tool
   shows it at its placement) placed at the estimate, contained in its storey and referenced by
-  its IfcSpace, with ``Pset_BIRS``: UwbId, EstimatedAt, ErrorEstimate (m, 1 sigma), and what a
-  re-import needs to give the same item back (Name, HeightAboveFloor, CovarianceXY, RangeCount,
-  PositionSource);
+  its IfcSpace, with ``Pset_BIRS``: UwbId, EstimatedAt, ErrorEstimate (m, the largest standard
+  deviation, as everywhere: birs_planner.equipment), and what a re-import needs to give the same
+  item back (Name, HeightAboveFloor, CovarianceXY, RangeCount, PositionSource);
 * each IfcSpace gets ``Pset_BIRS.LastScanDate`` and, once measured, ``ScanCoverage`` (the
   fraction of its floor the lidar observed), and its hazard level and activity, from the database;
 * each map change becomes an ``IfcBuildingElementProxy`` at the change's centre with
@@ -16,12 +16,14 @@ and IFC4 sources alike:
 ``bim.read`` of the result gives the same equipment, scan dates and changes back
 (:mod:`birs_planner.bim.ifc` reads these property sets).
 """
+import math
 import os
 
 import numpy as np
 
 from . import bim
 from .atomic_file import write_bytes
+from .equipment import has_covariance, uncertainty_m
 
 EQUIPMENT_PSET = "Pset_BIRS"
 CHANGE_PSET = "Pset_BIRS_Change"
@@ -31,11 +33,18 @@ APPLICATION = ("BIRS", "BIM-Informed Robot Supervision", "1.0")
 def source_ifc(building, ifc_path=None):
     """The source IFC to copy: ``ifc_path``, else the one the database was made from; a clear
     BuildingError when there is none."""
-    path = ifc_path or building.source
-    if not path:
+    if not (ifc_path or building.source):
         raise bim.BuildingError("the as-found IFC needs the source IFC: the database names none (give --ifc)")
-    if not os.path.isfile(path):
-        raise bim.BuildingError(f"the as-found IFC needs the source IFC, {path}: no such file (give --ifc)")
+    if ifc_path:
+        path = ifc_path
+        if not os.path.isfile(path):
+            raise bim.BuildingError(f"the as-found IFC needs the source IFC, {path}: no such file (give --ifc)")
+    else:
+        from .bim import source
+        try:
+            path = source.locate(building)  # also a copy moved with the database, checked by content
+        except bim.BuildingError as exc:
+            raise bim.BuildingError(f"the as-found IFC needs the source IFC: {exc} (give --ifc)") from None
     if bim.is_database(path):
         if ifc_path:
             raise bim.BuildingError(f"{path}: a BIRS database, not an IFC: the as-found IFC copies the source IFC")
@@ -101,8 +110,9 @@ def _set_pset(model, product, name, properties):
                                                                    if v is not None})
 
 
-def build_as_found(building, ifc_path=None):
-    """The ifcopenshell model: ``building``'s source IFC with its findings and scan dates."""
+def build_as_found(building, ifc_path=None, now=None):
+    """The ifcopenshell model: ``building``'s source IFC with its findings and scan dates.
+    ``now`` (the stack's clock; default the wall clock) dates the owner histories it adds."""
     import ifcopenshell
     import ifcopenshell.api.owner
     path = source_ifc(building, ifc_path)
@@ -113,6 +123,7 @@ def build_as_found(building, ifc_path=None):
     owner = ifcopenshell.api.owner.settings
     saved = (owner.get_user, owner.get_application)
     owner.get_user, owner.get_application = _owner(model)
+    before = {h.id() for h in model.by_type("IfcOwnerHistory")}
     try:
         active = building.storey_name()
         for room in building.rooms:
@@ -130,11 +141,11 @@ def build_as_found(building, ifc_path=None):
             room = room or building.room_at(x, y, active)
             storey, floor = _storey_entity(model, building, room.storey if room is not None else active)
             proxy = _proxy(model, item.name or item.id, x, y, floor + z, storey, _space(model, room))
-            sxx, sxy, _, syy = item.covariance_xy
+            sd = uncertainty_m(item.covariance_xy) if has_covariance(item.covariance_xy) else 0.0
             _set_pset(model, proxy, EQUIPMENT_PSET, {
                 "UwbId": item.id, "Name": item.name,
                 "EstimatedAt": bim.format_time(item.stamp) if item.stamp else None,
-                "ErrorEstimate": float(np.sqrt(max(sxx, 0.0) + max(syy, 0.0))),
+                "ErrorEstimate": float(sd) if math.isfinite(sd) else None,
                 "HeightAboveFloor": float(z), "CovarianceXY": " ".join(repr(float(v)) for v in item.covariance_xy),
                 "RangeCount": int(item.n_ranges), "PositionSource": item.source})
         for change in building.changes:
@@ -150,12 +161,19 @@ def build_as_found(building, ifc_path=None):
                 "LastSeenAt": bim.format_time(change.last_seen) if change.last_seen else None})
     finally:
         owner.get_user, owner.get_application = saved
+    if now is not None:  # ifcopenshell stamps them with the wall clock: every date is the stack's
+        stamp = int(now.timestamp())
+        for history in model.by_type("IfcOwnerHistory"):
+            if history.id() not in before:
+                history.CreationDate = stamp
+                if history.LastModifiedDate is not None:
+                    history.LastModifiedDate = stamp
     return model
 
 
-def write_as_found(building, path, ifc_path=None):
+def write_as_found(building, path, ifc_path=None, now=None):
     """Write the as-found IFC to ``path`` (atomically); returns the ifcopenshell model."""
-    model = build_as_found(building, ifc_path)
+    model = build_as_found(building, ifc_path, now)
     write_model(model, path)
     return model
 

@@ -9,9 +9,14 @@ for 3.0). Each topic has:
   its size or the position's estimated error;
 * TopicType, TopicStatus ("Open"), labels ("BIRS", the kind, the room), CreationDate (when the
   robot first saw it, so the same finding always gives the same file) and CreationAuthor;
-* one viewpoint: an orthogonal camera VIEW_HEIGHT above the finding's floor looking straight
-  down, framing it; its components are the IfcSpace it is in and, for a missing element, the
-  element the model has there (the selection a BIM tool highlights);
+* one viewpoint: a plan view of the finding's storey, as a floor plan is drawn. A clipping plane
+  (BCF ClippingPlanes) cuts the model PLAN_CUT above the finding's floor, and lower when the next
+  storey starts sooner (CLEARANCE under its elevation): the storeys above, the roof and ceilings
+  are cut away. An orthogonal camera just under that plane looks straight down, framing the
+  finding. Only the storey's elements and spaces are visible (storey_components), so a model
+  without floor slabs does not show the storey below. What a BIM tool shows is the storey's
+  floor, its cut walls, doors and furniture. The selection (what a BIM tool highlights) is the
+  IfcSpace the finding is in and, for a missing element, the element the model has there;
 * a snapshot PNG: the BIM map around the finding with it marked in red.
 
 GUIDs (project, topics, viewpoints) are name-based UUIDs (uuid5) of the building and the
@@ -29,11 +34,17 @@ import uuid
 import numpy as np
 
 from .atomic_file import write_bytes
+from .equipment import UNCERTAINTY_NAME, has_covariance, uncertainty_m
 
 BCF_VERSIONS = ("2.1", "3.0")
 DEFAULT_AUTHOR = "birs@robot.site"
-#: m above the finding's floor of the viewpoint's camera
-VIEW_HEIGHT = 10.0
+#: m above the finding's floor where a viewpoint cuts the model (a floor plan's cut: walls,
+#: doors and furniture are shown, ceilings and whatever is above are not)
+PLAN_CUT = 1.5
+#: m under the next storey's elevation the cut stays at least (its floor slab lies under it)
+CLEARANCE = 0.5
+#: m under the cut of the viewpoint's camera
+CAMERA_UNDER_CUT = 0.01
 #: smallest width (m) of the ground a viewpoint and a snapshot show
 MIN_VIEW_WIDTH = 10.0
 #: snapshot resolution: pixels per metre (the map's cells are enlarged to it)
@@ -56,6 +67,7 @@ class Finding:
     description: str
     center: Tuple[float, float]  #: m, the IFC's world frame (= the BIRS map frame)
     floor_z: float  #: m, elevation of its storey
+    cut_z: float  #: m, the viewpoint's clipping plane (see plan_cut)
     storey: str
     extent: Tuple[float, float]  #: m, the box marked (a change's size; 2 x the error of an item)
     space_guid: str  #: GlobalId of the IfcSpace it is in ("" outside every room)
@@ -116,6 +128,19 @@ def expected_element(building, change, storey):
     return best
 
 
+def plan_cut(building, storey):
+    """(floor z, cut z) of a plan view of ``storey``: PLAN_CUT above its floor, at most CLEARANCE
+    under the next storey's elevation (never under a fifth of the way to it)."""
+    level = building.storey(storey) if storey else None
+    floor = level.elevation if level is not None else 0.0
+    above = [s.elevation for s in building.storeys if s.elevation > floor + 0.5]
+    cut = floor + PLAN_CUT
+    if above:
+        gap = min(above) - floor
+        cut = floor + min(PLAN_CUT, max(gap - CLEARANCE, gap / 5))
+    return floor, cut
+
+
 def findings(building):
     """The map changes and the located equipment of ``building``, as Findings sorted by key."""
     out = []
@@ -141,7 +166,8 @@ def findings(building):
         out.append(Finding(
             key=f"change/{change.id}", kind=change.kind,
             title=f"{what} {'in ' + room.label if room is not None else 'outside the rooms'} ({change.id})",
-            description=description, center=(float(x), float(y)), floor_z=level.elevation if level else 0.0,
+            description=description, center=(float(x), float(y)), floor_z=plan_cut(building, storey)[0],
+            cut_z=plan_cut(building, storey)[1],
             storey=storey, extent=(max(float(w), 0.1), max(float(h), 0.1)),
             space_guid=room.id if room is not None else "", element_guid=element.id if element is not None else "",
             date=change.first_seen or change.last_seen,
@@ -151,16 +177,18 @@ def findings(building):
         room = _room_of(building, item.room_id, x, y, active)
         storey = room.storey if room is not None else active
         level = building.storey(storey) if storey else None
-        sxx, _, _, syy = item.covariance_xy
-        error = math.sqrt(max(sxx, 0.0) + max(syy, 0.0))
-        accuracy = (f"estimated error {error:.2f} m (1 sigma), from {item.n_ranges} UWB ranges, quality "
+        error = uncertainty_m(item.covariance_xy) if has_covariance(item.covariance_xy) else 0.0
+        if not math.isfinite(error):
+            error = 0.0
+        accuracy = (f"uncertainty {error:.2f} m ({UNCERTAINTY_NAME}), from {item.n_ranges} UWB ranges, quality "
                     f"{item.quality}" if item.n_ranges else f"position from {item.source}")
         description = (f"Equipment {item.name or item.id} (UWB tag {item.id}) located {_where(room, x, y, storey)}, "
                        f"{z:.2f} m above the floor; {accuracy}. Located {_when(item.stamp)}.")
         out.append(Finding(
             key=f"equipment/{item.id}", kind="equipment",
             title=f"Equipment {item.name or item.id} {'in ' + room.label if room is not None else 'outside the rooms'}",
-            description=description, center=(float(x), float(y)), floor_z=level.elevation if level else 0.0,
+            description=description, center=(float(x), float(y)), floor_z=plan_cut(building, storey)[0],
+            cut_z=plan_cut(building, storey)[1],
             storey=storey, extent=(max(2 * error, 0.6),) * 2, space_guid=room.id if room is not None else "",
             element_guid="", date=item.stamp,
             labels=("BIRS", "equipment", room.label) if room is not None else ("BIRS", "equipment")))
@@ -251,20 +279,38 @@ def check_version(version):
 
 
 def _library(version):
-    """(model module, BcfXml, TopicHandler, VisualizationInfoHandler, build_components) of a
-    BCF version."""
+    """(model module, BcfXml, TopicHandler, VisualizationInfoHandler) of a BCF version."""
     check_version(version)
     if version == "2.1":
         import bcf.v2.model as mdl
         from bcf.v2.bcfxml import BcfXml
         from bcf.v2.topic import TopicHandler
-        from bcf.v2.visinfo import VisualizationInfoHandler, build_components
+        from bcf.v2.visinfo import VisualizationInfoHandler
     else:
         import bcf.v3.model as mdl
         from bcf.v3.bcfxml import BcfXml
         from bcf.v3.topic import TopicHandler
-        from bcf.v3.visinfo import VisualizationInfoHandler, build_components
-    return mdl, BcfXml, TopicHandler, VisualizationInfoHandler, build_components
+        from bcf.v3.visinfo import VisualizationInfoHandler
+    return mdl, BcfXml, TopicHandler, VisualizationInfoHandler
+
+
+def storey_components(building, storey):
+    """GlobalIds of what a viewpoint of ``storey`` shows: the storey's elements and spaces (the
+    other storeys' are hidden, so a model without floor slabs does not show the storey below)."""
+    return [e.id for e in building.elements_on(storey)] + [r.id for r in building.rooms_on(storey)]
+
+
+def _components(mdl, version, selected, visible):
+    """BCF Components: ``selected`` highlighted; only ``visible`` shown (DefaultVisibility false),
+    spaces shown, openings not."""
+    selection = mdl.ComponentSelection(component=[mdl.Component(ifc_guid=g) for g in selected]) if selected else None
+    exceptions = mdl.ComponentVisibilityExceptions(component=[mdl.Component(ifc_guid=g) for g in visible])
+    hints = mdl.ViewSetupHints(spaces_visible=True, space_boundaries_visible=False, openings_visible=False)
+    if version == "2.1":
+        return mdl.Components(view_setup_hints=hints, selection=selection,
+                              visibility=mdl.ComponentVisibility(default_visibility=False, exceptions=exceptions))
+    return mdl.Components(selection=selection, visibility=mdl.ComponentVisibility(
+        view_setup_hints=hints, default_visibility=False, exceptions=exceptions))
 
 
 def _xml_date(date):
@@ -278,7 +324,7 @@ def _xml_date(date):
 def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None, found=None):
     """The BcfXml object (of ``version``'s library) with a topic per finding of ``building``
     (``found``: its ``findings``, when the caller has them already)."""
-    mdl, BcfXml, TopicHandler, VisualizationInfoHandler, build_components = _library(version)
+    mdl, BcfXml, TopicHandler, VisualizationInfoHandler = _library(version)
     found = findings(building) if found is None else found
     project_id = str(uuid.uuid5(_NAMESPACE, f"{building.name}/project"))
     project_name = f"BIRS findings: {building.name or os.path.basename(building.source) or 'building'}"
@@ -306,15 +352,20 @@ def build_bcf(building, version="2.1", author=DEFAULT_AUTHOR, snapshots=None, fo
         handler.markup = mdl.Markup(topic=topic)
         width = view_width(finding)
         camera = dict(camera_view_point=mdl.Point(x=finding.center[0], y=finding.center[1],
-                                                  z=finding.floor_z + VIEW_HEIGHT),
+                                                  z=finding.cut_z - CAMERA_UNDER_CUT),
                       camera_direction=mdl.Direction(x=0.0, y=0.0, z=-1.0),
                       camera_up_vector=mdl.Direction(x=0.0, y=1.0, z=0.0), view_to_world_scale=width)
         if version == "3.0":
             camera["aspect_ratio"] = 1.0
         guids = [g for g in (finding.space_guid, finding.element_guid) if g]
+        visible = storey_components(building, finding.storey)
+        # the direction points to the side cut away (BCF): everything above the cut
+        cut = mdl.ClippingPlane(location=mdl.Point(x=finding.center[0], y=finding.center[1], z=finding.cut_z),
+                                direction=mdl.Direction(x=0.0, y=0.0, z=1.0))
         info = mdl.VisualizationInfo(guid=finding_guid(building, finding, "viewpoint"),
-                                     components=build_components(*guids) if guids else None,
-                                     orthogonal_camera=mdl.OrthogonalCamera(**camera))
+                                     components=_components(mdl, version, guids, visible),
+                                     orthogonal_camera=mdl.OrthogonalCamera(**camera),
+                                     clipping_planes=mdl.VisualizationInfoClippingPlanes(clipping_plane=[cut]))
         handler.add_visinfo_handler(VisualizationInfoHandler(info, snapshot=snapshots.png(finding)),
                                     snapshot_filename="snapshot.png")
         bcf.topics[guid] = handler

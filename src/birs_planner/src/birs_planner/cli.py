@@ -31,6 +31,14 @@ def run(main, argv=None):
         return 130
 
 
+def _fail_fast_if_blocked(path, what, directory=False):
+    """Before the (long) work: a regular file where the output's directory must be is an error."""
+    from .atomic_file import file_in_the_way
+    blocker = file_in_the_way(path if directory else os.path.dirname(os.path.abspath(path)))
+    if blocker is not None:
+        raise ValueError(f"{what} {path}: {blocker} is a file, not a directory")
+
+
 def _progress(msg):
     print(f"  .. {msg}", file=sys.stderr, flush=True)
 
@@ -51,9 +59,9 @@ def format_summary(building):
         f"  curtain walls: {s['curtain_walls']} (rooms bounded by one: {s['rooms_with_curtain_wall']})",
         f"  equipment:     {s['equipment']}, map changes: {s['changes']}",
     ]
-    active = building.storey_name()
+    active, why = building.default_storey()
     for report in storey_reports(building):
-        mark = " (active by default: most rooms)" if report["storey"] == active else ""
+        mark = f" (active by default: {why})" if active is not None and report["storey"] == active.name else ""
         lines.append(f"storey {report['storey'] or '(none)'}{mark}: {_plural(report['rooms'], 'room')}; "
                      f"passages: {_kinds(report['passages'])}")
         islands = report["islands"]
@@ -136,6 +144,8 @@ def import_main(argv=None):
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     _add_passage_options(p)
     args = p.parse_args(argv)
+    if args.output:
+        _fail_fast_if_blocked(args.output, "-o")
     building = bim.read(args.building, progress=None if args.quiet else _progress,
                         passage_params=_passage_params(args))
     if not args.quiet:
@@ -217,6 +227,7 @@ def rasterize_main(argv=None):
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
     _add_cache_option(p)
     args = p.parse_args(argv)
+    _fail_fast_if_blocked(args.output, "-o", directory=True)
     building = _read(args)
     storey = building.storey_name(args.storey)
     closed = [d for d in args.closed_doors.split(",") if d.strip()]

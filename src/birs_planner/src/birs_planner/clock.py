@@ -61,8 +61,16 @@ class DateClock:
         return self.date(self.time_source())
 
 
-def ros_date_clock(get_param, get_time):
-    """The clock of a ROS node from its parameters: ``~now``, else the launch's shared ``now``;
-    ``/use_sim_time``. ``get_param`` is rospy.get_param, ``get_time`` rospy.get_time."""
-    now = str(get_param("~now", "") or get_param("now", "") or "").strip()
-    return DateClock.for_ros(now, get_time, bool(get_param("/use_sim_time", False)))
+def ros_date_clock(get_param, get_time, search_param=None):
+    """The clock of a ROS node from its parameters: ``~now``, else the launch's shared ``now`` (the
+    nearest one up the node's namespaces when ``search_param`` is rospy.search_param: a node
+    pushed into a robot's namespace still finds the launch's date); ``/use_sim_time``.
+    ``get_param`` is rospy.get_param, ``get_time`` rospy.get_time."""
+    return DateClock.for_ros(scenario_date(get_param, search_param), get_time, bool(get_param("/use_sim_time", False)))
+
+
+def scenario_date(get_param, search_param=None):
+    """The ``now`` parameter a node sees (see ros_date_clock); "" for none."""
+    shared = search_param("now") if search_param is not None else None
+    return str(get_param("~now", "") or get_param(shared or "now", "") or "").strip()
+

@@ -20,6 +20,9 @@ import math
 
 import numpy as np
 
+#: what every figure of an item's position error is, wherever BIRS writes one (service answers,
+#: logs, the operator page, the BCF topic, the as-found IFC's ErrorEstimate)
+UNCERTAINTY_NAME = "largest standard deviation, 1 sigma"
 GOOD_SD_M = 0.10
 FAIR_SD_M = 0.30
 QUALITIES = ("good", "fair", "poor")

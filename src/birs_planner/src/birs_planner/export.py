@@ -11,36 +11,12 @@ import os
 import re
 
 from . import as_found, bcf_export, bim, report
-from .atomic_file import write_bytes
+from .atomic_file import ensure_directory, writable_directory, writable_output, write_bytes
 
 BCF_FILE, AS_FOUND_FILE = "findings.bcfzip", "as_found.ifc"
 REPORT_FILES = (report.HTML_FILE, report.JSON_FILE)
 #: names of export directories the service accepts (one path component, no "..")
 EXPORT_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
-
-
-def writable_output(path, what):
-    """``path`` if a file can be written there; ValueError naming ``what`` otherwise."""
-    directory = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise ValueError(f"{what} {path}: is a directory, expected a file name")
-    if not os.path.isdir(directory):
-        raise ValueError(f"{what} {path}: directory {directory} does not exist")
-    if not os.access(directory, os.W_OK):
-        raise ValueError(f"{what} {path}: directory {directory} is not writable")
-    return path
-
-
-def writable_directory(path, what):
-    """``path`` if it is (or can be made) a writable directory; ValueError naming ``what`` otherwise."""
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"{what} {path}: is a file, expected a directory")
-    if os.path.isdir(path):
-        if not os.access(path, os.W_OK):
-            raise ValueError(f"{what} {path}: directory is not writable")
-        return path
-    writable_output(path, what)  # to be made: its parent must be there and writable
-    return path
 
 
 def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="2.1",
@@ -60,7 +36,7 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
             writable_output(path, what)
     if report_dir:
         writable_directory(report_dir, "report directory")
-    model = as_found.build_as_found(building, source_ifc) if as_found_ifc else None
+    model = as_found.build_as_found(building, source_ifc, now) if as_found_ifc else None
     found = bcf_export.findings(building)  # once: the BCF topics and the report list the same
     report_files = report.report_files(building, now, pictures, cache_dir=bim.default_cache_dir(), found=found) \
         if report_dir else None
@@ -80,7 +56,7 @@ def export(building, bcf=None, as_found_ifc=None, source_ifc=None, bcf_version="
                      f"with {len(building.equipment)} equipment item(s), {len(building.changes)} map change(s), "
                      f"{scanned} scan date(s)")
     if report_files is not None:
-        os.makedirs(report_dir, exist_ok=True)
+        ensure_directory(report_dir)
         for name, data in report_files.items():
             write_bytes(os.path.join(report_dir, name), data)
         lines.append(f"wrote {os.path.join(report_dir, report.HTML_FILE)} and {report.JSON_FILE}: "
@@ -109,7 +85,7 @@ def export_to_directory(building, root, name="", bcf_version="2.1", author=bcf_e
         source = as_found.source_ifc(building)
     except bim.BuildingError as exc:
         source, why = None, str(exc)
-    os.makedirs(directory, mode=0o755, exist_ok=True)
+    ensure_directory(directory, mode=0o755)
     bcf, ifc = os.path.join(directory, BCF_FILE), os.path.join(directory, AS_FOUND_FILE) if source else None
     lines = export(building, bcf, ifc, source, bcf_version, author, report_dir=directory, now=now)
     if source is None:

@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 from .bim import MATERIAL_CLASSES
-from .atomic_file import write_bytes
+from .atomic_file import ensure_directory, write_bytes
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 
@@ -201,7 +201,7 @@ def save_map(grid, directory, basename="map", with_classes=True):
     """Write ``basename.pgm`` + ``basename.yaml`` (map_saver format) and classes.png/.yaml."""
     import io
     from PIL import Image
-    os.makedirs(directory, exist_ok=True)
+    ensure_directory(directory)
     occ = grid.occupancy[::-1]
     pixels = np.full(occ.shape, 205, dtype=np.uint8)
     pixels[(occ >= 0) & (occ <= 25)] = 254  # map_saver: free below 25 %, occupied from 65 %

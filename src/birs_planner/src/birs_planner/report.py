@@ -18,7 +18,7 @@ import json
 import os
 
 from . import bcf_export, bim
-from .atomic_file import write_bytes
+from .atomic_file import ensure_directory, write_bytes
 
 HTML_FILE, JSON_FILE = "report.html", "report.json"
 #: Map resolution of the report's picture (m): a 200 m floor stays a few million cells.
@@ -196,7 +196,7 @@ def write_report(building, directory, now=None, pictures=(), cache_dir=None):
     """Write report.html and report.json into ``directory`` (created), each atomically; returns
     their paths."""
     files = report_files(building, now, pictures, cache_dir)
-    os.makedirs(directory, exist_ok=True)
+    ensure_directory(directory)
     paths = []
     for name, data in files.items():
         path = os.path.join(directory, name)

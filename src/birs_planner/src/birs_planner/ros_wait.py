@@ -30,6 +30,27 @@ def wait_for_service(name, timeout, period=POLL_PERIOD):
     raise rospy.ROSInterruptException(f"shutdown while waiting for service {resolved}")
 
 
+def wait_for_clock(timeout, period=0.01):
+    """Under sim time, return once this process has its first /clock (its ROS time is 0 until
+    then); at once otherwise. rospy.ROSException after ``timeout`` wall s.
+
+    A new process's ROS time jumps from 0 to the simulation's time when that message comes. Every
+    ROS-time timeout computed before (actionlib's wait_for_server, wait_for_result,
+    send_goal_and_wait) then ends at once, and a goal sent before it is stamped 0 with an id
+    another such process may have made too: call this first."""
+    import rospy
+    if not rospy.get_param("/use_sim_time", False):
+        return
+    deadline = time.monotonic() + float(timeout)
+    while rospy.get_rostime().is_zero():
+        if rospy.is_shutdown():
+            raise rospy.ROSInterruptException("shutdown while waiting for /clock")
+        if time.monotonic() >= deadline:
+            raise rospy.ROSException(f"/use_sim_time is set but no /clock came in {timeout:.0f} s "
+                                     "(is the simulator running?)")
+        time.sleep(period)
+
+
 #: s between checks that a latched topic's message came (LatchedSubscriber).
 LATCHED_RECHECK_PERIOD = 5.0
 

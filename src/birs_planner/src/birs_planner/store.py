@@ -118,7 +118,8 @@ class BuildingStore:
         """A copy safe to read outside the lock (for GetBuilding)."""
         with self.lock:
             b = self.building
-            return bim.Building(name=b.name, source=b.source, schema=b.schema, storeys=list(b.storeys),
+            return bim.Building(name=b.name, source=b.source, source_sha256=b.source_sha256,
+                                source_candidates=list(b.source_candidates), schema=b.schema, storeys=list(b.storeys),
                                 rooms=copy.deepcopy(b.rooms), doors=list(b.doors), passages=list(b.passages),
                                 passage_params=b.passage_params, elements=b.elements,
                                 equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),

@@ -12,6 +12,7 @@ import importlib
 import os
 
 from .cache import default_cache_dir
+from . import source
 from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
                     OUTSIDE, PASSAGE_KINDS, Building, BuildingError, Door, Element, Equipment, MapChange, Mesh,
                     Mission, Passage, Room, RoomCoverage, RoomVisit, Storey, format_time,
@@ -69,7 +70,9 @@ def read(path, progress=None, passage_params=None, cache_dir=None):
     if cache_dir:
         from . import cache
         return cache.read_ifc(path, cache_dir, passage_params, progress, import_ifc=_import_ifc)
-    return _import_ifc(path, progress, passage_params)
+    building = _import_ifc(path, progress, passage_params)
+    building.source_sha256 = source.file_sha256(path)  # a database made from it can find a moved copy
+    return building
 
 
 def start_reading(path, cache_dir, passage_params=None):

@@ -17,6 +17,7 @@ import os
 
 from ..params import ros_home
 from .model import BuildingError
+from .source import file_sha256
 
 #: Source files whose content is part of the key (relative to this package).
 _READER_FILES = ("ifc.py", "model.py", "xml.py", "birs.xsd", "../passages.py", "../grid.py")
@@ -40,12 +41,11 @@ def reader_digest():
     return _reader_digest
 
 
-def cache_key(path, passage_params):
-    """Hex key of (file content, reader version, passage parameters)."""
+def cache_key(path, passage_params, content_digest=None):
+    """Hex key of (file content, reader version, passage parameters); ``content_digest`` is the
+    file's SHA-256 when the caller has it."""
     h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
+    h.update((content_digest or file_sha256(path)).encode())
     h.update(reader_digest().encode())
     h.update(repr(sorted(passage_params.to_dict().items())).encode())
     return h.hexdigest()
@@ -76,7 +76,8 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
     passage_params = passage_params or PassageParams()
     try:
         os.makedirs(cache_dir, mode=0o700, exist_ok=True)
-        key = cache_key(path, passage_params)
+        content_digest = file_sha256(path)
+        key = cache_key(path, passage_params, content_digest)
     except OSError as exc:
         raise BuildingError(f"{path}: cannot use the model cache {cache_dir}: {exc}") from None
     target = entry_path(cache_dir, path, key)
@@ -91,7 +92,8 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
         if os.path.exists(target):
             try:
                 building = xml.read(target)
-                building.source = os.path.abspath(path)
+                building.source, building.source_candidates = os.path.abspath(path), []
+                building.source_sha256 = content_digest
                 building.warnings = _read_notes(target)
                 if progress:
                     progress(f"loaded {os.path.basename(path)} from the model cache")
@@ -100,6 +102,7 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
                 if progress:
                     progress(f"damaged model cache entry, re-importing: {exc}")
         building = import_ifc(path, progress, passage_params, cache_dir)
+        building.source_sha256 = content_digest
         _write_notes(target, building.warnings)
         xml.write(building, target)
         os.chmod(target, 0o600)

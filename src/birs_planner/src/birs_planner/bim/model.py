@@ -325,7 +325,8 @@ class Mission:
 @dataclass
 class Building:
     name: str
-    source: str = ""  #: file the model was read from
+    source: str = ""  #: file the model was read from (for a database: its source IFC, see bim.source)
+    source_sha256: str = ""  #: SHA-256 of that IFC's bytes ("" unknown): a moved copy is checked against it
     schema: str = ""  #: IFC schema of the origin, e.g. IFC4
     storeys: List[Storey] = field(default_factory=list)
     rooms: List[Room] = field(default_factory=list)
@@ -341,6 +342,8 @@ class Building:
     weights: Weights = field(default_factory=Weights)
     #: Non-fatal import notes for people (not persisted, not compared).
     warnings: List[str] = field(default_factory=list, repr=False)
+    #: Where a database's source IFC may be, best first (bim.source.candidates; not persisted).
+    source_candidates: List[str] = field(default_factory=list, repr=False)
 
     def __eq__(self, other):
         if not isinstance(other, Building):
@@ -383,9 +386,9 @@ class Building:
 
     # -- storeys -------------------------------------------------------------------------------
     def storey(self, name=""):
-        """The active storey: the one named (Name or GlobalId), else the one holding the most rooms
-        (the lower one on a tie). None for a building without storeys. Every node resolves its
-        ``storey`` parameter through this, so they all agree."""
+        """The active storey: the one named (Name or GlobalId), else the one holding the most rooms;
+        on a tie the one with an entrance (a door to outside), then the lowest. None for a building
+        without storeys. Every node resolves its ``storey`` parameter through this, so they all agree."""
         name = str(name or "").strip()
         if name:
             for s in self.storeys:
@@ -393,13 +396,26 @@ class Building:
                     return s
             known = ", ".join(s.name for s in self.storeys) or "none"
             raise ValueError(f"unknown storey {name!r} (known: {known})")
+        return self.default_storey()[0]
+
+    def default_storey(self):
+        """(the storey chosen without a name, why: e.g. "most rooms (12)" or "most rooms (12, tied
+        with Level 2), has an entrance"); (None, "no storeys") for a building without storeys."""
         if not self.storeys:
-            return None
+            return None, "no storeys"
         counts = {s.name: 0 for s in self.storeys}
         for r in self.rooms:
             if r.storey in counts:
                 counts[r.storey] += 1
-        return max(self.storeys, key=lambda s: (counts[s.name], -s.elevation))
+        entrances = {d.storey for d in self.doors if OUTSIDE in d.rooms}
+        chosen = max(self.storeys, key=lambda s: (counts[s.name], s.name in entrances, -s.elevation))
+        tied = [s for s in self.storeys if s is not chosen and counts[s.name] == counts[chosen.name]]
+        if not tied:
+            return chosen, f"most rooms ({counts[chosen.name]})"
+        why = f"most rooms ({counts[chosen.name]}, tied with {', '.join(s.name for s in tied)})"
+        if chosen.name in entrances and any(s.name not in entrances for s in tied):
+            return chosen, why + ", has an entrance"
+        return chosen, why + (", the lowest with an entrance" if chosen.name in entrances else ", the lowest")
 
     def storey_name(self, name=""):
         """Name of :meth:`storey` ("" for a building without storeys)."""

@@ -11,6 +11,8 @@ import tempfile
 from lxml import etree
 import numpy as np
 
+from ..atomic_file import ensure_directory
+from . import source
 from ..weights import Weights
 from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
                     RoomCoverage, RoomVisit, Storey, check_model, format_time, parse_time)
@@ -51,9 +53,16 @@ def _optional_attributes(**values):
 
 
 # -- model -> XML -----------------------------------------------------------------------
-def to_element_tree(building):
+def to_element_tree(building, path=None):
+    """The database's XML; ``path`` (where it will be written) gives the source's relative path."""
     root = etree.Element("birs", version=FORMAT_VERSION, name=building.name, schema=building.schema,
                          source=building.source or "")
+    if building.source and path:
+        relative = source.relative_to(building.source, path)
+        if relative:
+            root.set("source_relative", relative)
+    if building.source_sha256:
+        root.set("source_sha256", building.source_sha256)
     etree.SubElement(root, "weights", {k: repr(float(v)) for k, v in building.weights.to_dict().items()})
     storeys = etree.SubElement(root, "storeys")
     for s in building.storeys:
@@ -139,8 +148,8 @@ def to_element_tree(building):
     return etree.ElementTree(root)
 
 
-def to_bytes(building):
-    tree = to_element_tree(building)
+def to_bytes(building, path=None):
+    tree = to_element_tree(building, path)
     if not schema().validate(tree):
         err = schema().error_log.last_error
         raise BuildingError(f"refusing to write an invalid BIRS database: {err.message}")
@@ -149,10 +158,10 @@ def to_bytes(building):
 
 def write(building, path):
     """Atomically write ``building`` to ``path`` (temp file + fsync + os.replace)."""
-    data = to_bytes(building)
     path = os.path.abspath(path)
+    data = to_bytes(building, path)
     directory = os.path.dirname(path)
-    os.makedirs(directory, exist_ok=True)
+    ensure_directory(directory)
     fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
     try:
         os.chmod(tmp, _target_mode(path))
@@ -221,7 +230,11 @@ def read(path):
         building = from_element_tree(tree)
     except ValueError as exc:
         raise BuildingError(f"{path}: {exc}") from None
-    building.source = building.source or os.path.abspath(path)
+    if building.source:  # its source IFC, also when both were moved (bim.source)
+        building.source_candidates = source.candidates(building.source, tree.getroot().get("source_relative", ""), path)
+        building.source = source.best_guess(building.source_candidates)
+    else:  # not made from an IFC: it names itself
+        building.source = os.path.abspath(path)
     _check_references(building, path)
     check_model(building, path)
     return building
@@ -232,7 +245,7 @@ def from_element_tree(tree):
     w = root.find("weights")
     weights = Weights.from_dict({k: float(v) for k, v in w.attrib.items()})
     b = Building(name=root.get("name"), source=root.get("source", ""), schema=root.get("schema"),
-                 weights=weights)
+                 weights=weights, source_sha256=root.get("source_sha256", ""))
     for s in root.find("storeys"):
         b.storeys.append(Storey(id=s.get("id"), name=s.get("name"), elevation=float(s.get("elevation"))))
     for e in root.find("rooms"):
