@@ -45,10 +45,13 @@ def replacing(path, mode=0o644, fsync=False):
     ``fsync``: flush the data to disk before the rename (for files that must survive a power cut,
     not only a killed process)."""
     directory = os.path.dirname(os.path.abspath(path))
-    blocker = file_in_the_way(directory)
-    if blocker is not None:
-        raise FileInTheWay(blocker, path)
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    except OSError:  # only then look for the file in the way: no extra stat on every write
+        blocker = file_in_the_way(directory)
+        if blocker is not None:
+            raise FileInTheWay(blocker, path) from None
+        raise
     try:
         with os.fdopen(fd, "wb") as f:
             yield f

@@ -149,7 +149,7 @@ def findings(building):
         (x, y), (w, h) = change.center, change.size
         room = _room_of(building, change.room_id, x, y, active)
         storey = room.storey if room is not None else active
-        level = building.storey(storey) if storey else None
+        floor_z, cut_z = plan_cut(building, storey)
         element = expected_element(building, change, storey) if change.kind == "missing_element" else None
         what = "New obstacle" if change.kind == "new_obstacle" else "Missing element"
         if change.kind == "new_obstacle":
@@ -166,8 +166,8 @@ def findings(building):
         out.append(Finding(
             key=f"change/{change.id}", kind=change.kind,
             title=f"{what} {'in ' + room.label if room is not None else 'outside the rooms'} ({change.id})",
-            description=description, center=(float(x), float(y)), floor_z=plan_cut(building, storey)[0],
-            cut_z=plan_cut(building, storey)[1],
+            description=description, center=(float(x), float(y)), floor_z=floor_z,
+            cut_z=cut_z,
             storey=storey, extent=(max(float(w), 0.1), max(float(h), 0.1)),
             space_guid=room.id if room is not None else "", element_guid=element.id if element is not None else "",
             date=change.first_seen or change.last_seen,
@@ -176,7 +176,7 @@ def findings(building):
         x, y, z = item.position
         room = _room_of(building, item.room_id, x, y, active)
         storey = room.storey if room is not None else active
-        level = building.storey(storey) if storey else None
+        floor_z, cut_z = plan_cut(building, storey)
         error = uncertainty_m(item.covariance_xy) if has_covariance(item.covariance_xy) else 0.0
         if not math.isfinite(error):
             error = 0.0
@@ -187,8 +187,8 @@ def findings(building):
         out.append(Finding(
             key=f"equipment/{item.id}", kind="equipment",
             title=f"Equipment {item.name or item.id} {'in ' + room.label if room is not None else 'outside the rooms'}",
-            description=description, center=(float(x), float(y)), floor_z=plan_cut(building, storey)[0],
-            cut_z=plan_cut(building, storey)[1],
+            description=description, center=(float(x), float(y)), floor_z=floor_z,
+            cut_z=cut_z,
             storey=storey, extent=(max(2 * error, 0.6),) * 2, space_guid=room.id if room is not None else "",
             element_guid="", date=item.stamp,
             labels=("BIRS", "equipment", room.label) if room is not None else ("BIRS", "equipment")))
