@@ -89,19 +89,25 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--logs", default="intel,freiburg", help=f"comma-separated, of {', '.join(REAL_LOGS)}")
     ap.add_argument("--models", default=",".join(MODELS), help="comma-separated laser_model:combination")
-    ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (odometry noise and filter)")
+    ap.add_argument("--seeds", type=int, default=3, help="how many seeds (odometry noise and filter)")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="seeds FIRST..FIRST+N-1 (default 0: the seeds the defaults were tuned on; "
+                         "pick others to check that a setting generalises)")
     ap.add_argument("--particles", type=int, default=1000)
     ap.add_argument("--global-particles", type=int, default=5000)
     ap.add_argument("--global-scans", type=int, default=600)
     ap.add_argument("--beams", type=int, default=30)
     ap.add_argument("--alpha", type=float, default=0.01, help="odom_alpha1..4")
     ap.add_argument("--no-global", action="store_true", help="tracking only")
+    ap.add_argument("--no-tracking", action="store_true", help="global localization only")
     ap.add_argument("--recovery", choices=("config", "amcl"), default="config",
                     help="augmented MCL as the launch configuration has it (config/amcl.yaml's recovery_*: "
                          "likelihood-picked, refined candidates) or as amcl (uniform injection)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override an AmclParams field, e.g. recovery_candidates=10 (the launch configuration's)")
     args = ap.parse_args()
+    if args.no_global and args.no_tracking:
+        raise SystemExit("amcl_real: --no-global and --no-tracking leave nothing to run")
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     fixed = overrides(args)
     for m in models:  # a bad name fails here, before minutes of work
@@ -116,17 +122,21 @@ def main():
         for model in models:
             held_means, carried_means, p95s, maxes, ms, lost = [], [], [], [], [], 0
             converged = []
-            for seed in range(args.seeds):
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
                 odom = noisy_odometry(truth, np.random.default_rng(seed))
-                amcl = Amcl(params(args, fixed, model, args.particles), grid, seed=seed + 1)
-                amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
-                held, carried, t = run(amcl, truth, odom, scans)
-                held_means.append(held.mean())
-                carried_means.append(carried.mean())
-                p95s.append(np.percentile(held, 95))
-                maxes.append(held.max())
-                ms.append(1e3 * t.mean())
-                lost += bool(held.max() >= LOST)
+                line = f"  {name} {model} seed {seed}:"
+                if not args.no_tracking:
+                    amcl = Amcl(params(args, fixed, model, args.particles), grid, seed=seed + 1)
+                    amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
+                    held, carried, t = run(amcl, truth, odom, scans)
+                    held_means.append(held.mean())
+                    carried_means.append(carried.mean())
+                    p95s.append(np.percentile(held, 95))
+                    maxes.append(held.max())
+                    ms.append(1e3 * t.mean())
+                    lost += bool(held.max() >= LOST)
+                    line += (f" held mean {held.mean():.3f} max {held.max():.3f} m, "
+                             f"carried mean {carried.mean():.3f} m, {ms[-1]:.2f} ms per update;")
                 if not args.no_global:
                     k = min(args.global_scans, len(truth))
                     amcl = Amcl(params(args, fixed, model, args.global_particles), grid, seed=seed + 1)
@@ -134,22 +144,24 @@ def main():
                     e, _, _ = run(amcl, truth[:k], odom[:k], scans[:k])
                     bad = np.flatnonzero(e >= LOST)
                     converged.append(not bad.size or bad[-1] < k - 1)
-                print(f"  {name} {model} seed {seed}: held mean {held.mean():.3f} max {held.max():.3f} m, "
-                      f"carried mean {carried.mean():.3f} m, {ms[-1]:.2f} ms per update"
-                      + ("" if args.no_global else f"; global {'converged' if converged[-1] else 'NOT converged'}"),
-                      flush=True)
-            rows.append((name, model, np.mean(held_means), np.mean(p95s), max(maxes), np.mean(carried_means),
-                         np.mean(ms), lost))
+                    line += (f" global {'converged' if converged[-1] else 'NOT converged'}"
+                             f" (within {LOST} m from scan {bad[-1] + 1 if bad.size else 0}, error at scan {k} {e[-1]:.2f} m)")
+                print(line, flush=True)
+            if not args.no_tracking:
+                rows.append((name, model, np.mean(held_means), np.mean(p95s), max(maxes), np.mean(carried_means),
+                             np.mean(ms), lost))
             if converged:
                 convergence.append((name, model, sum(converged), len(converged)))
-    print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}"
-          f", recovery as {args.recovery}{', ' + ' '.join(args.set) if args.set else ''}, mean over {args.seeds} seeds (max: over all seeds)")
-    print(f"| log | model | held mean / p95 / max (m) | carried forward mean (m) | ms per update | runs lost (>= {LOST} m) |")
-    print("|---|---|---|---|---|---|")
+    seeds = f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}"
+    if rows:
+        print(f"\ntracking, {args.particles} particles, {args.beams} beams, alpha {args.alpha}"
+          f", recovery as {args.recovery}{', ' + ' '.join(args.set) if args.set else ''}, mean over {seeds} (max: over all seeds)")
+        print(f"| log | model | held mean / p95 / max (m) | carried forward mean (m) | ms per update | runs lost (>= {LOST} m) |")
+        print("|---|---|---|---|---|---|")
     for name, model, mean, p95, mx, carried, ms, lost in rows:
         print(f"| {name} | {model} | {mean:.3f} / {p95:.3f} / {mx:.3f} | {carried:.3f} | {ms:.2f} | {lost} of {args.seeds} |")
     if convergence:
-        print(f"\nglobal localization, {args.global_particles} particles, within {LOST} m by scan {args.global_scans}")
+        print(f"\nglobal localization, {args.global_particles} particles, within {LOST} m by scan {args.global_scans}, {seeds}")
         for name, model, ok, n in convergence:
             print(f"  {name} {model}: converged on {ok} of {n} seeds")
     return 0

@@ -10,10 +10,12 @@ error against the simulator's ground truth and the database size; it counts fail
 ERROR messages on /rosout and node restarts (a changed pid).
 
 Target (issue 17): each node's memory grows < 10 % after warm-up (the first ``--warmup``
-fraction of the run), no node restarts, no failed goal. A Python node's RSS swings by tens of
-MiB with its transient numpy arrays, so growth compares the median of the first fifth of the
-samples after warm-up with the median of the last fifth (one sample against another measures
-that swing, not a leak); the table also gives the range seen after warm-up.
+fraction of the run), no node restarts, no failed goal; (issue 33) AMCL's error against the
+ground truth, both as tf gives it and as the filter's own /amcl_pose at its stamp, stays < 0.5 m.
+A Python node's RSS swings by tens of MiB with its transient numpy arrays, so growth compares the
+median of the first fifth of the samples after warm-up with the median of the last fifth (one
+sample against another measures that swing, not a leak); the table also gives the range seen
+after warm-up.
 
     bash tools/with_ros.sh python3 bench/soak.py [--sim-hours 2] [--rtf 4] [--sample 30] [--out out/soak]
 """
@@ -35,6 +37,59 @@ PATROL = ("CORRIDOR OUEST", "SALLE DE REUNION", "BUREAU", "CORRIDOR NORD", "SALL
           "CORRIDOR EST", "ATELIER", "CORRIDOR SUD 2", "ENTREPOT 2", "LABORATOIRE")
 NODES = ("/map_server", "/planner_server", "/waypoint_follower", "/amcl", "/merger", "/locator", "/simulator",
          "/operator_gui")
+
+
+class FilterWatch:
+    """AMCL's own estimate (/amcl_pose, one per filter update) against the ground truth at the
+    same stamp, with the filter's health (/amcl_status) at that update: where the tf samples say
+    *that* the robot was off, this says whether the filter itself was, and what it was doing
+    (beams and particles the time budget left it, how late it ran, how sure it was)."""
+
+    def __init__(self, threshold=0.3):
+        import collections
+        import rospy
+        from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+        from birs_msgs.msg import LocalizationStatus
+        self.threshold = threshold
+        self.truth = collections.deque(maxlen=400)  # (stamp, x, y)
+        self.status = collections.deque(maxlen=50)
+        self.errors = []  # (stamp, error) per update
+        self.episodes = []  # updates off by > threshold: dicts
+        self.lock = threading.Lock()
+        rospy.Subscriber("/ground_truth/pose", PoseStamped, self.on_truth, queue_size=20)
+        rospy.Subscriber("/amcl_status", LocalizationStatus, self.status.append, queue_size=20)
+        rospy.Subscriber("/amcl_pose", PoseWithCovarianceStamped, self.on_estimate, queue_size=20)
+
+    def on_truth(self, msg):
+        with self.lock:
+            self.truth.append((msg.header.stamp.to_sec(), msg.pose.position.x, msg.pose.position.y))
+
+    def on_estimate(self, msg):
+        t = msg.header.stamp.to_sec()
+        with self.lock:
+            if not self.truth:
+                return
+            stamp, x, y = min(self.truth, key=lambda s: abs(s[0] - t))
+        if abs(stamp - t) > 0.1:
+            return  # no truth near enough this stamp (the watch just started)
+        e = math.hypot(msg.pose.pose.position.x - x, msg.pose.pose.position.y - y)
+        self.errors.append((t, e))
+        if e > self.threshold:
+            st = min(self.status, key=lambda m: abs(m.header.stamp.to_sec() - t), default=None)
+            self.episodes.append({"t": round(t, 2), "error_m": round(e, 3), "truth": [round(x, 2), round(y, 2)],
+                                  "estimate": [round(msg.pose.pose.position.x, 2), round(msg.pose.pose.position.y, 2)],
+                                  "status": None if st is None else {
+                                      "beams": st.beams, "particles": st.particles, "particle_cap": st.particle_cap,
+                                      "lag_s": round(st.lag, 3), "position_std_m": round(st.position_std, 3),
+                                      "late_updates": st.late_updates}})
+
+    def summary(self):
+        if not self.errors:
+            return {"updates": 0}
+        worst = max(self.errors, key=lambda s: s[1])
+        return {"updates": len(self.errors), "mean_error_m": round(sum(e for _, e in self.errors) / len(self.errors), 3),
+                "max_error_m": round(worst[1], 3), "max_error_at_t": round(worst[0], 2),
+                f"updates_over_{self.threshold:g}_m": len(self.episodes)}
 
 
 def rss_mib(pid):
@@ -82,6 +137,7 @@ def run(args, stack, database):
         if m.level >= Log.ERROR and m.name != me:
             errors.append((m.name, m.msg[:200]))
     rospy.Subscriber("/rosout_agg", Log, on_log, queue_size=100)
+    watch = FilterWatch()
     pids = {n: node_pid(n) for n in NODES}
     restarts = {n: 0 for n in NODES}
     goals = {"sent": 0, "succeeded": 0, "failed": []}
@@ -162,6 +218,11 @@ def run(args, stack, database):
           f"(at sim t, x, y = {stats.get('max_error_at')}) "
           f"({stats.get('samples')} samples); database {samples[0]['db_bytes'] / 1024:.0f} KiB -> "
           f"{samples[-1]['db_bytes'] / 1024:.0f} KiB")
+    filter_stats = watch.summary()
+    print(f"AMCL's own estimate (/amcl_pose) vs ground truth at its stamp: {filter_stats}")
+    for ep in watch.episodes[:10]:
+        print(f"  off by {ep['error_m']} m at sim t {ep['t']}: truth {ep['truth']}, estimate {ep['estimate']}, "
+              f"filter {ep['status']}")
     print()
     worst = print_memory_table(samples, args.warmup, restarts)
     for name, text in errors[:10]:
@@ -170,9 +231,12 @@ def run(args, stack, database):
         print(f"goal {room} failed: {text}")
     with open(os.path.join(args.out, "soak.json"), "w") as f:
         json.dump({"samples": samples, "goals": goals, "errors": errors, "restarts": restarts,
-                   "localization": stats, "real_time_factor": sim / wall}, f, indent=1)
-    ok = worst < 0.10 and not goals["failed"] and not any(restarts.values())
-    print(f"\ntarget (< 10 % growth after warm-up, no restart, no failed goal): {'met' if ok else 'NOT met'}; "
+                   "localization": stats, "filter": filter_stats,
+                   "filter_episodes": watch.episodes, "real_time_factor": sim / wall}, f, indent=1)
+    ok = worst < 0.10 and not goals["failed"] and not any(restarts.values()) \
+        and stats.get("max_error_m", 0) < 0.5 and filter_stats.get("max_error_m", 0) < 0.5
+    print(f"\ntarget (< 10 % growth after warm-up, no restart, no failed goal, AMCL max error < 0.5 m): "
+          f"{'met' if ok else 'NOT met'}; "
           f"samples in {args.out}/soak.json")
     return 0 if ok else 1
 

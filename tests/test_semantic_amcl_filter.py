@@ -201,6 +201,12 @@ def test_bad_input_is_rejected_with_a_reason(building):
         AmclParams(recovery_candidates=0)
     with pytest.raises(ValueError, match="recovery_max_candidates"):
         AmclParams(recovery_max_candidates=0)
+    with pytest.raises(ValueError, match="global_ess_fraction"):
+        AmclParams(global_ess_fraction=1.5)
+    with pytest.raises(ValueError, match="global_injection_share"):
+        AmclParams(global_injection_share=-0.1)
+    with pytest.raises(ValueError, match="global_confirm_updates"):
+        AmclParams(global_confirm_updates=0)
     p = AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 1, "max_particles": 2000.0,
                               "use_map_topic": True})
     assert p.laser_transparent_classes == ("glass", "door") and p.max_particles == 2000 and p.odom_alpha1 == 1.0

@@ -50,3 +50,32 @@ def test_without_probation_and_reset_an_injected_pose_takes_over(freiburg):
     by more than 5 m after scan 451."""
     e = tracking_errors(freiburg, 0, recovery_probation_updates=0, recovery_reset="none")
     assert e[:440].max() < 0.5 and e[451:].max() > 5.0
+
+
+def global_errors(freiburg, seed, scans=150, **params):
+    """Global localization as bench/amcl_real.py runs it (5000 particles over the whole map, the
+    launch configuration's likelihood-picked, refined injection), over the first ``scans``."""
+    grid, truth, all_scans = freiburg
+    odom = noisy_odometry(truth, np.random.default_rng(seed))
+    amcl = Amcl(AmclParams(max_particles=5000, laser_max_beams=30, laser_beam_combination="product",
+                           recovery_candidates=10, recovery_refine=20, **ALPHAS, **params), grid, seed=seed + 1)
+    amcl.global_localization()
+    return position_errors(amcl, truth[:scans], odom[:scans], all_scans[:scans]), amcl
+
+
+def test_global_localization_finds_the_robot_on_a_large_real_map(freiburg):
+    """5000 particles over Freiburg 079's 410 m2 of free space hold on average less than one
+    particle within 0.5 m and 0.2 rad of the robot. The default beam model (product) then handed
+    the cloud to the best few of the first scan, wherever they were, and converged in 0 of 3
+    runs; tempering plus injection of scan-picked poses while localizing globally (pf.tempering)
+    converges on 10 of 10 seeds it was not tuned on (bench/amcl_real.py --first-seed 200).
+    Seed 100 is one of those the filter without them lost (14.9 m off at scan 150)."""
+    e, amcl = global_errors(freiburg, 100)
+    assert e[0] > 1.0 and e[-30:].max() < 0.3
+    assert not amcl.localizing_globally  # converged: tracking with the full likelihood
+
+
+def test_global_localization_without_tempering_and_injection_is_lost(freiburg):
+    """What keeps the test above meaningful: the same run without them ends metres away."""
+    e, amcl = global_errors(freiburg, 100, global_ess_fraction=0.0, global_injection_share=0.0)
+    assert e[-1] > 2.0

@@ -42,7 +42,9 @@ def test_global_localization_converges(intel):
     grid, truth, odom, scans = intel
     amcl = Amcl(AmclParams(max_particles=5000, laser_max_beams=30, **ALPHAS), grid, seed=2)
     amcl.global_localization()
-    assert amcl.estimate.n_clusters > 100
+    assert amcl.estimate.n_clusters > 100 and amcl.localizing_globally
+    assert np.hypot(*(amcl.estimate.mean[:2] - truth[0, :2])) > 1.0  # the spread cloud says nothing yet
     e = position_errors(amcl, truth[:90], odom[:90], scans[:90])
-    # measured: first below 0.3 m after 30 scans, then within 0.15 m
-    assert e[:5].min() > 1.0 and e[-20:].max() < 0.3
+    # measured: within 0.5 m from scan 0-8 (10 seeds of bench/amcl_real.py), then within 0.15 m
+    assert e[-20:].max() < 0.3
+    assert not amcl.localizing_globally  # converged: the full likelihood again, no forced injection

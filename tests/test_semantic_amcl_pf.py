@@ -127,3 +127,35 @@ def test_free_space_sampler():
     assert poses[:, 2].min() < -3 and poses[:, 2].max() > 3
     with pytest.raises(FreeSpaceError):
         FreeSpaceSampler(GridMap(np.full((5, 5), 100, dtype=np.int8), 0.1)).sample(3, np.random.default_rng(0))
+
+
+def test_tempering_keeps_the_effective_sample_size():
+    from semantic_amcl.pf import effective_sample_size, tempering_exponent
+    assert effective_sample_size(np.full(10, 0.1)) == pytest.approx(10.0)
+    assert effective_sample_size([1.0, 0.0, 0.0]) == pytest.approx(1.0)
+    rng = np.random.default_rng(3)
+    log_prior = np.log(np.full(1000, 1e-3))
+    sharp = rng.normal(-300.0, 40.0, 1000)  # a product of beams: tens of nats between particles
+    beta = tempering_exponent(log_prior, sharp, 0.5)
+    assert 0.0 < beta < 0.1
+    ess = effective_sample_size(normalize_log_weights(log_prior + beta * sharp))
+    assert ess == pytest.approx(500, rel=0.02)  # the largest beta that keeps half the cloud
+    assert effective_sample_size(normalize_log_weights(log_prior + sharp)) < 5  # untempered: a handful
+    flat = rng.normal(-1.0, 0.01, 1000)
+    assert tempering_exponent(log_prior, flat, 0.5) == 1.0  # nothing to temper
+    assert tempering_exponent(log_prior, sharp, 0.0) == 1.0  # off
+    with_dead = sharp.copy()
+    with_dead[:100] = -np.inf  # poses in walls stay impossible at any beta
+    beta = tempering_exponent(log_prior, with_dead, 0.5)
+    w = normalize_log_weights(log_prior + beta * with_dead)
+    assert w[:100].sum() == 0.0 and effective_sample_size(w) >= 449
+
+
+def test_converged_needs_one_heavy_tight_cluster():
+    from semantic_amcl.pf import converged
+    from semantic_amcl.pf.estimate import PoseEstimate
+    tight, wide = np.diag([0.04, 0.01, 0.01]), np.diag([1.0, 0.01, 0.01])
+    assert converged(PoseEstimate(np.zeros(3), tight, 0.95, 2))
+    assert not converged(PoseEstimate(np.zeros(3), tight, 0.5, 2))  # other clusters still weigh
+    assert not converged(PoseEstimate(np.zeros(3), wide, 1.0, 1))  # 1 m standard deviation
+    assert not converged(None)

@@ -125,6 +125,12 @@ def node_rss_mib(caller, exclude=TEST_HELPER_NODES):
     return rss
 
 
+def _xyyaw(transform):
+    from birs_planner import ros_convert as rc
+    tr = transform.transform
+    return tr.translation.x, tr.translation.y, rc.quaternion_to_yaw(tr.rotation)
+
+
 class StackClient:
     def __init__(self):
         import actionlib
@@ -166,16 +172,22 @@ class StackClient:
         self.truth = msg
 
     def _sample(self, _event):
+        """One sample: the true pose and the estimate (tf map -> base_link) *at the truth's stamp*,
+        plus the latest estimate. The latest tf against the latest truth message compares two
+        moments: whichever of the two subscriptions lags (this client's callbacks share one
+        process) adds the distance driven meanwhile, 0.5 m per wall second at rtf 4 with the
+        robot at 0.5 m/s; that made up the soak's 1.4 m "worst error"."""
         from birs_planner import ros_convert as rc
-        if not self.recording or self.truth is None:
+        truth = self.truth
+        if not self.recording or truth is None:
             return
         try:
-            t = self.tf.lookup_transform("map", "base_link", self.rospy.Time(0), self.rospy.Duration(0.1))
+            t = self.tf.lookup_transform("map", "base_link", truth.header.stamp, self.rospy.Duration(0.1))
+            latest = self.tf.lookup_transform("map", "base_link", self.rospy.Time(0))
         except Exception:  # tf2 raises several types; a missed sample is harmless
             return
-        tx, ty, tyaw = rc.pose_to_xyyaw(self.truth.pose)
-        self.samples.append((self.rospy.Time.now().to_sec(), tx, ty, tyaw, t.transform.translation.x,
-                             t.transform.translation.y, rc.quaternion_to_yaw(t.transform.rotation)))
+        tx, ty, tyaw = rc.pose_to_xyyaw(truth.pose)
+        self.samples.append((truth.header.stamp.to_sec(), tx, ty, tyaw) + _xyyaw(t) + _xyyaw(latest))
 
     @staticmethod
     def localization_stats(samples):
@@ -184,10 +196,14 @@ class StackClient:
         errs = [math.hypot(s[1] - s[4], s[2] - s[5]) for s in samples]
         yaw = [abs((s[3] - s[6] + math.pi) % (2 * math.pi) - math.pi) for s in samples]
         worst = max(range(len(errs)), key=errs.__getitem__)
-        return {"samples": len(samples), "mean_error_m": round(sum(errs) / len(errs), 3),
-                "max_error_m": round(errs[worst], 3), "mean_heading_error_deg": round(math.degrees(sum(yaw) / len(yaw)), 2),
-                # when and where (sim time s, true x, y): to find what a worst moment was
-                "max_error_at": [round(v, 2) for v in samples[worst][:3]]}
+        stats = {"samples": len(samples), "mean_error_m": round(sum(errs) / len(errs), 3),
+                 "max_error_m": round(errs[worst], 3), "mean_heading_error_deg": round(math.degrees(sum(yaw) / len(yaw)), 2),
+                 # when and where (sim time s, true x, y): to find what a worst moment was
+                 "max_error_at": [round(v, 2) for v in samples[worst][:3]]}
+        latest = [math.hypot(s[1] - s[7], s[2] - s[8]) for s in samples if len(s) >= 10]
+        if latest:  # the latest estimate against the latest truth received: two moments, see _sample
+            stats["max_error_latest_m"] = round(max(latest), 3)
+        return stats
 
     # -- actions ------------------------------------------------------------------------------------
     def plan(self, start, goal):

@@ -30,6 +30,17 @@ recovery_refine: 20
 recovery_probation_updates: 20
 recovery_probation_share: 0.3
 recovery_collapse_share: 1.0e-9
+# new: global localization (no initial pose, ~global_localization) on a large map. 5000 particles
+# over Freiburg 079's 410 m2 hold less than one within 0.5 m / 0.2 rad of the robot, and the sharp
+# product beam model handed the cloud to the best few of the first scan: 1 of 3 seeds converged
+# within 150 scans. While localizing globally the scan's likelihood is tempered to keep the
+# effective sample size >= half the cloud, and 10 % of each resampling is scan-picked, refined
+# poses (recovery_candidates / recovery_refine): 10 of 10 untuned seeds on Freiburg, 10 of 10 on
+# Intel (bench/amcl_real.py --no-tracking --first-seed 200 --global-scans 150); see pf.tempering.
+# Global localization ends once the cloud stays converged for 10 updates; tracking is unchanged.
+global_ess_fraction: 0.5
+global_injection_share: 0.1
+global_confirm_updates: 10
 transform_tolerance: 0.1
 odom_frame_id: odom
 base_frame_id: base_link

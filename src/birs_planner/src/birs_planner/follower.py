@@ -65,6 +65,12 @@ class FollowerParams:
     #: robot it knows of), each a disc of robot_radius_for_others m
     robot_wait_replan: float = 3.0
     robot_radius_for_others: float = 0.35
+    #: fleet: head-on with another robot and no way around (birs_planner.give_way), the robot due
+    #: to give way looks this far (m, by path) for a spot clear of the other's path by
+    #: robot_refuge_clearance m; the other one tries too once stopped robot_yield_timeout s
+    robot_refuge_distance: float = 10.0
+    robot_refuge_clearance: float = 0.8
+    robot_yield_timeout: float = 20.0
 
     def __post_init__(self):
         for name, value in self.__dict__.items():

@@ -17,6 +17,12 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
    established particles out (``recovery_probation_*``, :func:`.pf.recovery.confirmation_weights`);
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
+While localizing globally (from :meth:`Amcl.global_localization` until the cloud has stayed on
+one pose for ``global_confirm_updates``), the scan's likelihood is tempered so that no single
+scan hands the cloud to a few particles, and a share of each resampling is scan-picked poses
+(:mod:`.pf.tempering`); injected particles are not on probation then (there is no tracked pose
+to protect). Tracking is not affected.
+
 Differences from ROS amcl, all documented where they live: the update thresholds are on the
 Euclidean distance travelled (amcl: on |dx| or |dy| separately); resampling after every update
 (amcl: every 2nd); the beam model by default (amcl: likelihood_field); augmented MCL (on, at
@@ -50,6 +56,7 @@ from .pf.free_space import FreeSpaceSampler
 from .pf.kld import bin_keys, kld_prefix_length
 from .pf.recovery import AugmentedMcl, RecoveryParams, confirmation_weights, log_mean_likelihood
 from .pf.resampling import low_variance_resample, normalize_log_weights
+from .pf.tempering import converged, tempering_exponent
 from .sensors.beam_model import BeamModelParams, beam_log_weights
 from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_log_weights
 from .sensors.odometry import DiffDriveParams, angle_diff, sample_odometry
@@ -102,6 +109,16 @@ class AmclParams:
     recovery_probation_updates: int = 20
     recovery_probation_share: float = 0.3
     recovery_collapse_share: float = 1e-9
+    #: new: while localizing globally (global_localization, until the cloud has converged), each
+    #: scan's likelihood is tempered (raised to the largest power <= 1) so that the effective
+    #: sample size stays at least this fraction of the cloud (see pf.tempering); 0 = off (amcl)
+    global_ess_fraction: float = 0.5
+    #: new: while localizing globally, this share of each resampled cloud is replaced by poses
+    #: the scan picks (Amcl._injected_poses: likelihood-picked, refined), whatever augmented MCL says
+    global_injection_share: float = 0.1
+    #: (both global_* at 0: global localization is amcl's, and the filter behaves as it did before)
+    #: new: global localization ends once the cloud has stayed converged this many updates
+    global_confirm_updates: int = 10
     # -- odometry (Probabilistic Robotics table 5.6) ---------------------------------------------
     odom_alpha1: float = 0.2  #: rotation noise from rotation
     odom_alpha2: float = 0.2  #: rotation noise from translation
@@ -146,6 +163,11 @@ class AmclParams:
         for name in ("recovery_probation_share", "recovery_collapse_share"):
             if not (0.0 < getattr(self, name) <= 1.0):
                 raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
+        for name in ("global_ess_fraction", "global_injection_share"):
+            if not (0.0 <= getattr(self, name) <= 1.0):
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+        if self.global_confirm_updates < 1:
+            raise ValueError(f"global_confirm_updates must be >= 1, got {self.global_confirm_updates}")
         if self.resample_interval < 1:
             raise ValueError(f"resample_interval must be >= 1, got {self.resample_interval}")
         if self.laser_model_type not in LASER_MODELS:
@@ -253,6 +275,9 @@ class Amcl:
         self._last_scan = None  # the scan of the last measurement update (scores injection candidates)
         self._updates = 0
         self._beams = None  # beams of the current update (the budget's), for injection candidates too
+        self.localizing_globally = False  #: since global_localization, until the cloud converged
+        self._converged_updates = 0  # consecutive updates the global cloud has been converged
+        self.last_tempering = 1.0  #: the exponent the last update weighed the scan with (pf.tempering)
         if grid is not None:
             self.set_map(grid)
 
@@ -306,6 +331,9 @@ class Amcl:
         if self.free_space is None:
             raise AmclError("global localization needs a map")
         self._set_particles(self.free_space.sample(int(n or self.params.max_particles), self.rng))
+        p = self.params
+        self.localizing_globally = p.global_ess_fraction > 0 or p.global_injection_share > 0
+        self._converged_updates = 0
 
     def set_particles(self, poses, weights=None):
         self._set_particles(np.asarray(poses, dtype=np.float64), weights)
@@ -317,6 +345,7 @@ class Amcl:
         self._injected = np.zeros(n, dtype=bool)
         self._age = np.full(n, self.params.recovery_probation_updates)  # established, not on probation
         self._odom_ref = None  # the next scan is a first one: sensor update where we are
+        self.localizing_globally = False
         self.recovery.reset()
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
                                       self.params.kld_bin_xy, self.params.kld_bin_yaw)
@@ -367,7 +396,13 @@ class Amcl:
             log_w_avg /= max(min(len(scan), beams), 1)
         self.recovery.update(log_w_avg)
         with np.errstate(divide="ignore"):
-            self.weights = normalize_log_weights(np.log(self.weights) + log_l)
+            log_prior = np.log(self.weights)
+        beta = 1.0
+        if self.localizing_globally:
+            beta = tempering_exponent(log_prior, log_l, self.params.global_ess_fraction)
+        self.last_tempering = beta
+        with np.errstate(invalid="ignore"):
+            self.weights = normalize_log_weights(log_prior + beta * log_l)
         # 3. resampling
         self._updates += 1
         resampled, p_inject = False, 0.0
@@ -377,6 +412,11 @@ class Amcl:
         # 4. estimate
         self.estimate = estimate_pose(self.particles, self.weights, self.params.estimate_from,
                                       self.params.kld_bin_xy, self.params.kld_bin_yaw)
+        if self.localizing_globally:
+            self._converged_updates = self._converged_updates + 1 if converged(self.estimate) else 0
+            if self._converged_updates >= self.params.global_confirm_updates:
+                self.localizing_globally = False
+                self.recovery.reset()  # the fit of the found pose is the long-run fit from now on
         return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate)
 
     def log_likelihood(self, particles, scan, max_beams=None):
@@ -450,7 +490,7 @@ class Amcl:
         p = self.params
         m = cap or p.max_particles
         weights = self.weights
-        if p.recovery_probation_updates > 0:
+        if p.recovery_probation_updates > 0 and not self.localizing_globally:
             weights = confirmation_weights(weights, self._age < p.recovery_probation_updates,
                                            p.recovery_probation_share, p.recovery_collapse_share)
         idx = low_variance_resample(weights, m, self.rng)
@@ -458,6 +498,8 @@ class Amcl:
         new = self.particles[idx]
         age = np.minimum(self._age[idx] + 1, max(p.recovery_probation_updates, 1))
         p_inject = self.recovery.injection_probability
+        if self.localizing_globally:
+            p_inject = max(p_inject, p.global_injection_share)
         swap = np.zeros(m, dtype=bool)
         if p_inject > 0 and len(self.free_space):
             swap = self.rng.random(m) < p_inject
@@ -465,7 +507,8 @@ class Amcl:
             if k:
                 new[swap] = self._injected_poses(k)
                 age[swap] = 0
-                self.recovery.after_injection()
+                if not self.localizing_globally:
+                    self.recovery.after_injection()
         n = kld_prefix_length(bin_keys(new, p.kld_bin_xy, p.kld_bin_yaw), p.kld_err, p.kld_z,
                               min(p.min_particles, m), m)
         self.particles = new[:n].copy()
