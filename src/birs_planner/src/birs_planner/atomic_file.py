@@ -28,6 +28,14 @@ def file_in_the_way(path):
     return None if os.path.isdir(p) else p
 
 
+def refuse_file_in_the_way(directory, what, path):
+    """ValueError ("WHAT PATH: FILE is a file, not a directory") when a regular file stands where
+    ``directory`` (the output ``path``'s, or ``path`` itself) must be."""
+    blocker = file_in_the_way(directory)
+    if blocker is not None:
+        raise ValueError(f"{what} {path}: {blocker} is a file, not a directory")
+
+
 def ensure_directory(directory, mode=0o777):
     """``os.makedirs(directory, exist_ok=True)``; FileInTheWay (an OSError) naming the file when a
     regular file stands on the way, instead of "File exists" or "Not a directory"."""
@@ -78,9 +86,7 @@ def writable_output(path, what):
     if os.path.isdir(path):
         raise ValueError(f"{what} {path}: is a directory, expected a file name")
     if not os.path.isdir(directory):
-        blocker = file_in_the_way(directory)
-        if blocker is not None:
-            raise ValueError(f"{what} {path}: {blocker} is a file, not a directory")
+        refuse_file_in_the_way(directory, what, path)
         raise ValueError(f"{what} {path}: directory {directory} does not exist")
     if not os.access(directory, os.W_OK):
         raise ValueError(f"{what} {path}: directory {directory} is not writable")

@@ -33,10 +33,8 @@ def run(main, argv=None):
 
 def _fail_fast_if_blocked(path, what, directory=False):
     """Before the (long) work: a regular file where the output's directory must be is an error."""
-    from .atomic_file import file_in_the_way
-    blocker = file_in_the_way(path if directory else os.path.dirname(os.path.abspath(path)))
-    if blocker is not None:
-        raise ValueError(f"{what} {path}: {blocker} is a file, not a directory")
+    from .atomic_file import refuse_file_in_the_way
+    refuse_file_in_the_way(path if directory else os.path.dirname(os.path.abspath(path)), what, path)
 
 
 def _progress(msg):
