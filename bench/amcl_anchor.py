@@ -58,21 +58,22 @@ def import_nav2_core():
     return None
 
 
-def nav2_run(nav2, grid, truth, odom, log, particles, beams, alpha):
-    """Held errors and CPU s per update of Nav2's core (its RNG is the C library's own)."""
+def nav2_run(nav2, grid, truth, odom, ranges, angles, particles, beams, alpha, min_particles=None):
+    """Held errors and CPU s per update of Nav2's core on the scans' ``ranges`` (T, K) at beam
+    ``angles`` (its RNG is the C library's own); ``min_particles`` (default: ``particles``, a fixed count)."""
     g = nav2.create_occupancy_grid_from_list(grid.occupancy.tolist(), grid.resolution, *grid.origin)
     a = alpha
-    f = nav2.AMCL(particles, particles, 0.001, 0.1, nav2.MotionParameters(a, a, a, a, 0.0),
+    f = nav2.AMCL(min_particles or particles, particles, 0.001, 0.1, nav2.MotionParameters(a, a, a, a, 0.0),
                   nav2.LaserParameters(0.95, 0.1, 0.05, 0.05, 0.2, 0.1, 0.05, beams), "differential")
     f.set_map(g)
     f.set_laser_pose(nav2.Vector3D(0.0, 0.0, 0.0))
     f.set_initial_pose(nav2.Vector3D(*truth[0]), nav2.create_diagonal_covariance(0.25, 0.25, 0.09))
     err, times, ref = [], [], None
-    for p, o, r in zip(truth, odom, log.ranges):
+    for p, o, r in zip(truth, odom, ranges):
         if ref is None or math.hypot(o[0] - ref[0], o[1] - ref[1]) >= UPDATE_MIN_D or \
                 abs((o[2] - ref[2] + math.pi) % (2 * math.pi) - math.pi) >= UPDATE_MIN_A:
             scan = nav2.create_laser_scan_from_list(
-                np.column_stack([np.minimum(np.asarray(r, dtype=float), REAL_LOG_MAX_RANGE), log.angles]).tolist(), REAL_LOG_MAX_RANGE)
+                np.column_stack([np.minimum(np.asarray(r, dtype=float), REAL_LOG_MAX_RANGE), angles]).tolist(), REAL_LOG_MAX_RANGE)
             pose = nav2.Vector3D(*o)
             t0 = time.process_time()
             f.update(scan, pose)
@@ -112,8 +113,8 @@ def main():
         results = {"Nav2 core, beam": [], "BIRS, beam cube_sum": [], "BIRS, beam product": []}
         for seed in range(args.seeds):
             odom = noisy_odometry(truth, np.random.default_rng(seed))
-            results["Nav2 core, beam"].append(nav2_run(nav2, grid, truth, odom, log, args.particles, args.beams,
-                                                       args.alpha))
+            results["Nav2 core, beam"].append(nav2_run(nav2, grid, truth, odom, log.ranges, log.angles, args.particles,
+                                                       args.beams, args.alpha))
             for combination in ("cube_sum", "product"):
                 results[f"BIRS, beam {combination}"].append(
                     birs_run(grid, truth, odom, scans, args.particles, args.beams, args.alpha, combination, seed))

@@ -199,3 +199,73 @@ def position_errors(amcl, truth, odom, scans):
         m = amcl.estimate.mean
         out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
     return np.array(out)
+
+
+def crowd_moments(poses, rng, count=4, length=(15, 30), max_travel=1.0, min_turn=math.radians(30), gap=10):
+    """Where a crowd stands around the robot: up to ``count`` windows of ``length`` (a range, drawn
+    per window) scans in which the robot turns or stands (it travels less than ``max_travel`` m and
+    turns at least ``min_turn`` rad, so the filter updates during it), the stillest first, at least
+    ``gap`` scans apart. List of (first, last + 1) scan indices, in log order."""
+    poses = np.asarray(poses, dtype=np.float64)
+    yaw = np.unwrap(poses[:, 2])
+    chosen = []
+    for _ in range(count):
+        n = int(rng.integers(length[0], length[1] + 1))
+        if len(poses) <= n:
+            break
+        travel = np.hypot(*(poses[n:, :2] - poses[:-n, :2]).T)
+        turn = np.abs(yaw[n:] - yaw[:-n])
+        ok = (travel < max_travel) & (turn >= min_turn)
+        for a, b in chosen:  # no overlap, and a gap between crowds
+            ok[max(a - n - gap, 0):b + gap] = False
+        if not ok.any():
+            break
+        start = int(np.flatnonzero(ok)[np.argmin(travel[ok])])
+        chosen.append((start, start + n))
+    return sorted(chosen)
+
+
+def crowd_ranges(ranges, angles, poses, moments, rng, fraction=(0.4, 0.7), distance=(0.4, 1.5), radius=0.25,
+                 laser=(0.0, 0.0)):
+    """Ranges (T, K) with a synthetic crowd at each moment of ``crowd_moments``: people (discs of
+    ``radius`` m) stand with their near side ``distance`` m from the robot at fixed bearings in the world (so the beams
+    of a turning robot sweep across them), and keep that place around it if it edges along. People
+    join, at random distances and bearings, until they hide ``fraction`` (drawn per crowd in that
+    range) of the directions all around the robot; every beam that meets one returns the distance
+    to that person instead of what the log measured (if nearer). The map knows none of them.
+    Returns (ranges, share of beams replaced per moment)."""
+    out = np.array(ranges, dtype=np.float64, copy=True)
+    angles = np.asarray(angles, dtype=np.float64)
+    poses = np.asarray(poses, dtype=np.float64)
+
+    def hits(offsets, t):
+        """Range (K,) at which each beam of scan t meets a person (inf: none)."""
+        x, y, yaw = poses[t]
+        c, s = math.cos(yaw), math.sin(yaw)
+        ox, oy = c * laser[0] - s * laser[1], s * laser[0] + c * laser[1]  # laser from the robot's centre
+        ux, uy = np.cos(yaw + angles), np.sin(yaw + angles)
+        rx, ry = offsets[:, 0, None] - ox, offsets[:, 1, None] - oy  # (P, 1)
+        along = rx * ux + ry * uy  # (P, K)
+        miss2 = rx * rx + ry * ry - along * along
+        with np.errstate(invalid="ignore"):
+            r = along - np.sqrt(radius * radius - miss2)
+        return np.where((miss2 <= radius * radius) & (r > 0), r, np.inf).min(axis=0, initial=np.inf)
+
+    shares = []
+    bearings = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    for first, end in moments:
+        target = rng.uniform(*fraction)
+        offsets, hidden = [], np.zeros(bearings.size, dtype=bool)
+        while hidden.mean() < target:
+            d, b = rng.uniform(*distance) + radius, rng.uniform(-math.pi, math.pi)  # d: to the person's centre
+            hidden |= np.abs((bearings - b + math.pi) % (2 * math.pi) - math.pi) <= math.asin(min(radius / d, 1.0))
+            offsets.append((d * math.cos(b), d * math.sin(b)))
+        offsets = np.array(offsets)
+        replaced = 0
+        for t in range(first, end):
+            h = hits(offsets, t)
+            nearer = h < out[t]
+            out[t, nearer] = h[nearer]
+            replaced += int(nearer.sum())
+        shares.append(replaced / max((end - first) * angles.size, 1))
+    return out, shares

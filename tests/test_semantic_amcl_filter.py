@@ -207,6 +207,14 @@ def test_bad_input_is_rejected_with_a_reason(building):
         AmclParams(global_injection_share=-0.1)
     with pytest.raises(ValueError, match="global_confirm_updates"):
         AmclParams(global_confirm_updates=0)
+    with pytest.raises(ValueError, match="recovery_collapse_updates"):
+        AmclParams(recovery_collapse_updates=0)
+    with pytest.raises(ValueError, match="laser_clutter_probability"):
+        AmclParams(laser_clutter_probability=1.0)
+    with pytest.raises(ValueError, match="laser_clutter_max_share"):
+        AmclParams(laser_clutter_max_share=0.0)
+    with pytest.raises(ValueError, match="laser_clutter_samples"):
+        AmclParams(laser_clutter_samples=0)
     p = AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 1, "max_particles": 2000.0,
                               "use_map_topic": True})
     assert p.laser_transparent_classes == ("glass", "door") and p.max_particles == 2000 and p.odom_alpha1 == 1.0
@@ -226,3 +234,33 @@ def test_poses_outside_free_space_are_impossible(building, truth_caster):
     log_l = amcl.log_likelihood(poses, scan)
     # outdoors (free) is possible, in a wall or off the map is not
     assert np.isfinite(log_l[:2]).all() and np.isneginf(log_l[2:]).all()
+
+
+def test_people_around_the_robot_are_left_out_of_the_scan(building, truth_caster):
+    """Six people (not in the map) 0.6-0.9 m around a robot turning in a room: the filter leaves
+    their beams out (sensors.clutter) and stays on the truth; a scan of mapped walls only loses
+    no beam."""
+    import copy
+    from semantic_amcl_helpers import FURNITURE, _box
+    rng = np.random.default_rng(21)
+    world = copy.deepcopy(building)
+    centre = (12.0, 3.0)
+    for k in range(6):
+        a, d = 0.4 + k * 1.0, 0.6 + 0.06 * k
+        x, y = centre[0] + d * math.cos(a), centre[1] + d * math.sin(a)
+        _box(world, x - 0.15, y - 0.15, x + 0.15, y + 0.15, FURNITURE)
+    crowd = ReferenceCaster(SensorMap.from_grid(world, ("glass",)))
+    truth = np.array([(centre[0], centre[1], 0.1 * k) for k in range(130)])  # two turns in place
+    odom = noisy_odometry(truth, rng)
+    amcl = Amcl(AmclParams(**FAST), building, seed=22)
+    amcl.initialize(truth[0], np.diag([0.01, 0.01, 0.003]))
+    quiet = scans_along(truth_caster, truth[:1], rng)[0]
+    amcl.update(odom[0], quiet)
+    assert amcl.last_clutter_beams == 0
+    dropped, errors = [], []
+    for p, o, s in zip(truth, odom, scans_along(crowd, truth, rng)):
+        if amcl.update(o, s).updated:
+            dropped.append(amcl.last_clutter_beams)
+            errors.append(math.hypot(*(amcl.estimate.mean[:2] - p[:2])))
+    assert min(dropped) >= 0.3 * amcl.params.laser_max_beams  # most people's beams go
+    assert max(errors) < 0.2

@@ -45,10 +45,11 @@ def test_a_tracked_robot_is_never_lost(freiburg, seed):
 
 
 def test_without_probation_and_reset_an_injected_pose_takes_over(freiburg):
-    """The scenario above still reproduces with the filter as it was, no probation and no reset of
-    the averages after an injection (what keeps the test above meaningful): the estimate is lost
-    by more than 5 m after scan 451."""
-    e = tracking_errors(freiburg, 0, recovery_probation_updates=0, recovery_reset="none")
+    """The scenario above still reproduces with the filter as it was, no probation, no reset of
+    the averages after an injection and no clutter filter (what keeps the test above meaningful):
+    the estimate is lost by more than 5 m after scan 451. (The clutter filter alone keeps
+    this run tracked: max 0.26 m.)"""
+    e = tracking_errors(freiburg, 0, recovery_probation_updates=0, recovery_reset="none", laser_clutter_filter=False)
     assert e[:440].max() < 0.5 and e[451:].max() > 5.0
 
 

@@ -48,3 +48,46 @@ def test_global_localization_converges(intel):
     # measured: within 0.5 m from scan 0-8 (10 seeds of bench/amcl_real.py), then within 0.15 m
     assert e[-20:].max() < 0.3
     assert not amcl.localizing_globally  # converged: the full likelihood again, no forced injection
+
+
+#: a crowd (issue 34) where the robot turns near scan 353: people 0.4-1.5 m around it, not in the map
+CROWD = [(353, 370)]
+
+
+def crowd_run(intel, **params):
+    """Scans 333-419 with the crowd, from the true pose at 333, as bench/amcl_real.py --crowds runs
+    the launch configuration (config/amcl.yaml: product beams, recovery_*), 1000 particles."""
+    from semantic_amcl.sensors import Scan
+    from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, crowd_ranges
+    import os
+    import yaml
+    grid, truth, odom, scans = intel
+    first, end = 333, 420
+    angles = scans[0].angles
+    ranges = np.array([s.ranges for s in scans[first:end]])
+    crowded, shares = crowd_ranges(ranges, angles, truth[first:end], [(a - first, b - first) for a, b in CROWD],
+                                   np.random.default_rng(0))
+    config = os.path.join(os.path.dirname(__file__), "..", "src", "semantic_amcl", "config", "amcl.yaml")
+    with open(config) as f:
+        values = {k: v for k, v in yaml.safe_load(f).items() if k.startswith(("recovery_", "laser_clutter"))}
+    values.update(max_particles=1000, min_particles=100, laser_max_beams=30, laser_beam_combination="product",
+                  **ALPHAS, **params)
+    amcl = Amcl(AmclParams.from_dict(values), grid, seed=4)
+    amcl.initialize(truth[first], np.diag([0.01, 0.01, 0.003]))
+    return shares[0], position_errors(amcl, truth[first:end], odom[first:end],
+                                      [Scan.from_ranges(r, angles, 0.0, REAL_LOG_MAX_RANGE) for r in crowded])
+
+
+def test_a_crowd_around_the_robot_does_not_throw_the_filter_off(intel):
+    """Measured: max 0.2 m with the launch configuration; the same crowd threw the filter as it was
+    (no clutter filter, a collapse of the tracked cloud taken at once) tens of metres away."""
+    share, e = crowd_run(intel)
+    assert 0.4 <= share <= 0.8  # of the beams, during the crowd's scans
+    assert e.max() < 0.5
+
+
+def test_without_the_clutter_filter_the_crowd_throws_it_off(intel):
+    """What keeps the test above meaningful: the crowd does throw the filter off without the
+    clutter filter and the confirmation of a collapse."""
+    _, e = crowd_run(intel, laser_clutter_filter=False, recovery_collapse_updates=1)
+    assert e.max() > 2.0

@@ -6,7 +6,7 @@ import pytest
 
 from birs_planner.gridmap import GridMap
 from semantic_amcl.pf import (AugmentedMcl, FreeSpaceError, FreeSpaceSampler, RecoveryParams, bin_keys, confirmation_weights,
-                              cluster_labels, estimate_pose, kld_prefix_length, kld_sample_count,
+                              cluster_labels, established_collapsed, estimate_pose, kld_prefix_length, kld_sample_count,
                               log_mean_likelihood, low_variance_resample, normalize_log_weights, occupied_bins)
 
 
@@ -114,6 +114,12 @@ def test_confirmation_weights_keep_injected_hypotheses_on_probation():
     ruled_out = np.array([1e-12, 1e-12, 0.5, 0.5 - 2e-12])
     assert np.array_equal(confirmation_weights(ruled_out, young, 0.3, 1e-9), ruled_out)
     assert np.array_equal(confirmation_weights(w, np.zeros(4, dtype=bool), 0.3, 1e-9), w)
+    # a collapse not yet confirmed over several updates (a crowd fakes one in one scan): still capped
+    held = confirmation_weights(ruled_out, young, 0.3, 1e-9, collapse_confirmed=False)
+    assert held[young].sum() == pytest.approx(0.3) and held[~young].sum() == pytest.approx(0.7)
+    assert np.all(held[~young] > 0)
+    assert established_collapsed(ruled_out, young, 1e-9) and not established_collapsed(w, young, 1e-9)
+    assert not established_collapsed(w, np.zeros(4, dtype=bool), 1e-9)
 
 
 def test_free_space_sampler():

@@ -120,3 +120,32 @@ def test_likelihood_field_ignores_transparent_cells(building):
     assert w_sem > w_shift
     with pytest.raises(ValueError, match="laser_likelihood_max_dist"):
         LikelihoodFieldParams(max_dist=-1.0)
+
+
+def test_clutter_filter_drops_only_readings_shorter_than_the_map_predicts():
+    from semantic_amcl.sensors import ClutterParams, clutter_beams
+    from semantic_amcl.sensors.clutter import belief_sample, short_probability
+    c = ClutterParams()
+    expected = np.array([[5.0, 5.0, 5.0, 5.0, 2.0, 30.0], [5.2, 4.9, 5.1, 5.0, 2.1, 30.0]])
+    # a person at 0.8 m; a reading 0.2 m short (noise); on the wall; 4 m beyond the wall (through
+    # it: the pose is wrong, never clutter); a max reading; a person where the map has nothing
+    measured = np.array([0.8, 4.8, 5.0, 9.0, 1.0, 1.2])
+    p = short_probability(measured, expected, np.ones(2), sigma=0.2)
+    assert p[0] > 0.999 and p[1] < 0.9 and p[2] < 0.7 and p[3] < 1e-6
+    drop = clutter_beams(measured, expected, np.ones(2), 0.2, c)
+    assert drop.tolist() == [True, False, False, False, True, True]
+    # the belief must agree: a beam short for one of two equally weighted poses only is kept
+    split, two = np.array([[5.0, 3.0], [0.9, 3.0]]), np.array([0.8, 3.0])
+    assert not clutter_beams(two, split, np.ones(2), 0.2, c).any()
+    assert clutter_beams(two, split, np.array([1.0, 0.0]), 0.2, c).tolist() == [True, False]
+    # nearly every beam short: the pose, not the world, is more likely wrong: none dropped
+    assert not clutter_beams(np.full(6, 0.5), expected, np.ones(2), 0.2, c).any()
+    five_of_six = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 30.0])
+    assert clutter_beams(five_of_six, expected, np.ones(2), 0.2, c).sum() == 5
+    assert not clutter_beams(five_of_six, expected, np.ones(2), 0.2, ClutterParams(max_share=0.8)).any()
+    # the belief sample: deterministic, heavy particles picked in proportion
+    w = np.array([0.0, 0.7, 0.0, 0.3])
+    picks = belief_sample(w, 10)
+    assert picks.tolist() == belief_sample(w, 10).tolist() and set(picks) == {1, 3} and (picks == 1).sum() == 7
+    with pytest.raises(ValueError, match="laser_clutter_probability"):
+        ClutterParams(probability=0.2)

@@ -30,6 +30,11 @@ recovery_refine: 20
 recovery_probation_updates: 20
 recovery_probation_share: 0.3
 recovery_collapse_share: 1.0e-9
+# new: ... and only once the scans of 3 resamplings in a row have ruled them out, the newcomers
+# moved by the odometry in between (1 = at once, as before). One scan can rule the tracked cloud
+# out when people stand around the robot (issue 34); a kidnapping keeps doing it. Kidnap bench
+# (bench/amcl_kidnap.py --trials 10 --target all): 49 of 50 found within 30 s, as before.
+recovery_collapse_updates: 3
 # new: global localization (no initial pose, ~global_localization) on a large map. 5000 particles
 # over Freiburg 079's 410 m2 hold less than one within 0.5 m / 0.2 rad of the robot, and the sharp
 # product beam model handed the cloud to the best few of the first scan: 1 of 3 seeds converged
@@ -53,6 +58,12 @@ odom_alpha1: 0.02
 odom_alpha2: 0.02
 odom_alpha3: 0.02
 odom_alpha4: 0.02
+# The default model and combination are chosen by their worst run, not their mean (issue 34):
+# bench/amcl_real.py --seeds 10 --crowds 4 on Intel and Freiburg 079, with and without synthetic
+# crowds, worst tracking error over the 40 runs: beam/product 0.44 m, beam/cube_sum 0.39 m,
+# likelihood_field/cube_sum 1.06 m, likelihood_field/product 22.9 m (lost with a crowd); and a
+# kidnapped robot not found within 30 s (bench/amcl_kidnap.py --trials 10 --target all): product
+# 1 of 50, cube_sum 6 of 50. Hence beam / product.
 laser_model_type: beam        # beam | likelihood_field (amcl: likelihood_field)
 laser_max_beams: 60           # amcl default 30
 laser_min_range: -1.0
@@ -70,6 +81,16 @@ laser_likelihood_max_dist: 2.0
 # uniform injection); as good on the real Intel log (bench/amcl_real.py: mean error 0.066 m
 # either way) and better along the glass corridor (bench/amcl_glass.py: 0.04 m vs 0.11 m).
 laser_beam_combination: product   # cube_sum (amcl) | product
+# new: close, unmapped returns (people, pallets, machines around the robot) are left out of the
+# update: a beam is dropped when the tracked belief says it is shorter than the map predicts with
+# probability > 0.9 (Fox, Burgard & Thrun's distance filter; they used 0.99 on a grid belief,
+# which over 16 particles lets crowd beams through), unless more than 90 % of the scan would go
+# (then the pose is more likely wrong). Readings longer than the map predicts always count.
+# Off: every beam (amcl). Not while localizing globally. See semantic_amcl.sensors.clutter.
+laser_clutter_filter: true
+laser_clutter_probability: 0.9
+laser_clutter_max_share: 0.9
+laser_clutter_samples: 16
 laser_transparent_classes: [glass]   # new: material classes the lidar sees through
 laser_range_method: native    # new: native (C, fast) | march (numpy) | reference (Python, slow); all exact
 estimate_from: best_cluster   # amcl: the heaviest cluster's mean | all

@@ -6,15 +6,18 @@ The filter is a composition of the small parts of this package, in ROS amcl's or
 1. odometry moved more than ``update_min_d`` / ``update_min_a`` since the last filter update
    (or an update was requested): move every particle with the odometry motion model
    (:mod:`.sensors.odometry`);
-2. weight every particle with the laser model, ``beam`` (class-aware ray casting,
+2. leave out the beams the belief explains as close, unmapped obstacles (people, pallets: shorter
+   than the map predicts at nearly every pose of the belief, :mod:`.sensors.clutter`); weight
+   every particle with the laser model on the rest, ``beam`` (class-aware ray casting,
    :mod:`.sensors.beam_model`) or ``likelihood_field`` (class-aware distance field);
    poses outside free space get likelihood 0; feed the fit to augmented MCL (:mod:`.pf.recovery`);
 3. every ``resample_interval`` updates: low-variance resampling (:mod:`.pf.resampling`),
    each new particle replaced with probability ``1 - w_fast / w_slow`` by a uniform
    free-space pose (or one picked by the scan among several, ``recovery_candidates``), the set
    cut to the KLD-sampling size (:mod:`.pf.kld`); injected particles and their descendants stay
-   on probation for a while, holding a capped share of the cloud unless the scan rules the
-   established particles out (``recovery_probation_*``, :func:`.pf.recovery.confirmation_weights`);
+   on probation for a while, holding a capped share of the cloud unless the scans of several
+   updates in a row rule the established particles out (``recovery_probation_*``,
+   ``recovery_collapse_*``, :func:`.pf.recovery.confirmation_weights`);
 4. the estimate: weighted mean and covariance of the heaviest cluster (:mod:`.pf.estimate`).
 
 While localizing globally (from :meth:`Amcl.global_localization` until the cloud has stayed on
@@ -31,8 +34,9 @@ amcl: the mean), and only its fast average is reset after an injection (see pf.r
 likelihood-picked poses instead of uniform ones (``recovery_candidates``,
 :meth:`Amcl._injected_poses`) and keeps injected ones on probation; the beam model expects a
 wall half a cell into its first blocking cell (:func:`.sensors.beam_model.expected_ranges`);
-unknown cells do not stop beams (but a particle must be in a free cell, as amcl's ray casting
-implies); NaN / too-close readings are dropped, not turned into max readings;
+the clutter filter (``laser_clutter_*``; amcl has no such step, its ``likelihood_field_prob``
+beam skipping is the nearest); unknown cells do not stop beams (but a particle must be in a free
+cell, as amcl's ray casting implies); NaN / too-close readings are dropped, not turned into max readings;
 ``laser_max_beams`` defaults to 60 (amcl: 30).
 
 Typical use::
@@ -54,10 +58,11 @@ from .map.sensor_map import DEFAULT_TRANSPARENT_CLASSES, SensorMap
 from .pf.estimate import PoseEstimate, estimate_pose
 from .pf.free_space import FreeSpaceSampler
 from .pf.kld import bin_keys, kld_prefix_length
-from .pf.recovery import AugmentedMcl, RecoveryParams, confirmation_weights, log_mean_likelihood
+from .pf.recovery import AugmentedMcl, RecoveryParams, confirmation_weights, established_collapsed, log_mean_likelihood
 from .pf.resampling import low_variance_resample, normalize_log_weights
 from .pf.tempering import converged, tempering_exponent
-from .sensors.beam_model import BeamModelParams, beam_log_weights
+from .sensors.beam_model import BeamModelParams, beam_log_weights, expected_ranges
+from .sensors.clutter import ClutterParams, belief_sample, clutter_beams
 from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_log_weights
 from .sensors.odometry import DiffDriveParams, angle_diff, sample_odometry
 
@@ -109,6 +114,8 @@ class AmclParams:
     recovery_probation_updates: int = 20
     recovery_probation_share: float = 0.3
     recovery_collapse_share: float = 1e-9
+    #: new: ... and only after this many resamplings in a row have ruled them out (1: at once)
+    recovery_collapse_updates: int = 3
     #: new: while localizing globally (global_localization, until the cloud has converged), each
     #: scan's likelihood is tempered (raised to the largest power <= 1) so that the effective
     #: sample size stays at least this fraction of the cloud (see pf.tempering); 0 = off (amcl)
@@ -137,6 +144,14 @@ class AmclParams:
     laser_lambda_short: float = 0.1  #: 1/m
     laser_likelihood_max_dist: float = 2.0  #: m, distance field cap of the likelihood field
     laser_beam_combination: str = "cube_sum"  #: cube_sum (amcl) or product (the paper), see sensors.beam_model
+    #: new: leave out the beams the belief explains as unmapped obstacles: shorter than the map
+    #: predicts with probability > laser_clutter_probability (Fox et al.'s distance filter), unless
+    #: more than laser_clutter_max_share of the scan would go; see sensors.clutter. Not while
+    #: localizing globally (a spread belief predicts nothing). False: every beam (amcl)
+    laser_clutter_filter: bool = True
+    laser_clutter_probability: float = 0.9
+    laser_clutter_max_share: float = 0.9
+    laser_clutter_samples: int = 16  #: belief particles the clutter test is made on
     #: material classes the laser sees through (new); () = class-blind, i.e. ROS amcl
     laser_transparent_classes: Tuple[str, ...] = DEFAULT_TRANSPARENT_CLASSES
     laser_range_method: str = "native"  #: ray caster: native (C), march (numpy) or reference (Python); all exact
@@ -158,6 +173,8 @@ class AmclParams:
             raise ValueError(f"recovery_max_candidates must be >= 1, got {self.recovery_max_candidates}")
         if self.recovery_refine < 0:
             raise ValueError(f"recovery_refine must be >= 0, got {self.recovery_refine}")
+        if self.recovery_collapse_updates < 1:
+            raise ValueError(f"recovery_collapse_updates must be >= 1, got {self.recovery_collapse_updates}")
         if self.recovery_probation_updates < 0:
             raise ValueError(f"recovery_probation_updates must be >= 0, got {self.recovery_probation_updates}")
         for name in ("recovery_probation_share", "recovery_collapse_share"):
@@ -178,7 +195,7 @@ class AmclParams:
             raise ValueError(f"laser_range_method must be native, march or reference, got {self.laser_range_method!r}")
         object.__setattr__(self, "laser_transparent_classes", tuple(self.laser_transparent_classes))
         # validate the sub-models now, with their own messages
-        self.motion, self.beam, self.likelihood_field, self.recovery  # noqa: B018
+        self.motion, self.beam, self.likelihood_field, self.recovery, self.clutter  # noqa: B018
 
     @classmethod
     def from_dict(cls, values):
@@ -222,6 +239,11 @@ class AmclParams:
                                      self.laser_likelihood_max_dist, self.laser_beam_combination)
 
     @property
+    def clutter(self):
+        return ClutterParams(self.laser_clutter_filter, self.laser_clutter_probability, self.laser_clutter_max_share,
+                             self.laser_clutter_samples)
+
+    @property
     def recovery(self):
         return RecoveryParams(self.recovery_alpha_slow, self.recovery_alpha_fast, self.recovery_reset)
 
@@ -235,7 +257,7 @@ class AmclParams:
 @dataclass(frozen=True)
 class MapModels:
     smap: SensorMap
-    caster: object  #: ray caster (beam model) or None
+    caster: object  #: ray caster (beam model, clutter test) or None
     field: object  #: LikelihoodField (likelihood_field model) or None
     free_space: FreeSpaceSampler
 
@@ -278,6 +300,7 @@ class Amcl:
         self.localizing_globally = False  #: since global_localization, until the cloud converged
         self._converged_updates = 0  # consecutive updates the global cloud has been converged
         self.last_tempering = 1.0  #: the exponent the last update weighed the scan with (pf.tempering)
+        self.last_clutter_beams = 0  #: beams the last update left out as unmapped obstacles (sensors.clutter)
         if grid is not None:
             self.set_map(grid)
 
@@ -294,9 +317,9 @@ class Amcl:
         transparent = self.params.laser_transparent_classes if class_aware else ()
         smap = SensorMap.from_grid(grid, transparent)
         caster = dist_field = None
-        if self.params.laser_model_type == "beam":
+        if self.params.laser_model_type == "beam" or self.params.laser_clutter_filter:  # the clutter test casts too
             caster = make_caster(smap, self.params.laser_range_method, cache_dir=self.cache_dir)
-        else:
+        if self.params.laser_model_type == "likelihood_field":
             dist_field = LikelihoodField(smap, self.params.laser_likelihood_max_dist)
         return MapModels(smap, caster, dist_field, FreeSpaceSampler(grid))
 
@@ -344,6 +367,7 @@ class Amcl:
         self.weights = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, dtype=np.float64) / np.sum(weights)
         self._injected = np.zeros(n, dtype=bool)
         self._age = np.full(n, self.params.recovery_probation_updates)  # established, not on probation
+        self._collapsed_updates = 0  # resamplings in a row whose scan ruled the established particles out
         self._odom_ref = None  # the next scan is a first one: sensor update where we are
         self.localizing_globally = False
         self.recovery.reset()
@@ -385,16 +409,17 @@ class Amcl:
         self._odom_ref = odom
         # 2. measurement
         self._beams = beams
-        log_l = self.log_likelihood(self.particles, scan)
-        self._last_scan = scan
         belief = ~self._injected  # the fit of the belief, not of last resampling's random guesses
         if not belief.any():
             belief[:] = True
-        log_w_avg = float(np.max(log_l[belief])) if self.params.recovery_fit == "best" else \
-            log_mean_likelihood(self.weights[belief], log_l[belief])
-        if self.params.laser_beam_combination == "product":  # per beam, see pf.recovery
-            log_w_avg /= max(min(len(scan), beams), 1)
-        self.recovery.update(log_w_avg)
+        whole = scan.subsample(beams)
+        scan = whole.select(~self.clutter_beams(whole, belief))
+        self.last_clutter_beams = len(whole) - len(scan)
+        log_l = self.log_likelihood(self.particles, scan)
+        self._last_scan = scan  # injection candidates are scored without the clutter too
+        # augmented MCL's fit counts every beam: see _fit
+        self.recovery.update(self._fit(log_l if len(scan) == len(whole) else
+                                       self.log_likelihood(self.particles, whole), belief, len(whole)))
         with np.errstate(divide="ignore"):
             log_prior = np.log(self.weights)
         beta = 1.0
@@ -435,6 +460,46 @@ class Amcl:
         p = np.asarray(particles)
         log_l[~self.free_space.contains(p[:, 0], p[:, 1])] = -np.inf
         return log_l
+
+    def _fit(self, log_l, belief, beams):
+        """What augmented MCL averages (pf.recovery): the best (or mean) log likelihood of the
+        belief for a scan of ``beams`` beams, per beam with the product combination.
+
+        It is taken on the whole scan, clutter included, although the particles are weighed
+        without it. Why: a wrong pose can look like a crowd. When the cloud settles on the mirror
+        image of the robot's place (corridor E of the sample building, turned 180 degrees), the
+        walls it does not predict are nearer than the ones it does, so the clutter filter would
+        drop exactly the beams that refute it; the fit on the filtered scan then stays good and
+        nothing is ever injected again (bench/amcl_kidnap.py --target e: 7 of 10 found, 9 of 10
+        with the fit on every beam). A crowd does lower this fit and bring injections, but they
+        are harmless: candidates are scored without the clutter, injected poses are on probation
+        and take the cloud only when the tracked particles are ruled out for several updates
+        (recovery_collapse_updates), which the filtered scan no longer does (bench/amcl_real.py
+        --crowds 4: 0 of 20 runs lost with the beam model)."""
+        log_w = float(np.max(log_l[belief])) if self.params.recovery_fit == "best" else \
+            log_mean_likelihood(self.weights[belief], log_l[belief])
+        if self.params.laser_beam_combination == "product":  # per beam, see pf.recovery
+            log_w /= max(beams, 1)
+        return log_w
+
+    def clutter_beams(self, scan, belief):
+        """Mask (K,) of the beams of ``scan`` that the belief explains as close, unmapped obstacles
+        (sensors.clutter); none while localizing globally or with laser_clutter_filter off.
+
+        The belief here is the tracked hypothesis: the established particles among ``belief``
+        (those not on probation), or all of ``belief`` if none is. Hypotheses still on probation
+        elsewhere would otherwise veto every beam (a beam short at the robot is rarely short 20 m
+        away too): on the Intel log a third of the cloud on probation let a crowd's beams through,
+        and three scans later the crowd had handed the cloud to a pose 18 m away."""
+        c = self.params.clutter
+        if not c.enabled or self.localizing_globally or self.caster is None:
+            return np.zeros(len(scan), dtype=bool)
+        tracked = belief & (self._age >= self.params.recovery_probation_updates)
+        w = np.where(tracked if np.any(self.weights[tracked] > 0) else belief, self.weights, 0.0)
+        poses = self.particles[belief_sample(w, c.samples)]
+        ox, oy, angles = scan.beam_origins(poses)
+        expected = expected_ranges(self.caster, ox[:, None], oy[:, None], angles, scan.range_max)
+        return clutter_beams(scan.ranges, expected, np.ones(len(poses)), self.params.laser_sigma_hit, c)
 
     def _injected_poses(self, k):
         """``k`` poses for augmented MCL: uniform over free space, or, with ``recovery_candidates``
@@ -491,8 +556,11 @@ class Amcl:
         m = cap or p.max_particles
         weights = self.weights
         if p.recovery_probation_updates > 0 and not self.localizing_globally:
-            weights = confirmation_weights(weights, self._age < p.recovery_probation_updates,
-                                           p.recovery_probation_share, p.recovery_collapse_share)
+            young = self._age < p.recovery_probation_updates
+            collapsed = established_collapsed(weights, young, p.recovery_collapse_share)
+            self._collapsed_updates = self._collapsed_updates + 1 if collapsed else 0
+            weights = confirmation_weights(weights, young, p.recovery_probation_share, p.recovery_collapse_share,
+                                           self._collapsed_updates >= p.recovery_collapse_updates)
         idx = low_variance_resample(weights, m, self.rng)
         idx = idx[self.rng.permutation(m)]  # the KLD cut keeps a prefix: a random subset
         new = self.particles[idx]

@@ -69,6 +69,11 @@ class Scan:
             idx = np.round(np.arange(max_beams) * ((k - 1) / (max_beams - 1))).astype(np.int64)
         return Scan(self.ranges[idx], self.angles[idx], self.range_max, self.origin)
 
+    def select(self, keep):
+        """The scan with only the beams where ``keep`` (K,) is true."""
+        keep = np.asarray(keep, dtype=bool)
+        return self if keep.all() else Scan(self.ranges[keep], self.angles[keep], self.range_max, self.origin)
+
     def beam_origins(self, particles):
         """World (x, y) of the laser and world beam angles for each particle: (N,), (N,), (N, K)."""
         p = np.asarray(particles, dtype=np.float64)
