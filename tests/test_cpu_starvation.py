@@ -51,7 +51,8 @@ def test_amcl_honours_the_budget_on_an_update(sample_building):
     scan = Scan.from_ranges(np.full(360, 3.0), angles, 0.1, 30.0)
     result = amcl.update((0.0, 0.0, 0.0), scan, max_beams=20, max_particles=400)
     assert result.updated and result.n_particles <= 400
-    assert amcl._last_scan is scan and amcl._beams == 20
+    # the budget's 20 beams, less those the clutter filter left out (a constant 3 m is no room)
+    assert amcl._beams == 20 and len(amcl._last_scan) + result.clutter_beams == 20
 
 
 def test_the_follower_slows_with_an_unsure_localization_and_stops_when_it_is_lost_or_silent():

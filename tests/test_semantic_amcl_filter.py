@@ -215,6 +215,10 @@ def test_bad_input_is_rejected_with_a_reason(building):
         AmclParams(laser_clutter_max_share=0.0)
     with pytest.raises(ValueError, match="laser_clutter_samples"):
         AmclParams(laser_clutter_samples=0)
+    assert AmclParams.from_dict({"laser_clutter_filter": "false"}).laser_clutter_filter is False
+    assert AmclParams.from_dict({"laser_clutter_filter": True}).laser_clutter_filter is True
+    with pytest.raises(ValueError, match="laser_clutter_filter"):
+        AmclParams.from_dict({"laser_clutter_filter": "maybe"})
     p = AmclParams.from_dict({"laser_transparent_classes": ["glass", "door"], "odom_alpha1": 1, "max_particles": 2000.0,
                               "use_map_topic": True})
     assert p.laser_transparent_classes == ("glass", "door") and p.max_particles == 2000 and p.odom_alpha1 == 1.0

@@ -149,3 +149,7 @@ def test_clutter_filter_drops_only_readings_shorter_than_the_map_predicts():
     assert picks.tolist() == belief_sample(w, 10).tolist() and set(picks) == {1, 3} and (picks == 1).sum() == 7
     with pytest.raises(ValueError, match="laser_clutter_probability"):
         ClutterParams(probability=0.2)
+    from scipy.special import ndtr
+    from semantic_amcl.sensors.clutter import normal_cdf
+    x = np.linspace(-8, 8, 3201)
+    assert np.abs(normal_cdf(x) - ndtr(x)).max() < 2e-7

@@ -13,6 +13,7 @@ from geometry_msgs.msg import PoseStamped, Twist, Vector3
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from truth_driving import estimate, pose_errors, wait_for
 
+from birs_msgs.msg import LocalizationStatus
 from birs_planner import ros_convert as rc
 
 TURNS = 2  #: full turns in place among the people
@@ -30,6 +31,9 @@ class Crowd(unittest.TestCase):
         cls.cmd = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
         cls.truth = None
         rospy.Subscriber("/ground_truth/pose", PoseStamped, lambda m: setattr(cls, "truth", rc.pose_to_xyyaw(m.pose)))
+        cls.clutter = []  # beams AMCL left out as unmapped obstacles, per update (/amcl_status)
+        rospy.Subscriber("/amcl_status", LocalizationStatus,
+                         lambda m: m.updated and cls.clutter.append(m.clutter_beams), queue_size=50)
         cls.move_base = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         assert cls.move_base.wait_for_server(rospy.Duration(120)), "no move_base action server"
 
@@ -40,7 +44,7 @@ class Crowd(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.truth is not None, 60))
         self.assertTrue(wait_for(lambda: self.tf.can_transform("map", "base_link", rospy.Time(0)), 60))
         rospy.sleep(2.0)
-        errors = [self.error_now()]
+        errors, self.clutter[:] = [self.error_now()], []
         yaw0, turned, last = self.truth[2], 0.0, self.truth[2]
         rate = rospy.Rate(10)
         deadline = rospy.Time.now() + rospy.Duration(TURNS * 2 * math.pi / TURN_RATE * 2 + 10)
@@ -56,6 +60,11 @@ class Crowd(unittest.TestCase):
         rospy.loginfo("amcl_crowd_check: after %.1f turns among the people (start yaw %.2f): error max %.3f m, "
                       "last %.3f m", turned / (2 * math.pi), yaw0, max(errors), errors[-1])
         self.assertLess(max(errors), MAX_ERROR, "lost among the people while turning")
+        beams = rospy.get_param("/amcl/laser_max_beams")
+        rospy.loginfo("amcl_crowd_check: beams left out as clutter per update while turning: %s", self.clutter)
+        self.assertGreater(len(self.clutter), 10, "AMCL hardly updated while the robot turned")
+        self.assertGreater(sorted(self.clutter)[len(self.clutter) // 2], 0.3 * beams,
+                           "AMCL did not leave most of the people's beams out")
 
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = "map"

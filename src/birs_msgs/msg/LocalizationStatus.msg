@@ -8,6 +8,7 @@ float32 lag                # s (ROS time) from the scan's stamp to the end of it
 uint32 particles           # particles after this scan
 uint32 beams               # beams per scan the time budget allows (<= laser_max_beams)
 uint32 particle_cap        # cloud size the time budget allows (<= max_particles)
+uint32 clutter_beams       # beams of this update left out as close, unmapped obstacles (laser_clutter_filter)
 uint32 late_updates        # updates over ~update_time_budget since the node started
 float32 position_std       # m, largest standard deviation of the estimate's position
 float32 yaw_std            # rad, standard deviation of its heading

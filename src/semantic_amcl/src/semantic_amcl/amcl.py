@@ -209,8 +209,11 @@ class AmclParams:
             try:
                 if isinstance(default, tuple):
                     v = tuple(str(c) for c in (v if isinstance(v, (list, tuple)) else [v]))
-                elif isinstance(default, bool):
-                    v = bool(v)
+                elif isinstance(default, bool):  # "false" is not True
+                    words = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
+                    if str(v).strip().lower() not in words:
+                        raise ValueError
+                    v = words[str(v).strip().lower()]
                 elif isinstance(default, int):
                     if float(v) != int(float(v)):
                         raise ValueError
@@ -269,6 +272,7 @@ class UpdateResult:
     n_particles: int = 0
     injection_probability: float = 0.0  #: augmented MCL's share of random particles at this resampling
     estimate: Optional[PoseEstimate] = None
+    clutter_beams: int = 0  #: beams this update left out as close, unmapped obstacles (sensors.clutter)
 
 
 def _check_pose(pose, what):
@@ -442,7 +446,7 @@ class Amcl:
             if self._converged_updates >= self.params.global_confirm_updates:
                 self.localizing_globally = False
                 self.recovery.reset()  # the fit of the found pose is the long-run fit from now on
-        return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate)
+        return UpdateResult(True, resampled, self.particles.shape[0], p_inject, self.estimate, self.last_clutter_beams)
 
     def log_likelihood(self, particles, scan, max_beams=None):
         """Log measurement likelihood (N,) of each pose for a Scan (subsampled to ``max_beams``,

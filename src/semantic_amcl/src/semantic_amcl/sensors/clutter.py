@@ -34,8 +34,9 @@ agree with the map, ``beam_skip_threshold``: 0.7 here dropped real beams too, cl
 m worst): ``bench/amcl_real.py --crowds 4``, see config/amcl.yaml.
 """
 from dataclasses import dataclass
+import math
+
 import numpy as np
-from scipy.special import ndtr
 
 
 @dataclass(frozen=True)
@@ -69,12 +70,22 @@ def belief_sample(weights, k):
     return np.minimum(np.searchsorted(c, (np.arange(k) + 0.5) * (c[-1] / k)), w.size - 1)
 
 
+def normal_cdf(x):
+    """Phi(x) of the standard normal, to 1.5e-7 (Abramowitz & Stegun 7.1.26 for erf): the AMCL
+    node does not load scipy (its memory is budgeted, tests/nodes/office_a_check.py)."""
+    z = np.abs(np.asarray(x, dtype=np.float64)) / math.sqrt(2.0)
+    t = 1.0 / (1.0 + 0.3275911 * z)
+    poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))))
+    erf = 1.0 - poly * np.exp(-z * z)
+    return 0.5 * (1.0 + np.copysign(erf, x))
+
+
 def short_probability(measured, expected, weights, sigma):
     """P_short (K,): the belief's probability that each measured range (K,) is shorter than the
     map's (expected (M, K) at M poses of weights (M,)), with range noise ``sigma``."""
     w = np.asarray(weights, dtype=np.float64)
     w = w / w.sum()
-    return w @ ndtr((np.asarray(expected) - np.asarray(measured)[None, :]) / sigma)
+    return w @ normal_cdf((np.asarray(expected) - np.asarray(measured)[None, :]) / sigma)
 
 
 def clutter_beams(measured, expected, weights, sigma, params):
