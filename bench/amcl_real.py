@@ -104,7 +104,9 @@ def overrides(args):
 
 
 def params(args, fixed, model, n):
-    laser_model, combination = model.split(":")
+    laser_model, colon, combination = model.partition(":")
+    if not colon:
+        raise ValueError(f"expected laser_model:combination (e.g. beam:product), got {model!r}")
     a = args.alpha
     return AmclParams.from_dict(dict(max_particles=n, laser_max_beams=args.beams, laser_model_type=laser_model,
                                      laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a,
@@ -152,7 +154,8 @@ def main():
         try:
             params(args, fixed, m, args.particles)
         except (ValueError, TypeError) as exc:
-            raise SystemExit(f"amcl_real: --models {m} --set {' '.join(args.set)}: {exc}") from None
+            given = f"--models {m}" + (f" --set {' '.join(args.set)}" if args.set else "")
+            raise SystemExit(f"amcl_real: {given}: {exc}") from None
     rows, convergence = [], []
     for name, log, grid, scans in real_logs(args.logs, LOG_DIR, "amcl_real"):
         truth = log.poses

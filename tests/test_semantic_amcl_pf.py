@@ -103,19 +103,19 @@ def test_augmented_mcl_injection():
 def test_confirmation_weights_keep_injected_hypotheses_on_probation():
     w = np.array([0.05, 0.05, 0.6, 0.3])  # particles 2, 3: injected, on probation, heavier than the rest
     young = np.array([False, False, True, True])
-    capped = confirmation_weights(w, young, max_share=0.3, collapsed_below=1e-9)
+    capped = confirmation_weights(w, young, max_share=0.3)
     assert capped.sum() == pytest.approx(1.0) and capped[young].sum() == pytest.approx(0.3)
     assert capped[2] / capped[3] == pytest.approx(2.0)  # within each group the ranking is kept
     assert capped[0] == pytest.approx(capped[1]) == pytest.approx(0.35)
     # below the share, nothing changes
-    assert np.array_equal(confirmation_weights(np.array([0.4, 0.4, 0.1, 0.1]), young, 0.3, 1e-9),
+    assert np.array_equal(confirmation_weights(np.array([0.4, 0.4, 0.1, 0.1]), young, 0.3),
                           [0.4, 0.4, 0.1, 0.1])
-    # the established particles are ruled out by the scan (kidnapped): the newcomers take over at once
+    # the established particles are ruled out by the scans (kidnapped), confirmed: the newcomers take over
     ruled_out = np.array([1e-12, 1e-12, 0.5, 0.5 - 2e-12])
-    assert np.array_equal(confirmation_weights(ruled_out, young, 0.3, 1e-9), ruled_out)
-    assert np.array_equal(confirmation_weights(w, np.zeros(4, dtype=bool), 0.3, 1e-9), w)
+    assert np.array_equal(confirmation_weights(ruled_out, young, 0.3, hand_over=True), ruled_out)
+    assert np.array_equal(confirmation_weights(w, np.zeros(4, dtype=bool), 0.3), w)
     # a collapse not yet confirmed over several updates (a crowd fakes one in one scan): still capped
-    held = confirmation_weights(ruled_out, young, 0.3, 1e-9, collapse_confirmed=False)
+    held = confirmation_weights(ruled_out, young, 0.3)
     assert held[young].sum() == pytest.approx(0.3) and held[~young].sum() == pytest.approx(0.7)
     assert np.all(held[~young] > 0)
     assert established_collapsed(ruled_out, young, 1e-9) and not established_collapsed(w, young, 1e-9)

@@ -122,6 +122,32 @@ def test_likelihood_field_ignores_transparent_cells(building):
         LikelihoodFieldParams(max_dist=-1.0)
 
 
+@pytest.mark.parametrize("model", ["beam", "likelihood_field"])
+@pytest.mark.parametrize("combination", ["product", "cube_sum"])
+def test_per_beam_values_of_a_subset_combine_as_the_subset_scan(building, model, combination):
+    # the AMCL casts once per update and weighs both the whole scan and the scan without its
+    # clutter from the same per-beam values: a subset of the columns must give the subset's weights
+    from semantic_amcl.sensors import beam_values, likelihood_field_values
+    rng = np.random.default_rng(7)
+    truth = np.array([12.0, 12.2, 1.2])
+    scan = glass_corridor_scan(building, truth, rng)
+    scan = Scan.from_ranges(np.where(np.arange(len(scan)) % 7 == 0, 20.0, scan.ranges), scan.angles, 0.05, 20.0)
+    assert scan.is_max.sum() >= 20  # the likelihood field skips these: they must not count either way
+    poses = truth + rng.normal(0.0, [0.3, 0.3, 0.1], (25, 3))
+    keep = rng.random(len(scan)) < 0.6
+    smap = SensorMap.from_grid(building, ("glass",))
+    if model == "beam":
+        target, params, values, weights = MarchCaster(smap), BeamModelParams(combination=combination), beam_values, beam_log_weights
+    else:
+        target, params = LikelihoodField(smap, 2.0), LikelihoodFieldParams(combination=combination)
+        values, weights = likelihood_field_values, likelihood_field_log_weights
+    pz = values(target, poses, scan, params)
+    assert pz.shape == (25, len(scan))
+    np.testing.assert_allclose(combine_beams(pz, combination), weights(target, poses, scan, params), rtol=1e-12)
+    np.testing.assert_allclose(combine_beams(pz[:, keep], combination),
+                               weights(target, poses, scan.select(keep), params), rtol=1e-12)
+
+
 def test_clutter_filter_drops_only_readings_shorter_than_the_map_predicts():
     from semantic_amcl.sensors import ClutterParams, clutter_beams
     from semantic_amcl.sensors.clutter import belief_sample, short_probability
@@ -130,19 +156,19 @@ def test_clutter_filter_drops_only_readings_shorter_than_the_map_predicts():
     # a person at 0.8 m; a reading 0.2 m short (noise); on the wall; 4 m beyond the wall (through
     # it: the pose is wrong, never clutter); a max reading; a person where the map has nothing
     measured = np.array([0.8, 4.8, 5.0, 9.0, 1.0, 1.2])
-    p = short_probability(measured, expected, np.ones(2), sigma=0.2)
+    p = short_probability(measured, expected, sigma=0.2)
     assert p[0] > 0.999 and p[1] < 0.9 and p[2] < 0.7 and p[3] < 1e-6
-    drop = clutter_beams(measured, expected, np.ones(2), 0.2, c)
+    drop = clutter_beams(measured, expected, 0.2, c)
     assert drop.tolist() == [True, False, False, False, True, True]
     # the belief must agree: a beam short for one of two equally weighted poses only is kept
     split, two = np.array([[5.0, 3.0], [0.9, 3.0]]), np.array([0.8, 3.0])
-    assert not clutter_beams(two, split, np.ones(2), 0.2, c).any()
-    assert clutter_beams(two, split, np.array([1.0, 0.0]), 0.2, c).tolist() == [True, False]
+    assert not clutter_beams(two, split, 0.2, c).any()
+    assert clutter_beams(two, split, 0.2, c, weights=[1.0, 0.0]).tolist() == [True, False]
     # nearly every beam short: the pose, not the world, is more likely wrong: none dropped
-    assert not clutter_beams(np.full(6, 0.5), expected, np.ones(2), 0.2, c).any()
+    assert not clutter_beams(np.full(6, 0.5), expected, 0.2, c).any()
     five_of_six = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 30.0])
-    assert clutter_beams(five_of_six, expected, np.ones(2), 0.2, c).sum() == 5
-    assert not clutter_beams(five_of_six, expected, np.ones(2), 0.2, ClutterParams(max_share=0.8)).any()
+    assert clutter_beams(five_of_six, expected, 0.2, c).sum() == 5
+    assert not clutter_beams(five_of_six, expected, 0.2, ClutterParams(max_share=0.8)).any()
     # the belief sample: deterministic, heavy particles picked in proportion
     w = np.array([0.0, 0.7, 0.0, 0.3])
     picks = belief_sample(w, 10)

@@ -22,7 +22,6 @@ Pure functions on numpy arrays (no ROS): the waypoint follower calls them.
 import math
 
 import numpy as np
-from scipy import ndimage
 
 
 def gives_way(me, other):
@@ -87,6 +86,7 @@ def find_refuge(free, origin, resolution, start, keep_clear, clearance, avoid=()
     ((N, 2): the other robot's remaining path), and the nearest such spot by path length, taken
     up to ``depth`` m further in when that moves it farther from the path (not on the edge of
     the region that is clear, where the other robot would brush past)."""
+    from scipy import ndimage  # here, not at the top: a follower that never gives way runs without scipy (12 MiB)
     free = np.asarray(free, dtype=bool)
     h, w = free.shape
     res = float(resolution)

@@ -61,9 +61,9 @@ from .pf.kld import bin_keys, kld_prefix_length
 from .pf.recovery import AugmentedMcl, RecoveryParams, confirmation_weights, established_collapsed, log_mean_likelihood
 from .pf.resampling import low_variance_resample, normalize_log_weights
 from .pf.tempering import converged, tempering_exponent
-from .sensors.beam_model import BeamModelParams, beam_log_weights, expected_ranges
+from .sensors.beam_model import BeamModelParams, beam_values, combine_beams, expected_ranges
 from .sensors.clutter import ClutterParams, belief_sample, clutter_beams
-from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_log_weights
+from .sensors.likelihood_field import LikelihoodField, LikelihoodFieldParams, likelihood_field_values
 from .sensors.odometry import DiffDriveParams, angle_diff, sample_odometry
 
 LASER_MODELS = ("beam", "likelihood_field")
@@ -417,13 +417,14 @@ class Amcl:
         if not belief.any():
             belief[:] = True
         whole = scan.subsample(beams)
-        scan = whole.select(~self.clutter_beams(whole, belief))
-        self.last_clutter_beams = len(whole) - len(scan)
-        log_l = self.log_likelihood(self.particles, scan)
-        self._last_scan = scan  # injection candidates are scored without the clutter too
-        # augmented MCL's fit counts every beam: see _fit
-        self.recovery.update(self._fit(log_l if len(scan) == len(whole) else
-                                       self.log_likelihood(self.particles, whole), belief, len(whole)))
+        clutter = self.clutter_beams(whole, belief)
+        self.last_clutter_beams = int(clutter.sum())
+        # one ray cast for both: the weights without the clutter, augmented MCL's fit with it (see _fit)
+        pz, in_free_space = self._beam_values(self.particles, whole)
+        log_l_whole = self._log_likelihood(pz, in_free_space)
+        log_l = self._log_likelihood(pz[:, ~clutter], in_free_space) if self.last_clutter_beams else log_l_whole
+        self._last_scan = whole.select(~clutter)  # injection candidates are scored without the clutter too
+        self.recovery.update(self._fit(log_l_whole, belief, len(whole)))
         with np.errstate(divide="ignore"):
             log_prior = np.log(self.weights)
         beta = 1.0
@@ -457,12 +458,21 @@ class Amcl:
         without it a cloud can drift off the map, where a scan of mostly max readings fits as
         well as the truth under the cube-sum combination."""
         scan = scan.subsample(max_beams or self._beams or self.params.laser_max_beams)
+        return self._log_likelihood(*self._beam_values(particles, scan))
+
+    def _beam_values(self, particles, scan):
+        """The sensor model's per-beam values (N, K) for a scan as given, and which poses are in
+        the map's free space (N,)."""
         if self.params.laser_model_type == "beam":
-            log_l = beam_log_weights(self.caster, particles, scan, self.params.beam)
+            pz = beam_values(self.caster, particles, scan, self.params.beam)
         else:
-            log_l = likelihood_field_log_weights(self.field, particles, scan, self.params.likelihood_field)
+            pz = likelihood_field_values(self.field, particles, scan, self.params.likelihood_field)
         p = np.asarray(particles)
-        log_l[~self.free_space.contains(p[:, 0], p[:, 1])] = -np.inf
+        return pz, self.free_space.contains(p[:, 0], p[:, 1])
+
+    def _log_likelihood(self, pz, in_free_space):
+        log_l = combine_beams(pz, self.params.laser_beam_combination)
+        log_l[~in_free_space] = -np.inf
         return log_l
 
     def _fit(self, log_l, belief, beams):
@@ -503,7 +513,7 @@ class Amcl:
         poses = self.particles[belief_sample(w, c.samples)]
         ox, oy, angles = scan.beam_origins(poses)
         expected = expected_ranges(self.caster, ox[:, None], oy[:, None], angles, scan.range_max)
-        return clutter_beams(scan.ranges, expected, np.ones(len(poses)), self.params.laser_sigma_hit, c)
+        return clutter_beams(scan.ranges, expected, self.params.laser_sigma_hit, c)
 
     def _injected_poses(self, k):
         """``k`` poses for augmented MCL: uniform over free space, or, with ``recovery_candidates``
@@ -563,8 +573,8 @@ class Amcl:
             young = self._age < p.recovery_probation_updates
             collapsed = established_collapsed(weights, young, p.recovery_collapse_share)
             self._collapsed_updates = self._collapsed_updates + 1 if collapsed else 0
-            weights = confirmation_weights(weights, young, p.recovery_probation_share, p.recovery_collapse_share,
-                                           self._collapsed_updates >= p.recovery_collapse_updates)
+            weights = confirmation_weights(weights, young, p.recovery_probation_share,
+                                           collapsed and self._collapsed_updates >= p.recovery_collapse_updates)
         idx = low_variance_resample(weights, m, self.rng)
         idx = idx[self.rng.permutation(m)]  # the KLD cut keeps a prefix: a random subset
         new = self.particles[idx]

@@ -129,19 +129,19 @@ def established_collapsed(weights, young, collapsed_below):
     return bool(young.any()) and float(w[~young].sum()) < collapsed_below * float(w.sum())
 
 
-def confirmation_weights(weights, young, max_share, collapsed_below, collapse_confirmed=True):
+def confirmation_weights(weights, young, max_share, hand_over=False):
     """The weights to resample from while injected hypotheses are on probation.
 
     ``young`` marks particles injected by augmented MCL (and their descendants) that have not yet
     survived the confirmation period. Together they may take at most ``max_share`` of the
-    resampled cloud, unless the established particles have collapsed: their share of the weight
-    is below ``collapsed_below``, i.e. the scan rules them out (a kidnapped robot), and
-    ``collapse_confirmed``: the filter has seen them ruled out for several updates in a row
-    (``recovery_collapse_updates``), the young ones moved by the odometry in between. One scan
-    is not enough: a crowd around the robot rules the tracked pose out as well as a kidnapping
-    does (the clutter filter, sensors.clutter, takes most of that away; this is the second
-    line). Until then the tracked cloud keeps its share beside the newcomers, so whichever
-    explains the next scans wins, as in multi-hypothesis localization.
+    resampled cloud, unless ``hand_over``: the established particles have collapsed
+    (:func:`established_collapsed`: the scan rules them out, a kidnapped robot) and the filter
+    has seen them ruled out for several updates in a row (``recovery_collapse_updates``), the
+    young ones moved by the odometry in between. One scan is not enough: a crowd around the robot
+    rules the tracked pose out as well as a kidnapping does (the clutter filter, sensors.clutter,
+    takes most of that away; this is the second line). Until then the tracked cloud keeps its
+    share beside the newcomers, so whichever explains the next scans wins, as in
+    multi-hypothesis localization.
 
     Why: during good tracking a random pose somewhere else now and then fits one scan better than
     the true one (a repetitive corridor, an unmapped obstacle); with a sharp beam model one
@@ -152,7 +152,7 @@ def confirmation_weights(weights, young, max_share, collapsed_below, collapse_co
     young = np.asarray(young, dtype=bool)
     share, established = float(w[young].sum()), float(w[~young].sum())  # (1 - share loses a tiny established share)
     total = share + established
-    if share <= max_share * total or established <= 0.0 or (collapse_confirmed and established < collapsed_below * total):
+    if hand_over or share <= max_share * total or established <= 0.0:
         return w
     out = w.copy()
     out[young] *= max_share * total / share

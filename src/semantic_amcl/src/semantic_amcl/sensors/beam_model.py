@@ -68,6 +68,11 @@ def beam_probabilities(measured, expected, range_max, params):
     return pz
 
 
+#: The per-beam value that leaves a combination unchanged: a beam a model skips (the likelihood
+#: field's max readings) takes it, so that the values of any subset of beams combine alone.
+NEUTRAL_VALUE = {"cube_sum": 0.0, "product": 1.0}
+
+
 def combine_beams(pz, combination):
     """Log weight (N,) of per-beam values (N, K): ``cube_sum`` or ``product`` (see module docstring)."""
     if combination == "cube_sum":
@@ -92,8 +97,13 @@ def expected_ranges(caster, ox, oy, angles, range_max):
     return np.where(expected < range_max, np.minimum(expected + half, range_max), expected)
 
 
-def beam_log_weights(caster, particles, scan, params):
-    """Log weight (N,) of every particle for a :class:`~semantic_amcl.sensors.scan.Scan`."""
+def beam_values(caster, particles, scan, params):
+    """Per-beam values ``pz`` (N, K) of every particle for a :class:`~semantic_amcl.sensors.scan.Scan`."""
     ox, oy, angles = scan.beam_origins(particles)
     expected = expected_ranges(caster, ox[:, None], oy[:, None], angles, scan.range_max)
-    return combine_beams(beam_probabilities(scan.ranges, expected, scan.range_max, params), params.combination)
+    return beam_probabilities(scan.ranges, expected, scan.range_max, params)
+
+
+def beam_log_weights(caster, particles, scan, params):
+    """Log weight (N,) of every particle for a :class:`~semantic_amcl.sensors.scan.Scan`."""
+    return combine_beams(beam_values(caster, particles, scan, params), params.combination)

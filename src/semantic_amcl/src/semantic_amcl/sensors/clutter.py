@@ -80,17 +80,21 @@ def normal_cdf(x):
     return 0.5 * (1.0 + np.copysign(erf, x))
 
 
-def short_probability(measured, expected, weights, sigma):
+def short_probability(measured, expected, sigma, weights=None):
     """P_short (K,): the belief's probability that each measured range (K,) is shorter than the
-    map's (expected (M, K) at M poses of weights (M,)), with range noise ``sigma``."""
+    map's (expected (M, K) at M poses of weights (M,); None: equal, the poses being a sample of
+    the belief, see belief_sample), with range noise ``sigma``."""
+    below = normal_cdf((np.asarray(expected) - np.asarray(measured)[None, :]) / sigma)
+    if weights is None:
+        return below.mean(axis=0)
     w = np.asarray(weights, dtype=np.float64)
-    w = w / w.sum()
-    return w @ normal_cdf((np.asarray(expected) - np.asarray(measured)[None, :]) / sigma)
+    return (w / w.sum()) @ below
 
 
-def clutter_beams(measured, expected, weights, sigma, params):
-    """Boolean mask (K,) of the beams to leave out (see the module docstring)."""
-    p = short_probability(measured, expected, weights, sigma)
+def clutter_beams(measured, expected, sigma, params, weights=None):
+    """Boolean mask (K,) of the beams to leave out (see the module docstring); ``weights`` as
+    for short_probability."""
+    p = short_probability(measured, expected, sigma, weights)
     drop = p > params.probability
     if drop.mean() > params.max_share or drop.all():
         return np.zeros_like(drop)

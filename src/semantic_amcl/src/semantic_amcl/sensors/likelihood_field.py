@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .beam_model import COMBINATIONS, combine_beams
+from .beam_model import COMBINATIONS, NEUTRAL_VALUE, combine_beams
 
 
 @dataclass(frozen=True)
@@ -65,14 +65,22 @@ class LikelihoodField:
         return np.where(inside, self.dist.take(flat), self.max_dist)
 
 
-def likelihood_field_log_weights(field, particles, scan, params):
-    """Log weight (N,) of every particle for a Scan (max readings skipped)."""
+def likelihood_field_values(field, particles, scan, params):
+    """Per-beam values ``pz`` (N, K) of every particle for a Scan; max readings are skipped: they
+    take the combination's neutral value (beam_model.NEUTRAL_VALUE)."""
+    n = np.asarray(particles).shape[0]
+    pz = np.full((n, len(scan)), NEUTRAL_VALUE[params.combination])
     keep = ~scan.is_max
     if not keep.any():
-        return np.zeros(np.asarray(particles).shape[0])
+        return pz
     ox, oy, angles = scan.beam_origins(particles)
     r = scan.ranges[keep][None, :]
     a = angles[:, keep]
     d = field.distance_at(ox[:, None] + r * np.cos(a), oy[:, None] + r * np.sin(a))
-    pz = params.z_hit * np.exp(d * d * (-0.5 / params.sigma_hit ** 2)) + params.z_rand / scan.range_max
-    return combine_beams(pz, params.combination)
+    pz[:, keep] = params.z_hit * np.exp(d * d * (-0.5 / params.sigma_hit ** 2)) + params.z_rand / scan.range_max
+    return pz
+
+
+def likelihood_field_log_weights(field, particles, scan, params):
+    """Log weight (N,) of every particle for a Scan (max readings skipped)."""
+    return combine_beams(likelihood_field_values(field, particles, scan, params), params.combination)
