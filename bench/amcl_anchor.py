@@ -33,8 +33,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
-from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, REAL_LOGS, noisy_odometry, real_logs  # noqa: E402
-from amcl_real import run  # noqa: E402  (held errors and time per update, as that bench measures them)
+from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, REAL_LOGS, noisy_odometry, real_logs, replay  # noqa: E402
 
 ANCHOR_VENV = os.path.join(ROOT, "build", "amcl-anchor-venv")
 LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
@@ -90,7 +89,7 @@ def birs_run(grid, truth, odom, scans, particles, beams, alpha, combination, see
                         laser_beam_combination=combination, odom_alpha1=a, odom_alpha2=a, odom_alpha3=a,
                         odom_alpha4=a), grid, seed=seed + 1)
     f.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
-    held, _, times = run(f, truth, odom, scans)
+    held, _, times = replay(f, truth, odom, scans)
     return held, times
 
 

@@ -35,7 +35,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
 from birs_planner import bim  # noqa: E402
-from birs_planner.grid import rasterize  # noqa: E402
+from birs_planner.grid.rasterize import rasterize  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
 from semantic_amcl.map import ReferenceCaster, SensorMap  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402

@@ -34,10 +34,8 @@ parameters of config/amcl.yaml) or as amcl (``--recovery amcl``: uniform injecti
                                [--first-seed 0] [--crowds 4] [--anchor]
 """
 import argparse
-import math
 import os
 import sys
-import time
 
 import numpy as np
 import yaml
@@ -45,32 +43,13 @@ import yaml
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "tests")] + [os.path.join(ROOT, "src", p, "src") for p in sorted(os.listdir(os.path.join(ROOT, "src"))) if os.path.isdir(os.path.join(ROOT, "src", p, "src"))]
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
-from semantic_amcl.transforms import compose, map_to_odom  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402
-from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, REAL_LOGS, crowd_moments, crowd_ranges, noisy_odometry, real_logs  # noqa: E402
+from semantic_amcl_helpers import REAL_LOG_MAX_RANGE, REAL_LOGS, crowd_moments, crowd_ranges, noisy_odometry, real_logs, replay  # noqa: E402
 
 LOG_DIR = os.path.join(os.path.dirname(ROOT), "shared", "data", "logs")
 MODELS = ("beam:cube_sum", "beam:product", "likelihood_field:cube_sum", "likelihood_field:product")
 LOST = 0.5  #: m: a tracking run whose error ever reaches this lost the robot
 CONFIG = os.path.join(ROOT, "src", "semantic_amcl", "config", "amcl.yaml")
-
-
-def run(amcl, truth, odom, scans):
-    """Held and carried-forward position errors per scan, and CPU seconds per filter update."""
-    held, carried, times = [], [], []
-    map_odom = None
-    for p, o, s in zip(truth, odom, scans):
-        t0 = time.process_time()
-        r = amcl.update(o, s)
-        if r.updated:
-            times.append(time.process_time() - t0)
-        if r.updated or map_odom is None:
-            map_odom = map_to_odom(amcl.estimate.mean, o)
-        m = amcl.estimate.mean
-        c = compose(map_odom, o)
-        held.append(math.hypot(m[0] - p[0], m[1] - p[1]))
-        carried.append(math.hypot(c[0] - p[0], c[1] - p[1]))
-    return np.array(held), np.array(carried), np.array(times)
 
 
 def crowded(log, seed, count):
@@ -86,7 +65,7 @@ def tracking(args, fixed, model, grid, truth, odom, scans, seed):
     """(held errors, carried errors, CPU s per update) of one tracking run from the first pose."""
     amcl = Amcl(params(args, fixed, model, args.particles), grid, seed=seed + 1)
     amcl.initialize(truth[0], np.diag([0.25, 0.25, 0.09]))
-    return run(amcl, truth, odom, scans)
+    return replay(amcl, truth, odom, scans)
 
 
 def overrides(args):
@@ -206,7 +185,7 @@ def main():
                     k = min(args.global_scans, len(truth))
                     amcl = Amcl(params(args, fixed, model, args.global_particles), grid, seed=seed + 1)
                     amcl.global_localization()
-                    e, _, _ = run(amcl, truth[:k], odom[:k], scans[:k])
+                    e, _, _ = replay(amcl, truth[:k], odom[:k], scans[:k])
                     bad = np.flatnonzero(e >= LOST)
                     converged.append(not bad.size or bad[-1] < k - 1)
                     line += (f" global {'converged' if converged[-1] else 'NOT converged'}"

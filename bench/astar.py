@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """A* on a 2 000 x 2 000 grid: BIRS's A* (the C kernel libbirs_astar.so behind
-birs_planner.astar) vs networkx.astar_path on the very same graph (same edges, same costs, same
+birs_planner.navigation.astar) vs networkx.astar_path on the very same graph (same edges, same costs, same
 octile heuristic; --landmarks N additionally gives BIRS the ALT heuristic, which networkx lacks).
 
 The grid is a generated floor plan: a 100 x 100 m building at 0.05 m with corridors, rooms,
@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 sys.path[:0] = [p for p in __import__("glob").glob(__file__.rsplit("/bench/", 1)[0] + "/src/*/src")]
-from birs_planner.astar import SQRT2, AStar, Costmap  # noqa: E402
-from birs_planner.gridmap import GridMap  # noqa: E402
+from birs_planner.navigation.astar import SQRT2, AStar, Costmap  # noqa: E402
+from birs_planner.grid.gridmap import GridMap  # noqa: E402
 
 
 def floor_plan(size, seed=0, res=0.05):

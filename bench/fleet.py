@@ -32,8 +32,12 @@ import numpy as np  # noqa: E402
 import random  # noqa: E402
 import statistics  # noqa: E402
 
-from birs_planner import bim, fleet, grid  # noqa: E402
-from birs_planner.store import BuildingStore  # noqa: E402
+from birs_planner import bim
+
+from birs_planner.planning import fleet
+
+from birs_planner.grid import rasterize as grid  # noqa: E402
+from birs_planner.planning.store import BuildingStore  # noqa: E402
 from bim_map_merge.fleet_mask import beams_clear_of_robots  # noqa: E402
 from bim_map_merge.merged_map import MergedMap  # noqa: E402
 from jackal_sim2d import config  # noqa: E402

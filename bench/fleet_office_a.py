@@ -63,7 +63,8 @@ def run(database):
     from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
     from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
     from birs_msgs.srv import GetBuilding
-    from birs_planner import bim, ros_convert as rc
+    from birs_planner import bim
+    from birs_planner.ros import convert as rc
     rospy.init_node("fleet_office_a", disable_signals=True)
     truth, estimate, errors = {}, {}, {name: [] for name in ROBOTS}
     watch = {"min": math.inf}

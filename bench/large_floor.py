@@ -35,10 +35,10 @@ import yaml
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(ROOT, "bench"), os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests")]
 from birs_planner import bim  # noqa: E402
-from birs_planner.astar import AStar, CostParams, Costmap, PathError  # noqa: E402
-from birs_planner.grid import rasterize  # noqa: E402
-from birs_planner.operator_gui import MapPictures  # noqa: E402
-from birs_planner.planner import Planner  # noqa: E402
+from birs_planner.navigation.astar import AStar, CostParams, Costmap, PathError  # noqa: E402
+from birs_planner.grid.rasterize import rasterize  # noqa: E402
+from birs_planner.gui.operator_gui import MapPictures  # noqa: E402
+from birs_planner.planning.planner import Planner  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
 from semantic_amcl_helpers import simulate_scan  # noqa: E402
 from semantic_amcl.sensors import Scan  # noqa: E402

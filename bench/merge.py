@@ -24,7 +24,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 for src in sorted((ROOT / "src").glob("*/src")):
     sys.path.insert(0, str(src))
 
-from birs_planner.gridmap import GridMap  # noqa: E402
+from birs_planner.grid.gridmap import GridMap  # noqa: E402
 from bim_map_merge import synthetic  # noqa: E402
 from bim_map_merge.merged_map import MergedMap  # noqa: E402
 

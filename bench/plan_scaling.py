@@ -19,7 +19,7 @@ import networkx as nx
 
 sys.path[:0] = [p for p in __import__("glob").glob(__file__.rsplit("/bench/", 1)[0] + "/src/*/src")]
 from birs_planner import bim  # noqa: E402
-from birs_planner.planner import Planner  # noqa: E402
+from birs_planner.planning.planner import Planner  # noqa: E402
 
 NOW = bim.parse_time("2026-12-01")
 

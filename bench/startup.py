@@ -44,7 +44,7 @@ def probe(args):
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
-    from birs_planner.ros_wait import wait_for_service
+    from birs_planner.ros.wait import wait_for_service
     from scenario import launch_stack, master_online, stop_stack
     log = open(os.path.join(os.environ["ROS_HOME"], "roslaunch.log"), "w")
     t0 = time.monotonic()

@@ -35,7 +35,7 @@
   <env name="MALLOC_MMAP_THRESHOLD_" value="1048576"/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
-  <!-- the base of every date a node writes (birs_planner.clock); each node may override it with ~now -->
+  <!-- the base of every date a node writes (birs_planner.planning.clock); each node may override it with ~now -->
   <param name="now" value="$(arg now)"/>
 
   <include file="$(find birs_planner)/launch/planner.launch">

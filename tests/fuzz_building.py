@@ -155,7 +155,7 @@ WORKER = r"""
 import json, sys, traceback
 from birs_planner import bim
 from birs_planner.bim import xml as bxml
-from birs_planner.planner import Planner
+from birs_planner.planning.planner import Planner
 for line in sys.stdin:
     path = line.strip()
     try:

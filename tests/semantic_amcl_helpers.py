@@ -3,11 +3,13 @@
 Not a test module (no test_ prefix); imported by tests/test_semantic_amcl_*.py and bench/.
 """
 import math
+import time
 
 import numpy as np
 
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 from birs_planner.bim import MATERIAL_CLASSES
+from semantic_amcl.transforms import compose, map_to_odom
 
 CONCRETE, DRYWALL, GLASS, FURNITURE = (MATERIAL_CLASSES.index(n) for n in ("concrete", "drywall", "glass", "furniture"))
 
@@ -199,6 +201,25 @@ def position_errors(amcl, truth, odom, scans):
         m = amcl.estimate.mean
         out.append(math.hypot(m[0] - p[0], m[1] - p[1]))
     return np.array(out)
+
+
+def replay(amcl, truth, odom, scans):
+    """Feed every scan with its odometry to ``amcl`` (the benches' tracking runs): the held and
+    carried-forward position errors (m) per scan, and the CPU seconds of each filter update."""
+    held, carried, times = [], [], []
+    map_odom = None
+    for p, o, s in zip(truth, odom, scans):
+        t0 = time.process_time()
+        r = amcl.update(o, s)
+        if r.updated:
+            times.append(time.process_time() - t0)
+        if r.updated or map_odom is None:
+            map_odom = map_to_odom(amcl.estimate.mean, o)
+        m = amcl.estimate.mean
+        c = compose(map_odom, o)
+        held.append(math.hypot(m[0] - p[0], m[1] - p[1]))
+        carried.append(math.hypot(c[0] - p[0], c[1] - p[1]))
+    return np.array(held), np.array(carried), np.array(times)
 
 
 def crowd_moments(poses, rng, count=4, length=(15, 30), max_travel=1.0, min_turn=math.radians(30), gap=10):

@@ -5,7 +5,9 @@ import hashlib
 
 import pytest
 
-from birs_planner import as_found, bim
+from birs_planner import bim
+
+from birs_planner.bim import as_found
 from conftest import SAMPLE_IFC, run_script, shared_path
 
 WHEN = dt.datetime(2026, 12, 1, 10, 30, tzinfo=dt.timezone.utc)
@@ -67,7 +69,7 @@ def assert_round_trip(building, source, tmp_path, cache_dir=None):
     assert building.equipment[0].room_id in [r.RelatingStructure.GlobalId for r in item.ReferencedInStructures]
     props = ue.get_pset(item, "Pset_BIRS")
     # the one error figure of BIRS (register_equipment's sd, the page, the BCF): the largest standard deviation
-    from birs_planner.equipment import uncertainty_m
+    from birs_planner.model.equipment import uncertainty_m
     assert props["ErrorEstimate"] == pytest.approx(uncertainty_m((0.01, 0.001, 0.001, 0.02)), abs=1e-9)
     assert props["ErrorEstimate"] == pytest.approx(0.14177, abs=1e-4) and props["EstimatedAt"].startswith("2026-12-01")
     assert ifc.by_type("IfcOwnerHistory") or ifc.schema != "IFC2X3"

@@ -6,9 +6,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from birs_planner import gridmap
-from birs_planner.astar import MOVES, AStar, CostParams, Costmap, PathError
-from birs_planner.follower import FollowerParams, ProgressWatch, PurePursuit, wrap_angle
+from birs_planner.grid import gridmap
+from birs_planner.navigation.astar import MOVES, AStar, CostParams, Costmap, PathError
+from birs_planner.navigation.follower import FollowerParams, ProgressWatch, PurePursuit, wrap_angle
 
 
 def random_grid(seed, size=40, density=0.25):
@@ -118,7 +118,7 @@ def test_start_against_a_wall_escapes():
 
 
 def test_astar_on_the_sample_building(sample_building):
-    from birs_planner import grid as bim_grid
+    from birs_planner.grid import rasterize as bim_grid
     planner = AStar(Costmap(bim_grid.rasterize(sample_building)))
     path = planner.plan((2.0, 15.0), (60.0, 15.0))
     assert 70 < path.length < 90  # through D01/S1/S2/D03 or the north corridor
@@ -257,7 +257,7 @@ def test_an_updated_costmap_equals_a_full_build():
 
 
 def test_missing_kernel_is_reported_clearly(monkeypatch, tmp_path):
-    from birs_planner import astar
+    from birs_planner.navigation import astar
     monkeypatch.setattr(astar, "_KERNEL_NAME", "libbirs_astar_missing.so")
     monkeypatch.setenv("BIRS_ASTAR_LIB", str(tmp_path / "nope.so"))
     with pytest.raises(RuntimeError, match="kernel libbirs_astar_missing.so not found.*nope.so.*make setup"):
@@ -313,7 +313,7 @@ def test_progress_watch_detects_stuck():
 
 
 def test_backup_is_clear_only_when_the_way_behind_is_free():
-    from birs_planner.follower import backup_is_clear
+    from birs_planner.navigation.follower import backup_is_clear
     cm = Costmap(corridor())  # 6 m x 2 m, walls at y = 0 and y = 2
     assert backup_is_clear(cm, (3.0, 1.0, 0.0), 0.3, 0.215)  # facing east mid-corridor
     assert not backup_is_clear(cm, (3.0, 1.0, math.pi / 2), 0.8, 0.215)  # backing south into the wall
@@ -323,7 +323,7 @@ def test_backup_is_clear_only_when_the_way_behind_is_free():
 def test_a_room_whose_centre_holds_a_table_is_reached_at_its_nearest_free_point(sample_building):
     """SALLE POLYVALENTE's centre (45, 21) is under TABLE04 (found by bench/soak.py: the goal
     "is occupied" and the patrol failed there)."""
-    from birs_planner.grid import rasterize
+    from birs_planner.grid.rasterize import rasterize
     planner = AStar(Costmap(rasterize(sample_building, resolution=0.05)))
     room = sample_building.room("M106")
     centre = (45.0, 21.0)
@@ -340,7 +340,7 @@ def test_a_room_whose_centre_holds_a_table_is_reached_at_its_nearest_free_point(
 @pytest.mark.parametrize("shape, density", [((40, 31), 0.01), ((1, 50), 0.05), ((60, 1), 0.05), ((120, 90), 0.2)])
 def test_bounded_distance_is_scipys_transform_clipped_at_the_bound(shape, density):
     from scipy.ndimage import distance_transform_edt
-    from birs_planner.astar import bounded_distance
+    from birs_planner.navigation.astar import bounded_distance
     rng = np.random.default_rng(5)
     blocked = rng.random(shape) < density
     blocked[shape[0] // 3:shape[0] // 2] = False  # rows with no obstacle at all

@@ -7,8 +7,10 @@ import zipfile
 import numpy as np
 import pytest
 
-from birs_planner import bcf_export, bim
-from birs_planner.equipment import describe
+from birs_planner import bim
+
+from birs_planner.reporting import bcf_export
+from birs_planner.model.equipment import describe
 from conftest import run_script, shared_path
 
 SEEN = dt.datetime(2026, 12, 1, 10, 30, tzinfo=dt.timezone.utc)

@@ -11,7 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from birs_planner import bcf_export, bim
+from birs_planner import bim
+
+from birs_planner.reporting import bcf_export
 from conftest import shared_path
 
 MODELS = ["AC20-FZK-Haus.ifc", "Office_A_20110811.ifc"]

@@ -248,7 +248,7 @@ def test_an_output_under_a_regular_file_says_it_is_a_file(tmp_path, script, args
 
 
 def test_atomic_writes_and_directories_name_the_file_in_the_way(tmp_path):
-    from birs_planner.atomic_file import FileInTheWay, ensure_directory, file_in_the_way, write_bytes
+    from birs_planner.common.atomic_file import FileInTheWay, ensure_directory, file_in_the_way, write_bytes
     blocker = tmp_path / "a"
     blocker.write_bytes(b"x")
     assert file_in_the_way(tmp_path / "a" / "b" / "c") == str(blocker)
@@ -272,7 +272,7 @@ def test_birs_import_help():
 def test_fast_geometry_kernel_gives_the_grid_of_open_cascade(monkeypatch, shared_ifc, name):
     """The import triangulates with CGAL's simple kernel first: the BIM grid and the rooms and
     passages must be those of Open CASCADE, ifcopenshell's reference kernel."""
-    from birs_planner import grid as bim_grid
+    from birs_planner.grid import rasterize as bim_grid
     from birs_planner.bim import ifc
     fast = shared_ifc(name)
     monkeypatch.setattr(ifc, "GEOMETRY_LIBRARY", "opencascade")

@@ -155,7 +155,7 @@ def test_replaying_the_log_changes_few_cells(intel, intel_map):
 
 
 def test_carmen_to_map_cli(tmp_path):
-    from birs_planner import gridmap
+    from birs_planner.grid import gridmap
     log = tmp_path / "small.log"
     # a laser in a 4 m x 2 m box, 5 poses: enough for a map
     scans = []

@@ -159,7 +159,7 @@ def test_commit_refuses_what_is_not_a_database(tmp_path):
 
 
 def test_sample_building_change_gets_its_room(sample_building):
-    from birs_planner import grid
+    from birs_planner.grid import rasterize as grid
     bim_grid = grid.rasterize(sample_building, resolution=0.05)
     room = sample_building.room("M101")
     cx, cy = room.center[0] + 2.0, room.center[1] - 1.0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 
 from bim_map_merge import inverse_sensor_model as ism
 from bim_map_merge import raycasting, scan_native, synthetic

@@ -5,7 +5,7 @@ import pytest
 
 from birs_planner import bim
 from birs_planner.bim import xml as bxml
-from birs_planner.store import BuildingStore
+from birs_planner.planning.store import BuildingStore
 
 
 def test_ifc_to_xml_to_model_round_trip(tmp_path, sample_building):

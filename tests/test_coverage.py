@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from birs_planner import bim
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 from bim_map_merge import coverage, snapshot
 from bim_map_merge.change_tracker import ChangeTracker
 from bim_map_merge.inverse_sensor_model import SensorModelParams

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bim_map_merge.pose_gate import PoseGateParams, why_not_merge
-from birs_planner.follower import FollowerParams, localization_speed_scale
+from birs_planner.navigation.follower import FollowerParams, localization_speed_scale
 from semantic_amcl.amcl import Amcl, AmclParams
 from semantic_amcl.budget import BudgetParams, UpdateBudget
 from semantic_amcl.sensors import Scan
@@ -43,7 +43,7 @@ def test_the_budget_never_goes_below_min_particles_and_can_be_turned_off():
 
 
 def test_amcl_honours_the_budget_on_an_update(sample_building):
-    from birs_planner.grid import rasterize
+    from birs_planner.grid.rasterize import rasterize
     grid = rasterize(sample_building, resolution=0.1)
     amcl = Amcl(AmclParams(min_particles=100, max_particles=3000), grid=grid, seed=1)
     amcl.initialize((2.0, 15.0, 0.0), np.diag([0.04, 0.04, 0.01]))

@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from birs_planner import bim, equipment
-from birs_planner import ros_convert as rc
-from birs_planner.clock import DateClock
-from birs_planner.store import BuildingStore
+from birs_planner import bim
+
+from birs_planner.model import equipment
+from birs_planner.ros import convert as rc
+from birs_planner.planning.clock import DateClock
+from birs_planner.planning.store import BuildingStore
 from uwb_equipment.trilateration import geometry_problem, locate_beacon_with_covariance
 
 UTC = dt.timezone.utc
@@ -149,7 +151,7 @@ def test_wall_clock_ros_time_is_the_date_itself_or_counts_from_the_scenario_now(
 def test_a_node_in_a_robot_namespace_dates_by_the_launchs_now_not_the_wall_clock():
     """rospy resolves "now" in the node's namespace (/jackal1/now): the launch's /now is found by
     search_param, so the merger's change dates and the planner server's equipment dates agree."""
-    from birs_planner.clock import ros_date_clock
+    from birs_planner.planning.clock import ros_date_clock
     server = {"/now": "2026-12-01", "/use_sim_time": True}
 
     def get_param(name, default=None):

@@ -1,10 +1,12 @@
-"""birs_planner.export: the export service's directories and its all-or-nothing rule."""
+"""birs_planner.reporting.export: the export service's directories and its all-or-nothing rule."""
 import datetime as dt
 import os
 
 import pytest
 
-from birs_planner import bim, export
+from birs_planner import bim
+
+from birs_planner.reporting import export
 from conftest import SAMPLE_IFC
 
 NOW = dt.datetime(2026, 12, 1, 10, 30, 5, tzinfo=dt.timezone.utc)

@@ -1,13 +1,13 @@
-"""Fleet coordination core (birs_planner.fleet) and the w_busy term of the planner."""
+"""Fleet coordination core (birs_planner.planning.fleet) and the w_busy term of the planner."""
 import copy
 import math
 
 import numpy as np
 import pytest
 
-from birs_planner import fleet
-from birs_planner.follower import mark_robots, robot_on_path
-from birs_planner.planner import Planner
+from birs_planner.planning import fleet
+from birs_planner.navigation.follower import mark_robots, robot_on_path
+from birs_planner.planning.planner import Planner
 from bim_map_merge.fleet_mask import beams_clear_of_robots
 
 from conftest import SAMPLE_NOW
@@ -183,8 +183,8 @@ def test_a_robot_on_the_path_ahead_stops_the_follower_one_beside_or_behind_does_
 
 
 def test_other_robots_become_discs_of_obstacle_for_a_path_around_them(sample_building):
-    from birs_planner import grid as bim_grid
-    from birs_planner.astar import AStar, CostParams, Costmap
+    from birs_planner.grid import rasterize as bim_grid
+    from birs_planner.navigation.astar import AStar, CostParams, Costmap
     g = bim_grid.rasterize(sample_building)
     planner = AStar(Costmap(g, CostParams()))
     straight = planner.plan((30.0, 13.0), (30.0, 19.0))  # across the open space M103
@@ -201,7 +201,8 @@ def test_other_robots_become_discs_of_obstacle_for_a_path_around_them(sample_bui
 def test_robot_tags_cross_the_messages_and_bad_names_are_refused():
     pytest.importorskip("genpy", reason="the messages need genpy (run pytest through tools/with_ros.sh)")
     import datetime as dt
-    from birs_planner import bim, ros_convert
+    from birs_planner import bim
+    from birs_planner.ros import convert as ros_convert
     when = dt.datetime(2026, 12, 2, 10, tzinfo=dt.timezone.utc)
     change = bim.MapChange(id="chg1", kind="new_obstacle", center=(14.0, 29.2), size=(1.0, 0.8), cells=300,
                            first_seen=when, last_seen=when, seen_by=["jackal1", "jackal2"])
@@ -216,6 +217,6 @@ def test_robot_tags_cross_the_messages_and_bad_names_are_refused():
 
 
 def test_each_robots_surveys_are_reported_beside_the_locators_status():
-    from birs_planner.mission import robot_survey_status_topic
+    from birs_planner.planning.mission import robot_survey_status_topic
     assert robot_survey_status_topic("/locator/survey_status", "jackal1") == "/locator/jackal1/survey_status"
     assert robot_survey_status_topic("/locator/survey_status", "") == "/locator/survey_status"

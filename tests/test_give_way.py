@@ -1,9 +1,9 @@
-"""Giving way in a corridor too narrow to pass (birs_planner.give_way): who yields, where to."""
+"""Giving way in a corridor too narrow to pass (birs_planner.navigation.give_way): who yields, where to."""
 import math
 
 import numpy as np
 
-from birs_planner.give_way import (blocks_path, distance_to_path, find_refuge, gives_way, paths_conflict,
+from birs_planner.navigation.give_way import (blocks_path, distance_to_path, find_refuge, gives_way, paths_conflict,
                                    remaining_path)
 
 RES = 0.05

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 import yaml
 
-from birs_planner import grid as bim_grid
-from birs_planner import gridmap
+from birs_planner.grid import rasterize as bim_grid
+from birs_planner.grid import gridmap
 from conftest import SAMPLE_IFC, run_script, shared_path
 
 
@@ -189,7 +189,7 @@ def test_birs_rasterize_draws_the_storey_asked(tmp_path):
 def test_rasterize_file_reads_in_a_child_and_gives_the_same_grid(tmp_path, sample_building):
     """The map server's path: the model is read and rasterized in a child, the grid comes back."""
     from birs_planner import bim
-    grid, storey = bim_grid.rasterize_file(SAMPLE_IFC, "", str(tmp_path), resolution=0.1, closed_doors=("all",))
+    grid, storey = bim.rasterize_file(SAMPLE_IFC, "", str(tmp_path), resolution=0.1, closed_doors=("all",))
     expected = bim_grid.rasterize(sample_building, resolution=0.1, storey=storey, closed_doors=("all",))
     assert storey == sample_building.storey_name("")
     np.testing.assert_array_equal(grid.occupancy, expected.occupancy)
@@ -198,8 +198,8 @@ def test_rasterize_file_reads_in_a_child_and_gives_the_same_grid(tmp_path, sampl
         expected.resolution, tuple(expected.origin), expected.class_names)
     # the caller's input errors come back as BuildingErrors naming the file, not tracebacks
     with pytest.raises(bim.BuildingError, match=r"sample_floor\.ifc: .*unknown storey 'Roof'"):
-        bim_grid.rasterize_file(SAMPLE_IFC, "Roof", str(tmp_path))
+        bim.rasterize_file(SAMPLE_IFC, "Roof", str(tmp_path))
     with pytest.raises(bim.BuildingError, match=r"closed_doors: unknown door\(s\) nope"):
-        bim_grid.rasterize_file(SAMPLE_IFC, "", str(tmp_path), closed_doors=("nope",))
+        bim.rasterize_file(SAMPLE_IFC, "", str(tmp_path), closed_doors=("nope",))
     with pytest.raises(bim.BuildingError, match="no such file"):
-        bim_grid.rasterize_file(str(tmp_path / "missing.ifc"))
+        bim.rasterize_file(str(tmp_path / "missing.ifc"))

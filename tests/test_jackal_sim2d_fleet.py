@@ -103,7 +103,7 @@ def test_robot_groups_are_distinct_bits_apart_from_the_building():
 
 
 def test_a_bad_fleet_file_is_a_config_error_naming_the_file(tmp_path):
-    """The simulator reads the fleet file with birs_planner.fleet.load_fleet (its cases: test_fleet)."""
+    """The simulator reads the fleet file with birs_planner.planning.fleet.load_fleet (its cases: test_fleet)."""
     path = tmp_path / "fleet.yaml"
     path.write_text("- {name: jackal1, x: 2}\n")
     with pytest.raises(config.ConfigError, match="missing y") as err:

@@ -150,7 +150,7 @@ def test_a_stair_on_the_scan_plane_is_seen_as_the_map_has_it(shared_ifc):
     """Duplex Level 1, flat A: the foot of the stair (its stringer at x = 7.37, y < -11.1) crosses the lidar's plane and the
     BIM grid has it occupied, so the simulated lidar must return it (it saw through it, and AMCL
     jumped to the mirror-image flat); "other" elements off the plane (the floor slab) stay out."""
-    from birs_planner import grid as bim_grid
+    from birs_planner.grid import rasterize as bim_grid
     duplex = shared_ifc("duplex.ifc")
     with make_sim(duplex, x=6.8, y=-11.5, yaw=0.0, storey="Level 1") as sim:
         ahead = sim.lidar.scan(sim.true_pose)[beam(sim, 0.0)]

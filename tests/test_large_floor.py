@@ -8,7 +8,7 @@ import pathlib
 import pytest
 
 from birs_planner import bim
-from birs_planner.planner import Planner
+from birs_planner.planning.planner import Planner
 from conftest import ROOT, run_file
 
 GENERATOR = ROOT / "src/birs_planner/data/generate_large_floor.py"

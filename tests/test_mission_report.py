@@ -1,13 +1,19 @@
-"""Missions (birs_planner.mission), their place in the database and the mission report."""
+"""Missions (birs_planner.planning.mission), their place in the database and the mission report."""
 import datetime as dt
 import json
 import os
 
 import pytest
 
-from birs_planner import bim, export, report, ros_convert
-from birs_planner.mission import SURVEY_RUNNING, MissionRecorder, mission_id, parse_survey_status, survey_status
-from birs_planner.store import BuildingStore
+from birs_planner import bim
+
+from birs_planner.reporting import export
+
+from birs_planner.reporting import report
+
+from birs_planner.ros import convert as ros_convert
+from birs_planner.planning.mission import SURVEY_RUNNING, MissionRecorder, mission_id, parse_survey_status, survey_status
+from birs_planner.planning.store import BuildingStore
 from conftest import run_script
 
 T0 = dt.datetime(2026, 12, 1, 9, 0, 0, tzinfo=dt.timezone.utc)

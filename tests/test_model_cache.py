@@ -10,7 +10,7 @@ from lxml import etree
 
 from birs_planner import bim
 from birs_planner.bim import cache
-from birs_planner.store import BuildingStore
+from birs_planner.planning.store import BuildingStore
 from conftest import ROOT, SAMPLE_IFC
 
 
@@ -109,7 +109,7 @@ def test_second_read_comes_from_the_cache(tmp_path, counted_imports):
 
 
 def test_a_changed_file_or_other_parameters_are_imported_again(tmp_path, counted_imports):
-    from birs_planner.passages import PassageParams
+    from birs_planner.bim.passages import PassageParams
     ifc = tmp_path / "sample.ifc"
     shutil.copy(SAMPLE_IFC, ifc)
     c = str(tmp_path / "c")
@@ -162,7 +162,7 @@ def test_an_unusable_cache_directory_is_a_clear_error(tmp_path):
 
 
 def test_key_depends_on_content_not_name(tmp_path):
-    from birs_planner.passages import PassageParams
+    from birs_planner.bim.passages import PassageParams
     a, b = tmp_path / "a.ifc", tmp_path / "b.ifc"
     shutil.copy(SAMPLE_IFC, a)
     shutil.copy(SAMPLE_IFC, b)

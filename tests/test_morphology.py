@@ -1,11 +1,11 @@
-"""birs_planner.morphology against scipy: the same labels, boxes, dilations and filled holes."""
+"""birs_planner.grid.morphology against scipy: the same labels, boxes, dilations and filled holes."""
 import numpy as np
 import pytest
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as scipy_components
 
-from birs_planner.morphology import connected_components, dilate, fill_holes, find_objects, label
+from birs_planner.grid.morphology import connected_components, dilate, fill_holes, find_objects, label
 
 
 def masks(seed, shape=(60, 80)):

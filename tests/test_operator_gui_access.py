@@ -1,4 +1,4 @@
-"""Operator page access control (birs_planner.web_access in OperatorGuiServer), no ROS master:
+"""Operator page access control (birs_planner.gui.web_access in OperatorGuiServer), no ROS master:
 the token on a non-loopback binding (401, cookie login, Bearer), the rate limit on wrong tokens
 (429), same-origin JSON POSTs on every binding (403 / 415), DNS rebinding on loopback, and the
 token file (0600, reused, rotated when unsafe). Every refused request must leave the backend
@@ -10,7 +10,9 @@ import stat
 
 import pytest
 
-from birs_planner import operator_gui as gui, web_access
+from birs_planner.gui import operator_gui as gui
+
+from birs_planner.gui import web_access
 from test_operator_gui_api import FakeBackend
 
 TOKEN = "test-token-0123456789abcdef"

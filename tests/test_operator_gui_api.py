@@ -1,4 +1,4 @@
-"""Operator GUI core server (birs_planner.operator_gui) against fake backends, no ROS master:
+"""Operator GUI core server (birs_planner.gui.operator_gui) against fake backends, no ROS master:
 request validation, 503 when the stack is down, static files, path traversal, storeys and
 door-less passages in /api/building; the node's conversion of GetBuilding and its storey-scoped
 room lookup; and the page itself in headless Chromium: "stack not running" when every backend
@@ -18,9 +18,11 @@ import zlib
 import numpy as np
 import pytest
 
-from birs_planner import bim, operator_gui as gui
-from birs_planner.gridmap import GridMap
-from birs_planner.weights import Weights
+from birs_planner import bim
+
+from birs_planner.gui import operator_gui as gui
+from birs_planner.grid.gridmap import GridMap
+from birs_planner.model.weights import Weights
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "gui"
@@ -498,7 +500,7 @@ def test_node_building_has_storeys_and_passages():
 def test_robot_room_is_looked_up_on_the_active_storey():
     """What the node does for the robot's room: Building.room_at on the active storey of the model
     built from GetBuilding; the office above the corridor never matches."""
-    from birs_planner import ros_convert
+    from birs_planner.ros import convert as ros_convert
     building, active = ros_convert.building_from_get_building(two_storey_get_building())
     assert active == ACTIVE_STOREY
     assert building.room_at(2.0, 15.0, active).name == "W"

@@ -1,4 +1,4 @@
-"""Operator GUI with a fleet (birs_planner.operator_gui against a fake fleet backend, no ROS
+"""Operator GUI with a fleet (birs_planner.gui.operator_gui against a fake fleet backend, no ROS
 master): the nearest free robot for plan and navigate (idle, closest by its route, never a busy
 one), a named robot validated against the fleet, 409 when no robot is free, cancel naming its
 robot, share_room passed through, the robots and reservations in /api/status; the lone robot's
@@ -9,7 +9,9 @@ import time
 
 import pytest
 
-from birs_planner import fleet, operator_gui as gui
+from birs_planner.planning import fleet
+
+from birs_planner.gui import operator_gui as gui
 from test_operator_gui_api import OUT, ROOM_S1, ROOM_W, FakeBackend, chromium_driver, request, start_server
 
 ROOM_E = dict(ROOM_W, id="e-id", name="E", long_name="CORRIDOR EST", label="CORRIDOR EST", center=[40.0, 15.0],
@@ -230,7 +232,7 @@ def test_robots_parameter_is_validated():
 def test_a_fleet_entry_converts_to_a_robot_state_and_back():
     pytest.importorskip("genpy", reason="the messages need genpy (run pytest through tools/with_ros.sh)")
     from birs_msgs.msg import RobotStatus
-    from birs_planner import ros_convert
+    from birs_planner.ros import convert as ros_convert
     msg = RobotStatus(robot="jackal1", room_id="w-id", state="waiting", detail="waiting for D01 (held by jackal2)",
                       goal_room="e-id", route_links=["D01"], route_rooms=["s1-id", "e-id"], holding="")
     msg.pose.x, msg.pose.y, msg.pose.theta = 1.0, 2.0, 0.5

@@ -1,8 +1,8 @@
 """Parameter dataclasses read from a parameter source (what nodes do with the ROS server)."""
 import pytest
 
-from birs_planner.astar import CostParams
-from birs_planner.params import dataclass_from_params
+from birs_planner.navigation.astar import CostParams
+from birs_planner.common.params import dataclass_from_params
 from bim_map_merge.inverse_sensor_model import SensorModelParams
 
 

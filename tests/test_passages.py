@@ -3,10 +3,12 @@ storey's passages join, on synthetic floors and on the public IFC models."""
 import numpy as np
 import pytest
 
-from birs_planner import bim, grid as bim_grid
-from birs_planner.passages import PassageParams, find_passages
-from birs_planner.planner import Planner, PlanningError
-from birs_planner.weights import Weights
+from birs_planner import bim
+
+from birs_planner.grid import rasterize as bim_grid
+from birs_planner.bim.passages import PassageParams, find_passages
+from birs_planner.planning.planner import Planner, PlanningError
+from birs_planner.model.weights import Weights
 from conftest import run_script, shared_path
 
 

@@ -6,7 +6,7 @@ import networkx as nx
 import pytest
 
 from birs_planner import bim
-from birs_planner.planner import Planner, PlanningError, mark_visited
+from birs_planner.planning.planner import Planner, PlanningError, mark_visited
 from conftest import SAMPLE_IFC, SAMPLE_NOW, run_script
 
 

@@ -5,8 +5,8 @@ import math
 import pytest
 
 from birs_planner import bim
-from birs_planner.hypergraph import door_weight, node_weights, room_weight_breakdown, scan_age_days
-from birs_planner.weights import Weights
+from birs_planner.planning.hypergraph import door_weight, node_weights, room_weight_breakdown, scan_age_days
+from birs_planner.model.weights import Weights
 
 W = Weights()
 NOW = bim.parse_time("2026-12-01")

@@ -8,8 +8,8 @@ from nav_msgs.msg import OccupancyGrid
 from rospy.numpy_msg import numpy_msg
 
 from birs_msgs.msg import SemanticMap
-from birs_planner import ros_convert as rc
-from birs_planner.gridmap import GridMap
+from birs_planner.ros import convert as rc
+from birs_planner.grid.gridmap import GridMap
 
 
 def wire(msg):

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 from semantic_amcl.pf import (AugmentedMcl, FreeSpaceError, FreeSpaceSampler, RecoveryParams, bin_keys, confirmation_weights,
                               cluster_labels, established_collapsed, estimate_pose, kld_prefix_length, kld_sample_count,
                               log_mean_likelihood, low_variance_resample, normalize_log_weights, occupied_bins)

@@ -19,7 +19,7 @@ def synthetic():
 
 @pytest.fixture(scope="module")
 def sample_grid(sample_building):
-    from birs_planner.grid import rasterize
+    from birs_planner.grid.rasterize import rasterize
     return rasterize(sample_building, resolution=0.05)
 
 
@@ -95,7 +95,7 @@ def test_edge_cases(synthetic, caster):
 
 @pytest.mark.parametrize("caster", FAST)
 def test_exact_traversal_never_slips_through_a_diagonal_one_pixel_wall(caster):
-    from birs_planner.gridmap import GridMap
+    from birs_planner.grid.gridmap import GridMap
     occ = np.zeros((80, 80), dtype=np.int8)
     idx = np.arange(80)
     occ[idx, 79 - idx] = 100  # anti-diagonal wall, one pixel wide, corners touching only
@@ -142,7 +142,7 @@ def test_fast_matches_reference_on_sample_building(sample_grid, caster):
 @pytest.mark.parametrize("caster", FAST)
 @pytest.mark.parametrize("name", ["map.yaml", "willow-full.yaml"])
 def test_fast_matches_reference_on_real_maps(name, caster):
-    from birs_planner.gridmap import load_map_yaml
+    from birs_planner.grid.gridmap import load_map_yaml
     grid = load_map_yaml(str(shared_path("data", "maps", name)))
     frac, dmax, n = agreement(grid, 40, 60, np.random.default_rng(3), caster=caster)
     assert n == 2400 and frac >= 0.99 and dmax < 1e-6
@@ -208,7 +208,7 @@ def test_native_table_build_is_numpys_entry_for_entry(shape, density):
 @pytest.mark.parametrize("name", ["synthetic", "willow-full.yaml"])
 def test_native_table_build_on_real_maps(synthetic, name):
     from semantic_amcl.map.raycast_march import build_tables
-    from birs_planner.gridmap import load_map_yaml
+    from birs_planner.grid.gridmap import load_map_yaml
     grid = synthetic if name == "synthetic" else load_map_yaml(str(shared_path("data", "maps", name)))
     smap = SensorMap.from_grid(grid)
     assert np.array_equal(NativeCaster(smap).table, build_tables(smap.blocking, packed=True))
@@ -239,7 +239,7 @@ def test_safe_jumps_are_safe(synthetic, name):
     """The fast caster's tables: from any point of a cell, along any direction of the octant a
     table block serves, the first blocking cell (or the grid's edge) is at least the tabulated
     safe distance away (what makes skipping ahead exact)."""
-    from birs_planner.gridmap import GridMap, load_map_yaml
+    from birs_planner.grid.gridmap import GridMap, load_map_yaml
     from semantic_amcl.map.raycast_march import BLOCK, OUTSIDE, RUN_UNIT, SAFE_SCALE
     grid = synthetic if name == "synthetic" else load_map_yaml(str(shared_path("data", "maps", name)))
     smap = SensorMap.from_grid(grid)

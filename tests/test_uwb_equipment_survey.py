@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 from uwb_equipment.survey import select_positions, survey_path
 from uwb_equipment.trilateration import principal_spreads
 
@@ -132,7 +132,7 @@ def test_survey_path_stays_inside_the_room_polygon_when_free_space_goes_on():
 
 
 def test_survey_path_on_the_sample_building_open_space(sample_building):
-    from birs_planner import grid as raster
+    from birs_planner.grid import rasterize as raster
     grid = raster.rasterize(sample_building, 0.05)
     room = next(r for r in sample_building.rooms if r.name == "M103")
     path = survey_path(grid, room.footprint, clearance=0.5)

@@ -11,8 +11,8 @@ Phases (one progress line each):
   6. plan and drive back east -> west, through rooms not just visited;
   7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots:
      the overview and a view following the robot, side by side), the findings for the BIM team
-     (findings.bcfzip, as_found.ifc: birs_planner.export) and the mission report
-     (mission_report.html + mission_report.json: birs_planner.report, with the screenshots).
+     (findings.bcfzip, as_found.ifc: birs_planner.reporting.export) and the mission report
+     (mission_report.html + mission_report.json: birs_planner.reporting.report, with the screenshots).
 Exit code 0 only when every phase succeeded.
 """
 import argparse
@@ -77,7 +77,7 @@ def run(args, database, launch):
     viewer = None
     shots = {}
     if not args.no_rviz:
-        from birs_planner.screenshot import OffscreenRviz, ScreenshotError
+        from birs_planner.reporting.screenshot import OffscreenRviz, ScreenshotError
         try:
             # the 64 m building across the 1400 px overview (no side panels in screenshots)
             viewer = OffscreenRviz(os.path.join(ROOT, "rviz", "birs.rviz"), log_dir=args.out, follow_width=700,
@@ -189,7 +189,8 @@ def run(args, database, launch):
     write_plot(args.out, building, samples, report)
     write_markdown(args.out, report)
     progress(7, f"wrote {args.out}/report.md, report.json, plot.png")
-    from birs_planner import export, report as mission_report
+    from birs_planner.reporting import export
+    from birs_planner.reporting import report as mission_report
     building = wait_for_missions(database, 3)  # the merger records each mission just after its end
     for line in export.export(building, os.path.join(args.out, export.BCF_FILE),
                               os.path.join(args.out, export.AS_FOUND_FILE), SAMPLE):
@@ -226,7 +227,7 @@ def write_plot(out, building, samples, report):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    from birs_planner import grid as bim_grid
+    from birs_planner.grid import rasterize as bim_grid
     g = bim_grid.rasterize(building)
     x0, y0 = g.origin
     extent = (x0, x0 + g.width * g.resolution, y0, y0 + g.height * g.resolution)

@@ -126,7 +126,7 @@ def node_rss_mib(caller, exclude=TEST_HELPER_NODES):
 
 
 def _xyyaw(transform):
-    from birs_planner import ros_convert as rc
+    from birs_planner.ros import convert as rc
     tr = transform.transform
     return tr.translation.x, tr.translation.y, rc.quaternion_to_yaw(tr.rotation)
 
@@ -177,7 +177,7 @@ class StackClient:
         moments: whichever of the two subscriptions lags (this client's callbacks share one
         process) adds the distance driven meanwhile, 0.5 m per wall second at rtf 4 with the
         robot at 0.5 m/s; that made up the soak's 1.4 m "worst error"."""
-        from birs_planner import ros_convert as rc
+        from birs_planner.ros import convert as rc
         truth = self.truth
         if not self.recording or truth is None:
             return
@@ -249,9 +249,9 @@ DATE_SLACK_S = 5.0  # stamps are taken a little before they are written
 
 
 def scenario_clock():
-    """The clock the stack dates the database with (same parameters, see birs_planner.clock)."""
+    """The clock the stack dates the database with (same parameters, see birs_planner.planning.clock)."""
     import rospy
-    from birs_planner.clock import ros_date_clock
+    from birs_planner.planning.clock import ros_date_clock
     return ros_date_clock(rospy.get_param, rospy.get_time, rospy.search_param)
 
 
@@ -269,7 +269,8 @@ def check_database(path, before, anchors, span, surveyed=None, storey=None):
     * every date written during the scenario inside ``span``;
     * no room of another storey than the active one touched.
     """
-    from birs_planner import bim, equipment
+    from birs_planner import bim
+    from birs_planner.model import equipment
     after = bim.read(path)
     storey = after.storey_name(storey or "")
     problems, items = [], []

@@ -1,6 +1,6 @@
 # The fleet of launch/fleet.launch on the sample building: names (each robot's namespace and tf
 # prefix) and spawn poses (map frame, metres, yaw in rad). The simulator spawns the first
-# robots:=N of them and each robot's AMCL starts at its pose (birs_planner.fleet.load_fleet).
+# robots:=N of them and each robot's AMCL starts at its pose (birs_planner.planning.fleet.load_fleet).
 # jackal1 and jackal2 start side by side in corridor W, 4.5 and 5.1 m from door D04 (1.2 m wide:
 # one robot at a time), so that the two of them sent north through it meet there.
 robots:

@@ -6,7 +6,7 @@ find_package(catkin REQUIRED COMPONENTS birs_msgs)
 catkin_python_setup()
 catkin_package(CATKIN_DEPENDS birs_msgs)
 
-# The A* search kernel, loaded by birs_planner.astar through ctypes (lands in devel/lib).
+# The A* search kernel, loaded by birs_planner.navigation.astar through ctypes (lands in devel/lib).
 add_library(birs_astar SHARED src/birs_astar.c)
 target_compile_options(birs_astar PRIVATE -O3 -fno-math-errno -fno-trapping-math -std=c99 -Wall -Wextra)
 target_link_libraries(birs_astar m)

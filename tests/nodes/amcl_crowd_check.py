@@ -14,7 +14,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from truth_driving import estimate, pose_errors, wait_for
 
 from birs_msgs.msg import LocalizationStatus
-from birs_planner import ros_convert as rc
+from birs_planner.ros import convert as rc
 
 TURNS = 2  #: full turns in place among the people
 TURN_RATE = 0.8  #: rad/s

@@ -10,7 +10,7 @@ import tf2_ros
 from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, Twist
 from std_srvs.srv import Empty
 
-from birs_planner.ros_convert import pose_to_xyyaw, pose_xyyaw
+from birs_planner.ros.convert import pose_to_xyyaw, pose_xyyaw
 from truth_driving import drive_through, estimate, pose_errors, wait_for
 
 #: from the spawn (2, 28) in corridor W: through door D04 (x = 4, y = 28), east along N (y 26..30)

@@ -11,7 +11,7 @@ from geometry_msgs.msg import Pose2D, PoseStamped, Twist, Vector3
 from truth_driving import drive_through, estimate, pose_errors, wait_for
 
 from birs_msgs.srv import Teleport
-from birs_planner.ros_convert import pose_to_xyyaw
+from birs_planner.ros.convert import pose_to_xyyaw
 
 #: into the open space M103 (x 14..34, y 7..26), facing north; then out through its north door
 #: D12 (24, 26) and east along corridor N. M103 is 180-degree symmetric (doors D11 south and D12

@@ -25,8 +25,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from birs_msgs.msg import NavigateToRoomActionGoal, NavigateToRoomActionResult
 from birs_msgs.srv import GetBuilding, GetMapChanges, SaveMap
-from birs_planner import bim, gridmap
-from birs_planner.mission import mission_id
+from birs_planner import bim
+from birs_planner.grid import gridmap
+from birs_planner.planning.mission import mission_id
 
 from node_control import node_pid, wait_for_new_pid
 

@@ -16,7 +16,8 @@ from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenari
 
 from birs_msgs.msg import LocalizationStatus  # noqa: E402
 from birs_msgs.srv import Export, GetBuilding  # noqa: E402
-from birs_planner import bim, ros_convert as rc  # noqa: E402
+from birs_planner import bim
+from birs_planner.ros import convert as rc  # noqa: E402
 
 
 def amcl_update_summary(statuses):

@@ -13,7 +13,7 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped, Twist
 from rosgraph_msgs.msg import Clock
 
-from birs_planner import ros_convert as rc
+from birs_planner.ros import convert as rc
 
 
 def main():

@@ -13,7 +13,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from scenario import StackClient, node_rss_mib  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
-from birs_planner import ros_convert as rc  # noqa: E402
+from birs_planner.ros import convert as rc  # noqa: E402
 
 GOAL = "V22"  #: the N-S corridor west of the atrium, 70 m away
 MAX_TOTAL_MIB = 2048  #: issue 19: every node together

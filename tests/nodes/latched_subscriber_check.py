@@ -10,7 +10,7 @@ from rospy.exceptions import TransportInitError
 from rospy.impl import tcpros_base
 from std_msgs.msg import String
 
-from birs_planner.ros_wait import LatchedSubscriber
+from birs_planner.ros.wait import LatchedSubscriber
 
 _connect = tcpros_base.TCPROSTransport.connect
 _failed_once = set()

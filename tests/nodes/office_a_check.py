@@ -14,7 +14,8 @@ from scenario import StackClient, node_rss_mib  # noqa: E402
 from navigate_cli import navigate_in_new_process  # noqa: E402
 
 from birs_msgs.srv import GetBuilding  # noqa: E402
-from birs_planner import bim, ros_convert as rc  # noqa: E402
+from birs_planner import bim
+from birs_planner.ros import convert as rc  # noqa: E402
 
 #: Behind door M_Single-Flush ...184835 from corridor 121.
 ROOM_BEHIND_A_DOOR = "115"

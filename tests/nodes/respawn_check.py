@@ -27,7 +27,7 @@ from std_msgs.msg import String
 
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
 from birs_msgs.srv import StartSurvey
-from birs_planner import ros_convert as rc
+from birs_planner.ros import convert as rc
 
 from node_control import node_pid, wait_for_new_pid
 

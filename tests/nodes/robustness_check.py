@@ -23,7 +23,8 @@ from sensor_msgs.msg import LaserScan
 
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomGoal
 from birs_msgs.srv import PlanSemanticPath
-from birs_planner import bim, ros_convert as rc
+from birs_planner import bim
+from birs_planner.ros import convert as rc
 
 import fuzz_requests
 

@@ -18,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
 from birs_msgs.msg import UwbRange
-from birs_planner.ros_convert import pose_to_xyyaw, quaternion_to_yaw
+from birs_planner.ros.convert import pose_to_xyyaw, quaternion_to_yaw
 from jackal_sim2d import config
 
 SPAWN = (2.0, 15.0, 0.0)

@@ -17,7 +17,8 @@ from geometry_msgs.msg import Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 
 from birs_msgs.msg import NavigateToRoomAction, NavigateToRoomActionGoal, NavigateToRoomActionResult, NavigateToRoomGoal
-from birs_planner import bim, ros_convert as rc
+from birs_planner import bim
+from birs_planner.ros import convert as rc
 
 from navigate_cli import navigate_in_new_process
 

@@ -6,7 +6,7 @@ import math
 import rospy
 from geometry_msgs.msg import Twist, Vector3
 
-from birs_planner.ros_convert import quaternion_to_yaw
+from birs_planner.ros.convert import quaternion_to_yaw
 
 
 def wrap(a):

@@ -9,4 +9,4 @@ string quality             # "good" / "fair" / "poor": largest position sd <= 0.
 string source              # "uwb", "ifc" or "manual"
 string[] robots            # the robots whose ranges located it (fleet); empty = unnamed
 time stamp                 # when it was located: ROS time on /equipment and in register_equipment;
-                           # the database date (birs_planner.clock) in get_building
+                           # the database date (birs_planner.planning.clock) in get_building

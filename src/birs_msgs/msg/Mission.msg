@@ -1,4 +1,4 @@
-# One NavigateToRoom goal or survey, as the mission recorder saw it (birs_planner.mission).
+# One NavigateToRoom goal or survey, as the mission recorder saw it (birs_planner.planning.mission).
 string id
 string robot                     # the robot that drove it (fleet); empty = the only robot
 string kind                      # "navigate" or "survey"

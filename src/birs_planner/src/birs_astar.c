@@ -1,4 +1,4 @@
-/* A* on an 8-connected grid of cost factors: the search kernel behind birs_planner.astar.
+/* A* on an 8-connected grid of cost factors: the search kernel behind birs_planner.navigation.astar.
  *
  * Pure C99, no dependencies, loaded by ctypes (which releases the GIL during the call, so
  * concurrent plans run in parallel). Every call allocates its own working memory.

@@ -29,7 +29,7 @@ const WEIGHT_LABELS = {
   door_push: ["pushed door", ""], door_pull: ["pulled door", ""], w_opening: ["door-less passage", ""],
   w_busy: ["narrow, another robot's route", ""],
 };
-// A fleet robot's states (birs_planner.fleet.STATES; "unknown": its follower never reported).
+// A fleet robot's states (birs_planner.planning.fleet.STATES; "unknown": its follower never reported).
 const ROBOT_STATES = ["idle", "driving", "waiting", "stopped", "unknown"];
 const PASSAGE_KIND_LABELS = { opening: "opening", virtual: "virtual boundary", open_boundary: "open boundary" };
 // A plain non-negative decimal: what the server accepts (it also rejects NaN and infinities).

@@ -18,7 +18,7 @@ Two kinds (``bim.CHANGE_KINDS``):
   all the time) and transparent cells (never updated) are not counted.
 
 Evidence cells of one kind are grouped into connected regions (8-connectivity, after joining
-cells closer than ``merge_distance``; birs_planner.morphology, as scipy.ndimage would). New-obstacle evidence is also joined
+cells closer than ``merge_distance``; birs_planner.grid.morphology, as scipy.ndimage would). New-obstacle evidence is also joined
 across up to ``bridge_unseen`` of BIM-free cells that no beam has crossed: the lidar sees only an
 object's faces, and a box passed quickly (or while scans were skipped) may show two end faces
 with its interior and a weak side in between; free space seen between two pieces keeps them
@@ -33,7 +33,7 @@ from typing import Tuple
 
 import numpy as np
 
-from birs_planner import morphology
+from birs_planner.grid import morphology
 
 from .log_odds import logit
 

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from birs_planner import gridmap
+from birs_planner.grid import gridmap
 
 from . import carmen, mapping
 from .log_odds import LogOddsParams

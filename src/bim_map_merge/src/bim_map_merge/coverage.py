@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from birs_planner.grid import polygon_cells
+from birs_planner.grid.rasterize import polygon_cells
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ class RoomArea:
 
 
 def room_areas(grid, rooms):
-    """RoomArea of each room (bim.Room) with free cells on ``grid`` (birs_planner.gridmap.GridMap),
+    """RoomArea of each room (bim.Room) with free cells on ``grid`` (birs_planner.grid.gridmap.GridMap),
     in the order given; a room without any (off the map, or all wall) has no coverage to measure."""
     areas = []
     for room in rooms:

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 
 from .inverse_sensor_model import SensorModelParams
 from .log_odds import LogOddsParams

@@ -1,7 +1,7 @@
 """The merged map: the BIM grid as a log-odds prior, updated scan by scan.
 
     from bim_map_merge.merged_map import MergedMap
-    merged = MergedMap(bim_grid)                       # birs_planner.gridmap.GridMap
+    merged = MergedMap(bim_grid)                       # birs_planner.grid.gridmap.GridMap
     merged.integrate_scan((x, y, yaw), angles, ranges, range_max)
     grid = merged.to_gridmap()                         # trinary occupancy, BIM classes
 
@@ -14,8 +14,8 @@ from dataclasses import astuple
 
 import numpy as np
 
-from birs_planner.cache_files import cached_array, key_of
-from birs_planner.gridmap import GridMap
+from birs_planner.common.cache_files import cached_array, key_of
+from birs_planner.grid.gridmap import GridMap
 
 from . import inverse_sensor_model as ism
 from . import scan_native

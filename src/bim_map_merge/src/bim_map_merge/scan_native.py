@@ -12,7 +12,7 @@ import ctypes
 
 import numpy as np
 
-from birs_planner.native import load_library
+from birs_planner.common.native import load_library
 
 from .inverse_sensor_model import Scratch, SensorModelParams, _beam_geometry
 

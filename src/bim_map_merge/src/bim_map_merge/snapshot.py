@@ -18,7 +18,7 @@ import zipfile
 import numpy as np
 
 from birs_planner import bim
-from birs_planner.atomic_file import replacing
+from birs_planner.common.atomic_file import replacing
 
 from .merged_map import STATE_ARRAYS
 

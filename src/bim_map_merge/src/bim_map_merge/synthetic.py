@@ -11,7 +11,7 @@ in which glass does not stop a beam, plus Gaussian range noise.
 import numpy as np
 
 from birs_planner.bim import MATERIAL_CLASSES
-from birs_planner.gridmap import GridMap
+from birs_planner.grid.gridmap import GridMap
 
 from . import raycasting
 

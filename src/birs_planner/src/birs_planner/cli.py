@@ -8,9 +8,10 @@ import json
 import os
 import sys
 
-from . import bim
-from .gridmap import MapFileError
-from .planner import PlanningError
+from birs_planner import bim
+from birs_planner.model.building import OLD_DATABASE
+from birs_planner.grid.gridmap import MapFileError
+from birs_planner.planning.planner import PlanningError
 
 EXIT_INPUT_ERROR = 2
 
@@ -33,7 +34,7 @@ def run(main, argv=None):
 
 def _fail_fast_if_blocked(path, what, directory=False):
     """Before the (long) work: a regular file where the output's directory must be is an error."""
-    from .atomic_file import refuse_file_in_the_way
+    from birs_planner.common.atomic_file import refuse_file_in_the_way
     refuse_file_in_the_way(path if directory else os.path.dirname(os.path.abspath(path)), what, path)
 
 
@@ -77,7 +78,7 @@ def format_summary(building):
                 how = ", closed off: no door or passage reaches it"
             lines.append(f"    {k}. {_plural(len(names), 'room')}{how}: {', '.join(shown)}")
     if building.passage_params is None:
-        lines.append(f"note: this database was {bim.model.OLD_DATABASE}")
+        lines.append(f"note: this database was {OLD_DATABASE}")
     return "\n".join(lines)
 
 
@@ -92,7 +93,7 @@ def _plural(n, word):
 
 
 def _kinds(counts, with_doors=True):
-    from .passages import KIND_LABELS
+    from birs_planner.bim.passages import KIND_LABELS
     return ", ".join(_plural(n, KIND_LABELS[k]) for k, n in counts.items() if with_doors or k != "door")
 
 
@@ -117,7 +118,7 @@ def storey_reports(building):
 
 
 def _add_passage_options(p):
-    from .passages import PassageParams
+    from birs_planner.bim.passages import PassageParams
     d = PassageParams()
     p.add_argument("--passage-min-width", type=float, default=d.min_width, metavar="M",
                    help=f"narrowest door-less passage: the robot's width plus clearance (default {d.min_width} m)")
@@ -126,7 +127,7 @@ def _add_passage_options(p):
 
 
 def _passage_params(args):
-    from .passages import PassageParams
+    from birs_planner.bim.passages import PassageParams
     return PassageParams(min_width=args.passage_min_width, max_gap=args.passage_max_gap)
 
 
@@ -191,7 +192,7 @@ def format_route(route):
 
 
 def plan_main(argv=None):
-    from .planner import Planner
+    from birs_planner.planning.planner import Planner
     p = argparse.ArgumentParser(
         prog="birs_plan",
         description="Plan the lowest-weight room/door route between two rooms of a building "
@@ -210,8 +211,8 @@ def plan_main(argv=None):
 
 
 def rasterize_main(argv=None):
-    from . import grid as bim_grid
-    from .gridmap import save_map
+    from birs_planner.grid import rasterize as bim_grid
+    from birs_planner.grid.gridmap import save_map
     p = argparse.ArgumentParser(
         prog="birs_rasterize",
         description="Rasterise a building into a ROS map_server map (map.pgm + map.yaml), a "
@@ -243,7 +244,8 @@ def rasterize_main(argv=None):
 
 
 def export_main(argv=None):
-    from . import bcf_export, export
+    from birs_planner.reporting import bcf_export
+    from birs_planner.reporting import export
     p = argparse.ArgumentParser(
         prog="birs_export",
         description="Export what the robot found (map changes, located equipment, scan dates, missions) from a "

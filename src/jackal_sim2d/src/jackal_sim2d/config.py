@@ -12,8 +12,8 @@ from dataclasses import dataclass, field, fields
 import math
 from typing import Tuple
 
-from birs_planner.fleet import FleetFileError, load_fleet
-from birs_planner.params import read_yaml_list
+from birs_planner.planning.fleet import FleetFileError, load_fleet
+from birs_planner.common.params import read_yaml_list
 
 #: Material classes an extra obstacle may have (birs_planner.bim.MATERIAL_CLASSES less "free").
 OBSTACLE_MATERIALS = ("concrete", "drywall", "glass", "door", "furniture", "other")
@@ -410,7 +410,7 @@ def load_obstacles(path):
 
 
 def load_robots(path):
-    """A fleet from YAML (birs_planner.fleet.load_fleet): [(name, (x, y, yaw))]."""
+    """A fleet from YAML (birs_planner.planning.fleet.load_fleet): [(name, (x, y, yaw))]."""
     try:
         return load_fleet(path)
     except FleetFileError as exc:

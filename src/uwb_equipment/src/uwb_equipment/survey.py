@@ -221,7 +221,7 @@ def _lane_runs(safe, lane_rows, min_run_cells):
 def survey_path(grid, room_polygon, clearance=0.5, lane_spacing=2.0, start=None):
     """A boustrophedon survey path over a room's free space: list of (x, y) waypoints.
 
-    ``grid`` is a :class:`birs_planner.gridmap.GridMap`; ``room_polygon`` the room's outline
+    ``grid`` is a :class:`birs_planner.grid.gridmap.GridMap`; ``room_polygon`` the room's outline
     [(x, y), ...] in the map frame. Every waypoint, and every straight leg between two of them,
     stays on free cells inside the room at least ``clearance`` (m) from any occupied or unknown
     cell and from the outline. Lanes run along the longer side of the room's free space,
@@ -298,7 +298,7 @@ def survey_path(grid, room_polygon, clearance=0.5, lane_spacing=2.0, start=None)
 
 
 def main():
-    from birs_planner.gridmap import GridMap
+    from birs_planner.grid.gridmap import GridMap
     occupancy = np.zeros((160, 240), dtype=np.int8)  # 12 x 8 m at 5 cm
     occupancy[[0, -1], :] = occupancy[:, [0, -1]] = 100
     occupancy[60:100, 80:140] = 100  # a 3 x 2 m desk

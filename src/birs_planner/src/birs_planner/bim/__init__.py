@@ -1,4 +1,6 @@
-"""The building model and its two readers/writers.
+"""Reading and writing the building model (birs_planner.model): IFC (bim.ifc, with the passages
+found on its grid, bim.passages, and the model cache), the BIRS XML database (bim.xml), the
+as-found IFC (bim.as_found). The model's names are re-exported here (``bim.Building``).
 
     from birs_planner import bim
     building = bim.read("sample_floor.ifc")        # or a .birs.xml database
@@ -11,9 +13,9 @@ from the model cache (:mod:`birs_planner.bim.cache`).
 import importlib
 import os
 
-from .cache import default_cache_dir
-from . import source
-from .model import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
+from birs_planner.bim.cache import default_cache_dir
+from birs_planner.bim import source
+from birs_planner.model.building import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
                     OUTSIDE, PASSAGE_KINDS, Building, BuildingError, Door, Element, Equipment, MapChange, Mesh,
                     Mission, Passage, Room, RoomCoverage, RoomVisit, Storey, format_time,
                     now_utc, on_storey, parse_time, point_in_polygon, polygon_area)
@@ -23,7 +25,7 @@ __all__ = ["read", "save", "xml", "Building", "BuildingError", "Door", "Element"
            "Mesh", "Passage", "Room", "Storey", "OUTSIDE", "PASSAGE_KINDS", "HAZARD_LEVELS", "MATERIAL_CLASSES",
            "CATEGORIES",
            "CHANGE_KINDS", "parse_time", "format_time", "now_utc", "point_in_polygon", "polygon_area",
-           "is_database", "default_cache_dir", "on_storey", "start_reading"]
+           "is_database", "default_cache_dir", "on_storey", "start_reading", "rasterize_file"]
 
 
 def __getattr__(name):
@@ -61,14 +63,14 @@ def is_database(path):
 def read(path, progress=None, passage_params=None, cache_dir=None):
     """Read a building from an IFC file or a BIRS XML database.
 
-    ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how an IFC's door-less
+    ``passage_params`` (:class:`birs_planner.bim.passages.PassageParams`) says how an IFC's door-less
     passages are found; ``cache_dir`` enables the model cache for IFC input.
     """
     path = str(path)
     if _sniff(path) == "xml":
         return _xml().read(path)
     if cache_dir:
-        from . import cache
+        from birs_planner.bim import cache
         return cache.read_ifc(path, cache_dir, passage_params, progress, import_ifc=_import_ifc)
     building = _import_ifc(path, progress, passage_params)
     building.source_sha256 = source.file_sha256(path)  # a database made from it can find a moved copy
@@ -88,7 +90,7 @@ def start_reading(path, cache_dir, passage_params=None):
             return None
     except BuildingError:
         return None
-    from . import cache
+    from birs_planner.bim import cache
     if cache.has_entry(path, cache_dir, passage_params):
         return None
     pid = os.fork()
@@ -105,7 +107,7 @@ def start_reading(path, cache_dir, passage_params=None):
 def _import_ifc(path, progress, passage_params, cache_dir=None):
     """The IFC import, in a child process (bim.isolated): a file that crashes ifcopenshell's
     native code gives a BuildingError here, not a dead node."""
-    from . import ifc, isolated  # ifcopenshell is only needed for IFC input
+    from birs_planner.bim import ifc, isolated  # ifcopenshell is only needed for IFC input
     try:
         import ifcopenshell.geom  # noqa: F401  (here, so the child starts with it loaded)
     except ImportError as exc:
@@ -117,3 +119,27 @@ def _import_ifc(path, progress, passage_params, cache_dir=None):
 def save(building, path):
     """Write the BIRS XML database atomically; returns the absolute path."""
     return _xml().write(building, path)
+
+
+def rasterize_file(path, storey="", cache_dir=None, progress=None, **options):
+    """(grid, storey name) of the building file ``path`` (IFC or database), read and rasterized
+    (``grid.rasterize.rasterize(..., **options)``) in a child process (bim.isolated).
+
+    For a node that needs the grid and not the model (the map server): the model's parse
+    leaves the heap of the process that read it fragmented (about 10 MiB on Office_A, more on a
+    large floor, which glibc cannot give back); here that heap ends with the child. Errors are
+    BuildingErrors naming the file."""
+    from birs_planner.bim import isolated
+    return isolated.run(str(path), _read_and_rasterize, progress=progress, storey=storey, cache_dir=cache_dir,
+                        options=options)
+
+
+def _read_and_rasterize(path, progress=None, storey="", cache_dir=None, options=None):
+    """rasterize_file's child."""
+    from birs_planner.grid.rasterize import rasterize
+    try:
+        model = read(path, progress=progress, cache_dir=cache_dir)
+        name = model.storey_name(storey)
+        return rasterize(model, storey=name, cache_dir=cache_dir, **(options or {})), name
+    except (ValueError, OSError) as exc:  # an unknown storey or door, an unreadable file: input, not a bug
+        raise BuildingError(f"{path}: {exc}") from None

@@ -15,12 +15,12 @@ import fcntl
 import hashlib
 import os
 
-from ..params import ros_home
-from .model import BuildingError
-from .source import file_sha256
+from birs_planner.common.params import ros_home
+from birs_planner.model.building import BuildingError
+from birs_planner.bim.source import file_sha256
 
 #: Source files whose content is part of the key (relative to this package).
-_READER_FILES = ("ifc.py", "model.py", "xml.py", "birs.xsd", "../passages.py", "../grid.py")
+_READER_FILES = ("ifc.py", "../model/building.py", "xml.py", "birs.xsd", "passages.py", "../grid/rasterize.py")
 _reader_digest = None
 
 
@@ -58,7 +58,7 @@ def entry_path(cache_dir, path, key):
 
 def has_entry(path, cache_dir, passage_params=None):
     """True when the cache holds IFC ``path`` as it is now (read_ifc would only load it)."""
-    from ..passages import PassageParams
+    from birs_planner.bim.passages import PassageParams
     try:
         return os.path.exists(entry_path(cache_dir, path, cache_key(path, passage_params or PassageParams())))
     except OSError:
@@ -71,8 +71,8 @@ def read_ifc(path, cache_dir, passage_params=None, progress=None, import_ifc=Non
     ``import_ifc(path, progress, passage_params, cache_dir)`` does the actual import on a miss
     (it keeps the grids it rasterises in the same directory).
     """
-    from . import xml
-    from ..passages import PassageParams
+    from birs_planner.bim import xml
+    from birs_planner.bim.passages import PassageParams
     passage_params = passage_params or PassageParams()
     try:
         os.makedirs(cache_dir, mode=0o700, exist_ok=True)

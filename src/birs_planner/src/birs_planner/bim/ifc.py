@@ -20,7 +20,7 @@ along its Y axis. The +Y side is the room the door swings into. A side with no r
 Which walls bound a room: ``IfcRelSpaceBoundary`` where the model has any for that room, else
 geometry (the wall's footprint runs along the room's outline for at least 0.5 m).
 
-Door-less passages (:mod:`birs_planner.passages` decides on the BIM grid): an
+Door-less passages (:mod:`birs_planner.bim.passages` decides on the BIM grid): an
 ``IfcOpeningElement`` voiding a wall and filled by nothing, with a room either side of the
 wall; a virtual space boundary (an ``IfcVirtualElement``, or an ``IfcRelSpaceBoundary`` marked
 VIRTUAL) that stands across the lidar plane, between the spaces it bounds; and, found from the
@@ -38,7 +38,7 @@ import threading
 
 import numpy as np
 
-from .model import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey, check_model, on_storey,
+from birs_planner.model.building import (OUTSIDE, Building, BuildingError, Door, Element, Mesh, Room, Storey, check_model, on_storey,
                     parse_time, polygon_area, unit)
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X1", "IFC4X2", "IFC4X3")
@@ -396,7 +396,7 @@ def _describe_current(path):
 def read(path, threads=None, progress=None, passage_params=None, cache_dir=None):
     """IFC file -> :class:`Building`. Raises BuildingError with a one-line message.
 
-    ``passage_params`` (:class:`birs_planner.passages.PassageParams`) says how door-less
+    ``passage_params`` (:class:`birs_planner.bim.passages.PassageParams`) says how door-less
     passages are found; default: a Jackal's width plus clearance, the lidar at 0.3 m.
     ``cache_dir``: where the grids rasterised to find them are kept (see ``grid.rasterize``).
 
@@ -511,7 +511,7 @@ def _read(path, threads, progress, passage_params, cache_dir):
     _read_doors(building, model, scale, meshes, boundaries, finder, storey_of)
 
     # Door-less passages -----------------------------------------------------------------------
-    from ..passages import PassageParams, find_passages
+    from birs_planner.bim.passages import PassageParams, find_passages
     params = passage_params or PassageParams()
     stretches = (_opening_stretches(model, building, finder, storey_of, params.resolution)
                  + _virtual_stretches(model, building, finder, params, scale))
@@ -521,7 +521,7 @@ def _read(path, threads, progress, passage_params, cache_dir):
     return building
 
 
-#: property sets of what birs_export's as-found IFC adds (birs_planner.as_found)
+#: property sets of what birs_export's as-found IFC adds (birs_planner.bim.as_found)
 FINDING_PSETS = ("Pset_BIRS", "Pset_BIRS_Change")
 
 
@@ -546,8 +546,8 @@ def _referencing_space(product):
 
 
 def _read_findings(building, model, path, scale, storey_of):
-    """Equipment items and map changes an as-found IFC holds (see birs_planner.as_found)."""
-    from .model import Equipment, MapChange
+    """Equipment items and map changes an as-found IFC holds (see birs_planner.bim.as_found)."""
+    from birs_planner.model.building import Equipment, MapChange
 
     def number(props, key, label, default=0.0):
         value = props.get(key, default)
@@ -751,7 +751,7 @@ def _opening_stretches(model, building, finder, storey_of, step):
     The wall gives the directions: exporters extrude an opening's body well beyond the wall, so
     its own box says nothing about which way is across."""
     import ifcopenshell.geom
-    from ..passages import PROBE_DEPTH, segment_stretch
+    from birs_planner.bim.passages import PROBE_DEPTH, segment_stretch
     settings = ifcopenshell.geom.settings()
     settings.set("use-world-coords", True)
     walls = {e.id: e for e in building.elements if e.category in ("wall", "curtain_wall") and e.mesh is not None}
@@ -828,7 +828,7 @@ def _virtual_stretches(model, building, finder, params, scale):
     """A stretch for every virtual space boundary (VIRTUAL, or an IfcVirtualElement) that stands
     across the lidar plane: between the two spaces an IfcVirtualElement bounds, else between the
     relating space and the room found on the other side."""
-    from ..passages import PROBE_DEPTH, segment_stretch
+    from birs_planner.bim.passages import PROBE_DEPTH, segment_stretch
     elevation = {s.name: s.elevation for s in building.storeys}
     rooms = finder.rooms
     found, unreadable = [], 0

@@ -16,7 +16,7 @@ import struct
 import threading
 import traceback
 
-from .model import BuildingError
+from birs_planner.model.building import BuildingError
 
 _HEADER = struct.Struct("!Q")
 

@@ -11,7 +11,7 @@ candidate was refused.
 import hashlib
 import os
 
-from .model import BuildingError
+from birs_planner.model.building import BuildingError
 
 
 def file_sha256(path):

@@ -11,10 +11,10 @@ import tempfile
 from lxml import etree
 import numpy as np
 
-from ..atomic_file import ensure_directory
-from . import source
-from ..weights import Weights
-from .model import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
+from birs_planner.common.atomic_file import ensure_directory
+from birs_planner.bim import source
+from birs_planner.model.weights import Weights
+from birs_planner.model.building import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
                     RoomCoverage, RoomVisit, Storey, check_model, format_time, parse_time)
 
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
@@ -321,7 +321,7 @@ def from_element_tree(tree):
 
 def _check_references(building, path):
     """Cross references the XSD cannot express: doors join known rooms, walls exist."""
-    from .model import OUTSIDE
+    from birs_planner.model.building import OUTSIDE
     room_ids = {r.id for r in building.rooms}
     element_ids = {e.id for e in building.elements}
     for d in building.doors:

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from birs_planner.cache_files import load_or_build
+from birs_planner.common.cache_files import load_or_build
 
 #: safe-distance codes (low 16 bits of a table entry); distances stay below SAFE_CAP
 BLOCK = 65535

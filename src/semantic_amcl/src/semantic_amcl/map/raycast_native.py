@@ -14,8 +14,8 @@ import ctypes
 
 import numpy as np
 
-from birs_planner.cache_files import cached_array
-from birs_planner.native import load_library
+from birs_planner.common.cache_files import cached_array
+from birs_planner.common.native import load_library
 
 from .raycast_march import check_table_size, table_shape
 

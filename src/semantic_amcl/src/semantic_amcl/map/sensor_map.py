@@ -27,7 +27,7 @@ OCCUPIED_THRESHOLD = 50
 
 @dataclass(eq=False)
 class SensorMap:
-    """A :class:`birs_planner.gridmap.GridMap` seen through one sensor's detectable classes.
+    """A :class:`birs_planner.grid.gridmap.GridMap` seen through one sensor's detectable classes.
 
     Build with :meth:`from_grid`; ``blocking`` is the (H, W) bool mask of cells that stop a
     beam, row 0 at the map origin like the grid."""

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from birs_planner.morphology import connected_components
+from birs_planner.grid.morphology import connected_components
 
 from .kld import bin_keys
 

@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from .bim import Passage
-from .gridmap import FREE, OCCUPIED
+from birs_planner.bim import Passage
+from birs_planner.grid.gridmap import FREE, OCCUPIED
 
 #: Human names of the kinds, for passage names and reports.
 KIND_LABELS = {"door": "door", "opening": "opening", "virtual": "virtual boundary",
@@ -300,7 +300,7 @@ def _passage_id(stretch, storey, center, taken):
 def find_passages(building, stretches=(), params=None, progress=None, cache_dir=None):
     """Door-less passages of every storey with rooms.
     ``cache_dir``: the grid cache (the map server then finds the storey's grid there)."""
-    from .grid import rasterize
+    from birs_planner.grid.rasterize import rasterize
     params = params or PassageParams()
     by_storey = {}
     for st in stretches:

@@ -11,8 +11,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from ..equipment import quality as _position_quality
-from ..weights import Weights
+from birs_planner.model.equipment import quality as _position_quality
+from birs_planner.model.weights import Weights
 
 #: What to tell people about a building whose ``passage_params`` is None.
 OLD_DATABASE = ("written before BIRS stored passages: only its doors join rooms; re-import the IFC "
@@ -250,7 +250,7 @@ class Equipment:
 
     @property
     def quality(self):
-        """'good' / 'fair' / 'poor' from the covariance ('' when not measured): birs_planner.equipment."""
+        """'good' / 'fair' / 'poor' from the covariance ('' when not measured): birs_planner.model.equipment."""
         return _position_quality(self.covariance_xy)
 
 
@@ -295,7 +295,7 @@ class RoomCoverage:
 
 @dataclass
 class Mission:
-    """One NavigateToRoom goal or one survey, as birs_planner.mission recorded it."""
+    """One NavigateToRoom goal or one survey, as birs_planner.planning.mission recorded it."""
 
     id: str
     kind: str  #: one of MISSION_KINDS

@@ -20,7 +20,7 @@ confirm). When the same search with ``w_h = 0`` would cross high-hazard rooms th
 route avoids, those are reported in ``avoided_hazards`` with a detour message.
 
 Fleet: ``busy`` names the narrow doors and passages other robots' routes cross
-(birs_planner.fleet); each weighs ``w_busy`` more. The route's busy links it still crosses are in
+(birs_planner.planning.fleet); each weighs ``w_busy`` more. The route's busy links it still crosses are in
 ``busy_links`` (the robot waits there for its turn); those the busy-blind route would cross and
 this one goes around are in ``avoided_busy``.
 """
@@ -29,8 +29,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from .bim import OUTSIDE, format_time
-from .hypergraph import Hypergraph, resolve_now
+from birs_planner.bim import OUTSIDE, format_time
+from birs_planner.planning.hypergraph import Hypergraph, resolve_now
 
 
 class PlanningError(Exception):

@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from .cache_files import cached_array, key_of
-from .native import load_library
+from birs_planner.common.cache_files import cached_array, key_of
+from birs_planner.common.native import load_library
 
 #: File families (and format versions) of the disk cache; the most recent few of each are kept.
 COSTMAP_FORMAT = "costmap_v1"
@@ -403,5 +403,5 @@ def _declare(lib):
 
 
 def _kernel():
-    """The C search kernel built by catkin_make (see birs_planner.native)."""
+    """The C search kernel built by catkin_make (see birs_planner.common.native)."""
     return load_library(_KERNEL_NAME, "BIRS_ASTAR_LIB", _declare)

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from .atomic_file import replacing
+from birs_planner.common.atomic_file import replacing
 
 
 def prune_least_recent(directory, prefix, suffix, keep):

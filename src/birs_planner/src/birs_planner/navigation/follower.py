@@ -65,7 +65,7 @@ class FollowerParams:
     #: robot it knows of), each a disc of robot_radius_for_others m
     robot_wait_replan: float = 3.0
     robot_radius_for_others: float = 0.35
-    #: fleet: head-on with another robot and no way around (birs_planner.give_way), the robot due
+    #: fleet: head-on with another robot and no way around (birs_planner.navigation.give_way), the robot due
     #: to give way looks this far (m, by path) for a spot clear of the other's path by
     #: robot_refuge_clearance m; the other one tries too once stopped robot_yield_timeout s
     robot_refuge_distance: float = 10.0
@@ -237,7 +237,7 @@ def robot_on_path(pose, path_ahead, others, clearance):
 def mark_robots(grid, others, radius):
     """A copy of ``grid`` (gridmap.GridMap) with a disc of ``radius`` m occupied at each of
     ``others`` [(x, y)]: the other robots as obstacles, for a path around them."""
-    from .gridmap import OCCUPIED
+    from birs_planner.grid.gridmap import OCCUPIED
     out = grid.copy()
     r = int(math.ceil(radius / grid.resolution))
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]

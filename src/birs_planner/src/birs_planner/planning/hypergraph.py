@@ -1,9 +1,9 @@
 """The building as a directed hypergraph: rooms are nodes, each passage a hyperedge each way.
 
-Passages are the doors and the door-less passages (:mod:`birs_planner.passages`: unfilled
+Passages are the doors and the door-less passages (:mod:`birs_planner.bim.passages`: unfilled
 openings, virtual boundaries, open boundaries); every one joins two rooms of one storey.
 
-Weights follow the paper (section 3), with every value a :class:`~birs_planner.weights.Weights`
+Weights follow the paper (section 3), with every value a :class:`~birs_planner.model.weights.Weights`
 parameter:
 
 * node ``W_V = w_m + w_a + w_s + w_h`` — wall material (curtain wall or not), room area
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .bim import OUTSIDE, now_utc, parse_time
+from birs_planner.bim import OUTSIDE, now_utc, parse_time
 
 HAZARD_CODES = {"none": 0, "low": 1, "high": 2}
 SECONDS_PER_DAY = 86400.0

@@ -6,7 +6,7 @@ and IFC4 sources alike:
 * each located equipment item becomes an ``IfcBuildingElementProxy`` (no geometry: a BIM tool
   shows it at its placement) placed at the estimate, contained in its storey and referenced by
   its IfcSpace, with ``Pset_BIRS``: UwbId, EstimatedAt, ErrorEstimate (m, the largest standard
-  deviation, as everywhere: birs_planner.equipment), and what a re-import needs to give the same
+  deviation, as everywhere: birs_planner.model.equipment), and what a re-import needs to give the same
   item back (Name, HeightAboveFloor, CovarianceXY, RangeCount, PositionSource);
 * each IfcSpace gets ``Pset_BIRS.LastScanDate`` and, once measured, ``ScanCoverage`` (the
   fraction of its floor the lidar observed), and its hazard level and activity, from the database;
@@ -21,9 +21,9 @@ import os
 
 import numpy as np
 
-from . import bim
-from .atomic_file import write_bytes
-from .equipment import has_covariance, uncertainty_m
+from birs_planner import bim
+from birs_planner.common.atomic_file import write_bytes
+from birs_planner.model.equipment import has_covariance, uncertainty_m
 
 EQUIPMENT_PSET = "Pset_BIRS"
 CHANGE_PSET = "Pset_BIRS_Change"
@@ -40,7 +40,7 @@ def source_ifc(building, ifc_path=None):
         if not os.path.isfile(path):
             raise bim.BuildingError(f"the as-found IFC needs the source IFC, {path}: no such file (give --ifc)")
     else:
-        from .bim import source
+        from birs_planner.bim import source
         try:
             path = source.locate(building)  # also a copy moved with the database, checked by content
         except bim.BuildingError as exc:

@@ -7,7 +7,7 @@ which narrow links are busy; the waypoint followers reserve those links through 
   (``robot_width``: the width a robot sweeps, by default a Jackal's inflated footprint, 2 x 0.34 m).
   Two robots cannot pass each other there.
 - **Busy**: a narrow link another live robot's active route still has to cross, or holds.
-  The planner weighs it ``w_busy`` more (birs_planner.weights): the robot waits there for its
+  The planner weighs it ``w_busy`` more (birs_planner.model.weights): the robot waits there for its
   turn, unless a detour weighs less.
 - **Reservation**: one robot at a time drives a narrow link. A follower asks before it drives
   into one and gives it back once through; others wait before it.
@@ -24,7 +24,7 @@ import math
 import re
 from typing import Dict, List
 
-from .params import read_yaml_list
+from birs_planner.common.params import read_yaml_list
 
 #: A robot's name is a ROS name: it is the namespace of its nodes and the prefix of its frames.
 ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")

@@ -17,8 +17,10 @@ import io
 import json
 import os
 
-from . import bcf_export, bim
-from .atomic_file import ensure_directory, write_bytes
+from birs_planner import bim
+
+from birs_planner.reporting import bcf_export
+from birs_planner.common.atomic_file import ensure_directory, write_bytes
 
 HTML_FILE, JSON_FILE = "report.html", "report.json"
 #: Map resolution of the report's picture (m): a 200 m floor stays a few million cells.
@@ -89,7 +91,7 @@ def map_png(building, storey, cache_dir=None, found=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon as PolygonPatch
-    from .grid import class_image, rasterize
+    from birs_planner.grid.rasterize import class_image, rasterize
     grid = rasterize(building, resolution=MAP_RESOLUTION, storey=storey, cache_dir=cache_dir)
     x0, y0 = grid.origin
     extent = (x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution)

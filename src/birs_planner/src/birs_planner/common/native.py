@@ -21,8 +21,8 @@ def load_library(filename, env_var, configure):
     here = pathlib.Path(__file__).resolve()
     dirs = [d for d in os.environ.get("LD_LIBRARY_PATH", "").split(os.pathsep) if d]
     dirs += [os.path.join(p, "lib") for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
-    if len(here.parents) > 4:  # <ws>/src/birs_planner/src/birs_planner/native.py
-        dirs.append(str(here.parents[4] / "devel" / "lib"))
+    if len(here.parents) > 5:  # <ws>/src/birs_planner/src/birs_planner/common/native.py
+        dirs.append(str(here.parents[5] / "devel" / "lib"))
     candidates = ([os.environ[env_var]] if os.environ.get(env_var) else []) + [os.path.join(d, filename) for d in dirs]
     for path in candidates:
         if os.path.isfile(path):

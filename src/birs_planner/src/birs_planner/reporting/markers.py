@@ -3,8 +3,8 @@ from geometry_msgs.msg import Point, Vector3
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from . import bim
-from .hypergraph import scan_age_days
+from birs_planner import bim
+from birs_planner.planning.hypergraph import scan_age_days
 
 HAZARD_COLOURS = {"high": (0.9, 0.1, 0.1, 1.0), "low": (1.0, 0.6, 0.0, 1.0), "none": (0.2, 0.4, 0.8, 0.9)}
 

@@ -1,6 +1,6 @@
 """Giving way: how two robots that meet head-on where they cannot pass get out of each other's way.
 
-Door reservations (birs_planner.fleet) keep two robots out of one narrow door, but a corridor
+Door reservations (birs_planner.planning.fleet) keep two robots out of one narrow door, but a corridor
 is a room: nothing reserves it, and one too narrow to pass in (Office A's corridor 121 with
 two Jackals) ends with both robots stopped nose to nose, each waiting for the other, until
 both goals time out. The rule here, which every follower applies on its own from what it knows

@@ -117,7 +117,7 @@ def navigate(goal, action="navigate_to_room", server_timeout=60.0, result_timeou
     (rospy.ROSException names what was missing), PREEMPTED/RECALLED when ``result_timeout``
     passed (the goal is cancelled then). rospy must be initialised."""
     from birs_msgs.msg import NavigateToRoomAction
-    from .ros_wait import wait_for_clock
+    from birs_planner.ros.wait import wait_for_clock
     started = time.monotonic()
     wait_for_clock(server_timeout)  # before any ROS-time stamp or timeout (see the module docstring)
     client = actionlib.SimpleActionClient(action, NavigateToRoomAction)

@@ -1,6 +1,6 @@
 """What one mission did: the rooms the robot was in and when, how far it drove, how well it
 was localized. The merger feeds it (it has the scans, so the coverage); the result is a
-bim.Mission for the database and the mission report (birs_planner.report).
+bim.Mission for the database and the mission report (birs_planner.reporting.report).
 
     recorder = MissionRecorder(building, storey)
     recorder.start("navigate", "S4", "goal-1", when)
@@ -28,7 +28,7 @@ import datetime
 import math
 import re
 
-from . import bim
+from birs_planner import bim
 
 #: The UWB locator's ~survey_status (std_msgs/String) is "STATE: text": SURVEY_RUNNING and the
 #: room when a survey starts, then its outcome (one of bim.MISSION_OUTCOMES) and a summary.

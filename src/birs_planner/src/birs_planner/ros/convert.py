@@ -22,9 +22,11 @@ from birs_msgs.msg import Room as RoomMsg
 from birs_msgs.msg import SemanticMap, SemanticStep
 from birs_msgs.msg import Weights as WeightsMsg
 
-from . import bim, fleet
-from .gridmap import GridMap
-from .weights import Weights
+from birs_planner import bim
+
+from birs_planner.planning import fleet
+from birs_planner.grid.gridmap import GridMap
+from birs_planner.model.weights import Weights
 
 
 # -- small geometry helpers ---------------------------------------------------------------------

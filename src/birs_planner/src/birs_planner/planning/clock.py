@@ -18,7 +18,7 @@ All nodes of one simulated launch therefore agree on every date.
 import datetime as _dt
 import time
 
-from .bim import parse_time
+from birs_planner.bim import parse_time
 
 _EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc)
 

@@ -3,7 +3,7 @@
 Room weight  W_V = w_m + w_a + w_s + w_h
 Door weight  W_E = door_push | door_pull, by direction of travel; a door-less passage
 (unfilled opening, virtual boundary, open boundary) weighs w_opening either way.
-Fleet: a narrow door or passage (birs_planner.fleet) that another robot's active route crosses
+Fleet: a narrow door or passage (birs_planner.planning.fleet) that another robot's active route crosses
 weighs w_busy more, the cost of waiting for it; a detour that weighs less is taken instead.
 
 Field names match ``birs_msgs/Weights`` one to one, so conversion is by name.

@@ -11,12 +11,15 @@ import math
 import os
 import threading
 
-from . import bim, equipment
-from .planner import Planner, mark_visited
-from .clock import DateClock
-from .fleet import check_robot_name
-from .hypergraph import resolve_now
-from .params import ros_home
+from birs_planner import bim
+from birs_planner.model.building import OLD_DATABASE
+
+from birs_planner.model import equipment
+from birs_planner.planning.planner import Planner, mark_visited
+from birs_planner.planning.clock import DateClock
+from birs_planner.planning.fleet import check_robot_name
+from birs_planner.planning.hypergraph import resolve_now
+from birs_planner.common.params import ros_home
 
 
 def default_database_path(building_path):
@@ -85,7 +88,7 @@ class BuildingStore:
         if os.path.exists(database_path) and not reset:
             building = bim.read(database_path)
             if building.passage_params is None and bim.is_database(building_path):
-                notes.append(f"{database_path}: {bim.model.OLD_DATABASE}")
+                notes.append(f"{database_path}: {OLD_DATABASE}")
             elif building.passage_params is None:
                 notes.append(_add_passages(building, bim.read(building_path, progress=progress, cache_dir=cache_dir),
                                            database_path))
@@ -110,7 +113,7 @@ class BuildingStore:
 
     # -- queries ---------------------------------------------------------------------------
     def plan(self, start, goal, now=None, busy=()):
-        """``busy``: narrow links other robots use (birs_planner.fleet), weighed w_busy more."""
+        """``busy``: narrow links other robots use (birs_planner.planning.fleet), weighed w_busy more."""
         with self.lock:
             return self.planner.plan(start, goal, now=self.now(now), busy=busy)
 
@@ -185,7 +188,7 @@ class BuildingStore:
     def register_equipment(self, item):
         """Add or update (same id) an equipment item; its room is the one of the active storey
         containing it. An item already stored is replaced only by a better estimate (see
-        birs_planner.equipment.replaces). Returns (the item's room, replaced, why)."""
+        birs_planner.model.equipment.replaces). Returns (the item's room, replaced, why)."""
         with self.lock:
             b = self.building
             stored = next((q for q in b.equipment if q.id == item.id), None)

@@ -33,8 +33,8 @@ import uuid
 
 import numpy as np
 
-from .atomic_file import write_bytes
-from .equipment import UNCERTAINTY_NAME, has_covariance, uncertainty_m
+from birs_planner.common.atomic_file import write_bytes
+from birs_planner.model.equipment import UNCERTAINTY_NAME, has_covariance, uncertainty_m
 
 BCF_VERSIONS = ("2.1", "3.0")
 DEFAULT_AUTHOR = "birs@robot.site"
@@ -215,7 +215,7 @@ class Snapshots:
 
     def _picture(self, storey):
         if storey not in self._pictures:
-            from .grid import class_image, rasterize
+            from birs_planner.grid.rasterize import class_image, rasterize
             grid = rasterize(self.building, resolution=self.resolution, storey=storey, cache_dir=self.cache_dir)
             self._pictures[storey] = (grid, class_image(grid))
         return self._pictures[storey]
@@ -223,7 +223,7 @@ class Snapshots:
     def png(self, finding):
         """PNG bytes: the map ``view_width`` across around ``finding``, north up, the finding's
         box outlined in red (an equipment item gets a cross at its estimate too)."""
-        from .operator_gui import encode_png
+        from birs_planner.gui.operator_gui import encode_png
         grid, image = self._picture(finding.storey)
         res, (ox, oy) = grid.resolution, grid.origin
         half = view_width(finding) / 2.0

@@ -8,7 +8,7 @@ The server validates every request body strictly and answers:
 * 409 ``{"error": ...}`` when the request is valid but the fleet cannot take it now (no free robot);
 * 503 ``{"error": "stack not running: <what> unavailable"}`` when the backend cannot reach ROS;
 * 404 / 405 for unknown paths and methods; 500 (logged, no traceback sent) for bugs;
-* 401 / 403 / 415 / 429 for requests refused by the access policy (birs_planner.web_access):
+* 401 / 403 / 415 / 429 for requests refused by the access policy (birs_planner.gui.web_access):
   no or wrong token on a non-loopback binding, cross-origin or non-JSON POSTs, a Host that is not
   loopback on a loopback binding, too many wrong tokens. A refused request changes nothing.
 
@@ -36,8 +36,8 @@ API::
                          of this server returned: the URL names no path)
 
 Fleet (the backend's ``robots()`` names robots; [] = a lone robot: no "robot" needed, answers
-say "robot": ""). A robot's state is idle, driving, waiting, stopped (birs_planner.fleet) or
-unknown (never heard from). ``robot`` is validated as a robot name (birs_planner.fleet) of the
+say "robot": ""). A robot's state is idle, driving, waiting, stopped (birs_planner.planning.fleet) or
+unknown (never heard from). ``robot`` is validated as a robot name (birs_planner.planning.fleet) of the
 fleet; "" or absent means: for plan and navigate, the nearest free robot (fleet.nearest_free_robot:
 idle, with a pose, shortest route from its room to the goal, fleet.route_length; a plan is
 previewed for it, not started), 409 when no robot is free; for cancel, nothing: a fleet's cancel
@@ -59,10 +59,16 @@ import zlib
 
 import numpy as np
 
-from . import bim, fleet, hypergraph, web_access
-from .weights import Weights
+from birs_planner import bim
 
-DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "web"))
+from birs_planner.planning import fleet
+
+from birs_planner.planning import hypergraph
+
+from birs_planner.gui import web_access
+from birs_planner.model.weights import Weights
+
+DEFAULT_WEB_ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "web"))
 MAX_BODY_BYTES = 64 * 1024
 #: exports whose files the page may still download (older ones: export again)
 MAX_EXPORTS = 8
@@ -157,7 +163,7 @@ class Backend:
         return bim.now_utc()
 
     def semantic_map(self):
-        """The BIM grid (birs_planner.gridmap.GridMap)."""
+        """The BIM grid (birs_planner.grid.gridmap.GridMap)."""
         raise NotImplementedError
 
     def weights(self):
@@ -173,7 +179,7 @@ class Backend:
         return []
 
     def robot_states(self):
-        """birs_planner.fleet.RobotState of each robot of robots(), as last heard (a robot never
+        """birs_planner.planning.fleet.RobotState of each robot of robots(), as last heard (a robot never
         heard: NaN pose, state "unknown"); the nearest free robot is chosen among them."""
         return []
 

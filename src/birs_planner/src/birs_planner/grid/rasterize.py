@@ -7,7 +7,7 @@ wall thinner than a cell still shows), with the element's material class. So, at
 
 * door openings are free (the wall is cut there; door leaves are open unless listed in
   ``closed_doors``), and the cells of the opening are marked free even where no IfcSpace
-  covers them; so are the strips of the door-less passages (:mod:`birs_planner.passages`);
+  covers them; so are the strips of the door-less passages (:mod:`birs_planner.bim.passages`);
 * a window's sill is wall, its glass (above the sill) is not in the slice;
 * a curtain wall is class "glass".
 
@@ -21,10 +21,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .atomic_file import replacing
-from .bim import MATERIAL_CLASSES, isolated, on_storey
-from .cache_files import prune_least_recent
-from .gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
+from birs_planner.common.atomic_file import replacing
+from birs_planner.model.building import MATERIAL_CLASSES, on_storey
+from birs_planner.common.cache_files import prune_least_recent
+from birs_planner.grid.gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
 
 CLASS_ID = {name: i for i, name in enumerate(MATERIAL_CLASSES)}
 #: Drawing order: later classes win where two elements share a cell (glass first, so a
@@ -208,29 +208,6 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     # what drawing them with the rooms would give: elements stay occupied, only unknown turns free
     grid.occupancy[strips & (grid.occupancy == UNKNOWN)] = FREE
     return grid
-
-
-def rasterize_file(path, storey="", cache_dir=None, progress=None, **options):
-    """(grid, storey name) of the building file ``path`` (IFC or database), read and rasterized
-    (``rasterize(..., **options)``) in a child process (bim.isolated).
-
-    For a node that needs the grid and not the model (the map server): the model's parse
-    leaves the heap of the process that read it fragmented (about 10 MiB on Office_A, more on a
-    large floor, which glibc cannot give back); here that heap ends with the child. Errors are
-    BuildingErrors naming the file."""
-    return isolated.run(str(path), _read_and_rasterize, progress=progress, storey=storey, cache_dir=cache_dir,
-                        options=options)
-
-
-def _read_and_rasterize(path, progress=None, storey="", cache_dir=None, options=None):
-    """rasterize_file's child."""
-    from . import bim
-    try:
-        model = bim.read(path, progress=progress, cache_dir=cache_dir)
-        name = model.storey_name(storey)
-        return rasterize(model, storey=name, cache_dir=cache_dir, **(options or {})), name
-    except (ValueError, OSError) as exc:  # an unknown storey or door, an unreadable file: input, not a bug
-        raise bim.BuildingError(f"{path}: {exc}") from None
 
 
 def _base_grid(building, opts, level):

@@ -10,8 +10,14 @@ import datetime as _dt
 import os
 import re
 
-from . import as_found, bcf_export, bim, report
-from .atomic_file import ensure_directory, writable_directory, writable_output, write_bytes
+from birs_planner import bim
+
+from birs_planner.bim import as_found
+
+from birs_planner.reporting import bcf_export
+
+from birs_planner.reporting import report
+from birs_planner.common.atomic_file import ensure_directory, writable_directory, writable_output, write_bytes
 
 BCF_FILE, AS_FOUND_FILE = "findings.bcfzip", "as_found.ifc"
 REPORT_FILES = (report.HTML_FILE, report.JSON_FILE)
