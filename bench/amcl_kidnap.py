@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Kidnapped robot: how often, and how fast, semantic AMCL finds a teleported robot.
 
-The rostest tests/amcl_kidnap.test drives one kidnapping in jackal_sim2d in real time; this
+The rostest tests/integration/amcl_kidnap.test drives one kidnapping in jackal_sim2d in real time; this
 bench replays the same kind of drive offline, many times, so a change to the filter can be
 judged on a recovery *rate* rather than on one run. Per trial: the robot is localized in corridor N of the
 sample building, is teleported to a target (odometry does not see the jump), then drives a route
@@ -39,11 +39,11 @@ from semantic_amcl.sensors import Scan  # noqa: E402
 from semantic_amcl.transforms import compose, map_to_odom  # noqa: E402
 from semantic_amcl_helpers import noisy_odometry, polyline_poses, simulate_scan  # noqa: E402
 
-SPEED, TURN_RATE = 0.8, 1.0  # m/s and rad/s, as tests/nodes/truth_driving.drive_through
+SPEED, TURN_RATE = 0.8, 1.0  # m/s and rad/s, as tests/integration/nodes/truth_driving.drive_through
 DEADLINE_S, HOLD_S, TOLERANCE = 30.0, 3.0, (0.5, 0.15)
 #: name: (teleport target x, y, yaw; the route driven from there), in the sample building
 TARGETS = {
-    # tests/amcl_kidnap.test: into the open space, out through D12 and east along corridor N
+    # tests/integration/amcl_kidnap.test: into the open space, out through D12 and east along corridor N
     "m103": ((24.0, 14.0, math.pi / 2), [(24.0, 22.0), (24.0, 26.0), (24.0, 28.0), (30.0, 28.0), (36.0, 28.0)]),
     "m102": ((9.0, 19.0, math.pi / 2), [(9.0, 24.0), (9.0, 26.0), (9.0, 28.0), (12.0, 28.0)]),
     "m104": ((40.0, 13.0, -math.pi / 2), [(40.0, 9.0), (40.0, 7.0), (40.0, 5.5), (37.0, 5.5)]),

@@ -29,7 +29,7 @@ import time
 import urllib.request
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-sys.path[:0] = [os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests", "nodes")]
+sys.path[:0] = [os.path.join(ROOT, "tools"), os.path.join(ROOT, "tests", "integration", "nodes")]
 from scenario import StackClient, bench_stack  # noqa: E402
 
 #: ten rooms in an order that crosses the whole floor (W, N, the offices, E, S2, the stores)

@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- Not built by catkin: tests/ is put on ROS_PACKAGE_PATH by tools/with_ros.sh so that
-     rostest .test files can name the test nodes in tests/nodes as pkg="birs_tests". -->
+     rostest .test files can name the test nodes in tests/integration/nodes as pkg="birs_tests". -->
 <package format="2">
   <name>birs_tests</name>
   <version>0.1.0</version>

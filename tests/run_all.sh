@@ -2,7 +2,7 @@
 # Every test: pytest unit tests (in parallel, one worker per core; beside them, in a second lane,
 # the rostests that measure no timing), then each other rostest .test file under tests/, one
 # after another. Ends with a table of each suite's time and result (and, for
-# the simulated rostests, whether the stack kept up with the simulator: tests/nodes/stack_rates.py)
+# the simulated rostests, whether the stack kept up with the simulator: tests/integration/nodes/stack_rates.py)
 # and one line "N passed, N failed, N skipped" summing both; exits 1 on any failure.
 #   tests/run_all.sh               everything (make test)
 #   tests/run_all.sh --unit-only   the unit tests only, no ROS master (make test-quick)
@@ -17,7 +17,7 @@ for arg in "$@"; do
     --unit-only) unit_only=true ;;
     -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "run_all: unknown option $arg (see --help)" >&2; exit 2 ;;
-    *) [ -e "$root/tests/$arg.test" ] || { echo "run_all: no rostest tests/$arg.test" >&2; exit 2; }
+    *) [ -e "$root/tests/integration/$arg.test" ] || { echo "run_all: no rostest tests/integration/$arg.test" >&2; exit 2; }
        only+=("$arg") ;;
   esac
 done
@@ -36,7 +36,7 @@ run() { "$root/tools/with_ros.sh" "$@"; }
 # one line per suite for the closing table: name, wall seconds, result
 record() { printf '%s\t%s\t%s\n' "$1" "$2" "$3" >> "$results/suites.tsv"; }
 
-# The large floor (tests/large_floor.test and tests/test_large_floor.py) is made at test time
+# The large floor (tests/integration/large_floor.test and tests/birs_planner/test_large_floor.py) is made at test time
 # (3.5 MB, ~15 s), and again when its generator changed; the unit tests read the same file.
 floor="$root/build/large_floor/large_floor.ifc"
 data="$root/src/birs_planner/data"
@@ -78,7 +78,7 @@ rostest_one() {
 # says "make test: beside pytest" and runs in a second lane while the unit tests run
 beside=() alone=()
 if ! $unit_only; then
-  for t in "$root"/tests/*.test; do
+  for t in "$root"/tests/integration/*.test; do
     [ -e "$t" ] || continue
     name="$(basename "$t" .test)"
     if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
@@ -104,7 +104,7 @@ start=$(date +%s)
 # one worker per core (pytest-xdist), a test file per worker (its module fixtures made once); numpy's
 # BLAS threads would only compete with the other worker
 OPENBLAS_NUM_THREADS=1 run python3 -m pytest "$root/tests" -q -p no:cacheprovider -n auto --dist loadfile --durations=15 \
-  --ignore="$root/tests/nodes" -c "$root/pytest.ini" --rootdir="$root" \
+  --ignore="$root/tests/integration/nodes" -c "$root/pytest.ini" --rootdir="$root" \
   --junitxml="$results/pytest.xml" -o junit_family=xunit2
 pytest_rc=$?
 record pytest $(( $(date +%s) - start )) "$([ $pytest_rc -eq 0 ] && echo ok || echo FAILED)"

@@ -11,7 +11,7 @@ Before that line, where the run left them (tests/run_all.sh), one table of where
 each suite's wall time and result from ``suites.tsv`` (name, seconds, result per line), sorted
 by time, and the run's wall time (``wall_seconds``; without it, the sum: suites run beside
 pytest overlap it); and for the simulated rostests, from ``rates/<suite>.json``
-(tests/nodes/stack_rates.py), the simulator's real-time factor (asked and achieved) and the
+(tests/integration/nodes/stack_rates.py), the simulator's real-time factor (asked and achieved) and the
 worst window of AMCL's share of scans, the follower's control rate and the merger's share.
 """
 import argparse

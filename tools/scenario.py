@@ -1,5 +1,5 @@
 """The paper's scenario as a ROS client, shared by `make demo` (tools/demo.py) and the
-end-to-end rostest (tests/nodes/e2e_check.py): wait for the stack, plan, drive with
+end-to-end rostest (tests/integration/nodes/e2e_check.py): wait for the stack, plan, drive with
 NavigateToRoom while recording AMCL against ground truth, read the map changes, survey for
 UWB equipment. rospy must be initialised by the caller.
 """
@@ -100,7 +100,7 @@ def master_online():
         return False
 
 
-#: nodes a rostest runs beside the stack to watch it (tests/nodes/stack_rates.py): not the stack's
+#: nodes a rostest runs beside the stack to watch it (tests/integration/nodes/stack_rates.py): not the stack's
 TEST_HELPER_NODES = ("/stack_rates",)
 
 

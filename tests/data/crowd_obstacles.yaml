@@ -1,4 +1,4 @@
-# tests/amcl_crowd.test: 10 people (0.35 m boxes, 1.7 m tall, not in the BIM) stand around the
+# tests/integration/amcl_crowd.test: 10 people (0.35 m boxes, 1.7 m tall, not in the BIM) stand around the
 # robot at (43, 5.5) in corridor S2 (y 4..7), their centres 0.7 m from it from bearing 60 to 300
 # degrees, 0.35 m apart, leaving the way east free: from the robot they hide about 70 % of the
 # lidar's directions. With the filter as it was (no clutter filter, a collapse taken at once)

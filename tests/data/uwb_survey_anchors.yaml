@@ -1,4 +1,4 @@
-# UWB anchors of the uwb_survey rostest (tests/uwb_survey.test), sample building
+# UWB anchors of the uwb_survey rostest (tests/integration/uwb_survey.test), sample building
 # src/birs_planner/data/sample_floor.ifc. The robot surveys M104 LABORATOIRE (x 34-46, y 7-16) only:
 #   L1 is inside M104, line of sight from the whole survey path;
 #   W1 is in the neighbouring M105 ATELIER (x 46-56), 1 m behind the wall x = 46 and higher up:

@@ -1,7 +1,7 @@
 # bim_map_merge merger defaults for a robot localized by AMCL (loaded by launch/merger.launch;
 # override with params:=file.yaml). The library defaults (the literature's inverse sensor model)
 # assume exact poses; AMCL's are off by ~0.05-0.1 m and, briefly, 0.3 m. Measured on the
-# end-to-end scenario (tests/e2e_scenario.test): with the library defaults the merger reported
+# end-to-end scenario (tests/integration/e2e_scenario.test): with the library defaults the merger reported
 # ~60 spurious changes along walls and split the pallet in two; with these, the pallet alone
 # plus 0-4 small wall-face strips.
 max_range: 8.0          # m: returns beyond only clear, up to max_clear_range (a 0.5 deg heading

@@ -77,7 +77,7 @@ laser_lambda_short: 0.1
 laser_likelihood_max_dist: 2.0
 # product (the paper's equation) instead of amcl's cube_sum: sharper, so KLD keeps fewer particles
 # and, with recovery_candidates, a kidnapped robot is found far more often (bench/amcl_kidnap.py,
-# M103 as in tests/amcl_kidnap.test: 60 of 60 trials within 30 s, vs 29 of 40 with cube_sum and
+# M103 as in tests/integration/amcl_kidnap.test: 60 of 60 trials within 30 s, vs 29 of 40 with cube_sum and
 # uniform injection); as good on the real Intel log (bench/amcl_real.py: mean error 0.066 m
 # either way) and better along the glass corridor (bench/amcl_glass.py: 0.04 m vs 0.11 m).
 laser_beam_combination: product   # cube_sum (amcl) | product

@@ -72,7 +72,7 @@ def belief_sample(weights, k):
 
 def normal_cdf(x):
     """Phi(x) of the standard normal, to 1.5e-7 (Abramowitz & Stegun 7.1.26 for erf): the AMCL
-    node does not load scipy (its memory is budgeted, tests/nodes/office_a_check.py)."""
+    node does not load scipy (its memory is budgeted, tests/integration/nodes/office_a_check.py)."""
     z = np.abs(np.asarray(x, dtype=np.float64)) / math.sqrt(2.0)
     t = 1.0 / (1.0 + 0.3275911 * z)
     poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))))

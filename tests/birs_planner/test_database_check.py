@@ -10,7 +10,7 @@ import pytest
 
 from birs_planner import bim
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from scenario import check_database  # noqa: E402
 
 UTC = dt.timezone.utc

@@ -1,5 +1,5 @@
 """Graceful under CPU starvation: AMCL's time budget, the follower's localization gate and the
-merger's pose gate (the pure parts; tests/e2e_scenario.test runs them under a CPU hog)."""
+merger's pose gate (the pure parts; tests/integration/e2e_scenario.test runs them under a CPU hog)."""
 import math
 
 import numpy as np

@@ -67,7 +67,7 @@ def crowd_run(intel, **params):
     ranges = np.array([s.ranges for s in scans[first:end]])
     crowded, shares = crowd_ranges(ranges, angles, truth[first:end], [(a - first, b - first) for a, b in CROWD],
                                    np.random.default_rng(0))
-    config = os.path.join(os.path.dirname(__file__), "..", "src", "semantic_amcl", "config", "amcl.yaml")
+    config = os.path.join(os.path.dirname(__file__), "..", "..", "src", "semantic_amcl", "config", "amcl.yaml")
     with open(config) as f:
         values = {k: v for k, v in yaml.safe_load(f).items() if k.startswith(("recovery_", "laser_clutter"))}
     values.update(max_particles=1000, min_particles=100, laser_max_beams=30, laser_beam_combination="product",

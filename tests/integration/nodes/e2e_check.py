@@ -11,7 +11,7 @@ import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "tools"))
 from scenario import GOAL_ROOM, START_ROOM, StackClient, check_database, scenario_truth  # noqa: E402
 
 from birs_msgs.msg import LocalizationStatus  # noqa: E402

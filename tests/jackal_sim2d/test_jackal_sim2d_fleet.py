@@ -113,7 +113,7 @@ def test_a_bad_fleet_file_is_a_config_error_naming_the_file(tmp_path):
 
 def test_the_sample_fleet_file_spawns_two_robots_facing_each_other(sample_building):
     import pathlib
-    sample = pathlib.Path(__file__).resolve().parents[1] / "src/jackal_sim2d/config/robots_sample.yaml"
+    sample = pathlib.Path(__file__).resolve().parents[2] / "src/jackal_sim2d/config/robots_sample.yaml"
     robots = config.load_robots(str(sample))
     assert [name for name, _ in robots] == ["jackal1", "jackal2"]
     assert robots[1][1][2] == pytest.approx(-math.pi / 2, abs=1e-3)

@@ -1,4 +1,4 @@
-"""The rate figures of tests/nodes/stack_rates.py (did the stack keep up with a simulator run
+"""The rate figures of tests/integration/nodes/stack_rates.py (did the stack keep up with a simulator run
 faster than real time?) and the closing table of make test that shows them."""
 import json
 import subprocess
@@ -8,7 +8,7 @@ import pytest
 
 from conftest import ROOT
 
-sys.path.insert(0, str(ROOT / "tests" / "nodes"))
+sys.path.insert(0, str(ROOT / "tests" / "integration" / "nodes"))
 import stack_rates  # noqa: E402
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest node of tests/bim_map_merge.test (not named test_*.py, so pytest does not collect it).
+"""rostest node of tests/integration/bim_map_merge.test (not named test_*.py, so pytest does not collect it).
 
 The merger on jackal_sim2d: the robot drives east along corridor S2 past a pallet the BIM does
 not have; the merger must report it (and nothing else) as one new obstacle in S2, show

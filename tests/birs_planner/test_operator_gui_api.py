@@ -24,7 +24,7 @@ from birs_planner.gui import operator_gui as gui
 from birs_planner.grid.gridmap import GridMap
 from birs_planner.model.weights import Weights
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUT = ROOT / "out" / "gui"
 CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
