@@ -15,8 +15,9 @@ import os
 
 from birs_planner.bim.cache import default_cache_dir
 from birs_planner.bim import source
-from birs_planner.model.building import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
-                    OUTSIDE, PASSAGE_KINDS, Building, BuildingError, Door, Element, Equipment, MapChange, Mesh,
+from birs_planner.model.building import Building, BuildingError
+from birs_planner.model.elements import (CATEGORIES, CHANGE_KINDS, HAZARD_LEVELS, MATERIAL_CLASSES, MISSION_KINDS, MISSION_OUTCOMES,
+                    OUTSIDE, PASSAGE_KINDS, Door, Element, Equipment, MapChange, Mesh,
                     Mission, Passage, Room, RoomCoverage, RoomVisit, Storey, format_time,
                     now_utc, on_storey, parse_time, point_in_polygon, polygon_area)
 

@@ -14,8 +14,9 @@ import numpy as np
 from birs_planner.common.atomic_file import ensure_directory
 from birs_planner.bim import source
 from birs_planner.model.weights import Weights
-from birs_planner.model.building import (Building, BuildingError, Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
-                    RoomCoverage, RoomVisit, Storey, check_model, format_time, parse_time)
+from birs_planner.model.building import Building, BuildingError, check_model
+from birs_planner.model.elements import (Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
+                    RoomCoverage, RoomVisit, Storey, format_time, parse_time)
 
 SCHEMA_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "birs.xsd")
 FORMAT_VERSION = "1"
@@ -321,7 +322,7 @@ def from_element_tree(tree):
 
 def _check_references(building, path):
     """Cross references the XSD cannot express: doors join known rooms, walls exist."""
-    from birs_planner.model.building import OUTSIDE
+    from birs_planner.model.elements import OUTSIDE
     room_ids = {r.id for r in building.rooms}
     element_ids = {e.id for e in building.elements}
     for d in building.doors:

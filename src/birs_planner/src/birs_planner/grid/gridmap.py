@@ -27,7 +27,7 @@ from typing import List, Tuple
 import numpy as np
 import yaml
 
-from birs_planner.model.building import MATERIAL_CLASSES
+from birs_planner.model.elements import MATERIAL_CLASSES
 from birs_planner.common.atomic_file import ensure_directory, write_bytes
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1

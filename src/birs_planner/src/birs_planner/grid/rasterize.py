@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from birs_planner.common.atomic_file import replacing
-from birs_planner.model.building import MATERIAL_CLASSES, on_storey
+from birs_planner.model.elements import MATERIAL_CLASSES, on_storey
 from birs_planner.common.cache_files import prune_least_recent
 from birs_planner.grid.gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
 
