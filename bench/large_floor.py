@@ -37,7 +37,7 @@ sys.path[:0] = [os.path.join(ROOT, "bench"), os.path.join(ROOT, "tools"), os.pat
 from birs_planner import bim  # noqa: E402
 from birs_planner.navigation.astar import AStar, CostParams, Costmap, PathError  # noqa: E402
 from birs_planner.grid.rasterize import rasterize  # noqa: E402
-from birs_planner.gui.operator_gui import MapPictures  # noqa: E402
+from birs_planner.gui.map_pictures import MapPictures  # noqa: E402
 from birs_planner.planning.planner import Planner  # noqa: E402
 from semantic_amcl.amcl import Amcl, AmclParams  # noqa: E402
 from semantic_amcl_helpers import simulate_scan  # noqa: E402

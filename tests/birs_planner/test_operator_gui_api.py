@@ -21,6 +21,9 @@ import pytest
 from birs_planner import bim
 
 from birs_planner.gui import operator_gui as gui
+from birs_planner.gui import api as gui_api
+from birs_planner.gui import http_handler
+from birs_planner.gui import map_pictures
 from birs_planner.grid.gridmap import GridMap
 from birs_planner.model.weights import Weights
 
@@ -37,7 +40,7 @@ ROOM_S1 = dict(ROOM_W, id="s1-id", name="S1", long_name="CORRIDOR SUD 1", label=
                hazard_level="high", construction_activity="Concrete slab pouring")
 
 
-class FakeBackend(gui.Backend):
+class FakeBackend(gui_api.Backend):
     """Keeps weights in memory and records every call (a lone robot: the fleet's arguments are
     recorded only when they are not their defaults)."""
 
@@ -87,13 +90,13 @@ class FakeBackend(gui.Backend):
                 "stack": {"ok": True, "message": ""}}
 
 
-class DownBackend(gui.Backend):
+class DownBackend(gui_api.Backend):
     """The stack is not running: every call fails as the ROS backend does without services."""
 
     def __getattribute__(self, name):
         if name in ("building", "semantic_map", "weights", "set_weights", "plan", "navigate", "cancel", "status"):
             def unavailable(*_args, **_kwargs):
-                raise gui.BackendUnavailable(f"stack not running: /birs/{name} unavailable")
+                raise gui_api.BackendUnavailable(f"stack not running: /birs/{name} unavailable")
             return unavailable
         return object.__getattribute__(self, name)
 
@@ -284,8 +287,8 @@ def test_map_png_is_a_north_up_picture(fake):
     assert (w, h) == (6, 4)
     idat = png[png.index(b"IDAT") + 4:png.index(b"IEND") - 8]
     rows = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(4, 1 + 6 * 3)[:, 1:].reshape(4, 6, 3)
-    assert tuple(rows[3, 0]) == gui.CLASS_RGB["free"]  # grid row 0 (occupied, south) is the bottom row
-    assert tuple(rows[0, 0]) == gui.UNKNOWN_RGB and tuple(rows[1, 1]) == gui.FREE_RGB
+    assert tuple(rows[3, 0]) == map_pictures.CLASS_RGB["free"]  # grid row 0 (occupied, south) is the bottom row
+    assert tuple(rows[0, 0]) == map_pictures.UNKNOWN_RGB and tuple(rows[1, 1]) == map_pictures.FREE_RGB
 
 
 def decode_png(png):
@@ -317,17 +320,17 @@ def test_a_large_map_gets_a_shrunk_overview_that_keeps_thin_walls_and_full_resol
         status, meta, _ = request(server, "GET", "/api/map")
         assert status == 200
         assert meta["overview"] == {"scale": 5, "width": 26, "height": 14}  # ceil(130 / 32) = 5 cells a pixel
-        assert meta["tiles"] == {"cells": gui.TILE_CELLS, "rows": 1, "cols": 1, "url": meta["tiles"]["url"]}
+        assert meta["tiles"] == {"cells": map_pictures.TILE_CELLS, "rows": 1, "cols": 1, "url": meta["tiles"]["url"]}
         overview = decode_png(request(server, "GET", meta["image"])[1])
         assert overview.shape == (14, 26, 3)
-        occupied = tuple(gui.CLASS_RGB["free"])  # occupied cells of class 0 ("free") are drawn dark
+        occupied = tuple(map_pictures.CLASS_RGB["free"])  # occupied cells of class 0 ("free") are drawn dark
         assert all(tuple(overview[r, 20]) == occupied for r in range(14))  # the 1-cell wall, 5x shrunk
         assert tuple(overview[13 - 1, 0]) == occupied  # the single cell (row 5 -> pixel row 1 from the south)
-        assert tuple(overview[0, 0]) == gui.UNKNOWN_RGB and tuple(overview[0, 5]) == gui.FREE_RGB
+        assert tuple(overview[0, 0]) == map_pictures.UNKNOWN_RGB and tuple(overview[0, 5]) == map_pictures.FREE_RGB
         status, tile, kind = request(server, "GET", meta["tiles"]["url"] + "&row=0&col=0")
         assert status == 200 and kind == "image/png"
         full = decode_png(tile)
-        np.testing.assert_array_equal(full, gui.map_image(backend.grid))
+        np.testing.assert_array_equal(full, map_pictures.map_image(backend.grid))
         assert full.shape == (70, 130, 3) and tuple(full[69 - 5, 3]) == occupied
         for query, why in (("&row=1&col=0", "no map tile (1, 0)"), ("&row=x&col=0", "integer 'row' and 'col'"),
                            ("", "integer 'row' and 'col'")):
@@ -342,12 +345,12 @@ def test_tiles_cover_the_grid_edge_to_edge():
     grid = GridMap(occ, 0.05, (0.0, 0.0))
     pictures = gui.MapPictures(grid, overview_max_px=256)
     assert (pictures.tile_rows, pictures.tile_cols, pictures.scale) == (3, 2, 5)
-    whole = gui.map_image(grid)
+    whole = map_pictures.map_image(grid)
     for row in range(3):
         for col in range(2):
             tile = decode_png(pictures.tile_png(row, col))
-            r0, c0 = row * gui.TILE_CELLS, col * gui.TILE_CELLS
-            r1, c1 = min(1100, r0 + gui.TILE_CELLS), min(600, c0 + gui.TILE_CELLS)
+            r0, c0 = row * map_pictures.TILE_CELLS, col * map_pictures.TILE_CELLS
+            r1, c1 = min(1100, r0 + map_pictures.TILE_CELLS), min(600, c0 + map_pictures.TILE_CELLS)
             # tile (row, col) counts rows from the south; the picture is north up
             np.testing.assert_array_equal(tile, whole[1100 - r1:1100 - r0, c0:c1])
     small = gui.MapPictures(GridMap(occ[:200, :200], 0.05, (0.0, 0.0)))
@@ -359,7 +362,7 @@ def test_unknown_paths_and_methods(fake):
     assert request(server, "GET", "/api/nothing")[0] == 404
     assert request(server, "GET", "/api/plan")[0] == 405
     assert request(server, "POST", "/api/status", {})[0] == 405
-    status, body, _ = request(server, "POST", "/api/plan", raw=b"x" * (gui.MAX_BODY_BYTES + 1))
+    status, body, _ = request(server, "POST", "/api/plan", raw=b"x" * (http_handler.MAX_BODY_BYTES + 1))
     assert status == 400 and "too large" in body["error"]
 
 

@@ -12,6 +12,7 @@ import pytest
 from birs_planner.planning import fleet
 
 from birs_planner.gui import operator_gui as gui
+from birs_planner.gui import api as gui_api
 from test_operator_gui_api import OUT, ROOM_S1, ROOM_W, FakeBackend, chromium_driver, request, start_server
 
 ROOM_E = dict(ROOM_W, id="e-id", name="E", long_name="CORRIDOR EST", label="CORRIDOR EST", center=[40.0, 15.0],
@@ -215,7 +216,7 @@ def test_a_lone_robot_has_no_robots_and_takes_no_robot_name():
 
 # -- helpers and parameters ------------------------------------------------------------------------------
 def test_reservations_are_split_at_the_last_word():
-    assert gui.parse_reservations(["D01 jackal1", "Porte est jackal2", "bogus"]) == [
+    assert gui_api.parse_reservations(["D01 jackal1", "Porte est jackal2", "bogus"]) == [
         {"link": "D01", "robot": "jackal1"}, {"link": "Porte est", "robot": "jackal2"}]
 
 

@@ -1,1 +1,4 @@
-"""The operator page: its HTTP server and access control; the page itself is in src/birs_planner/web/."""
+"""The operator page: its HTTP server (gui.operator_gui, requests in gui.http_handler), the API's
+contract and request parsing (gui.api), the stack behind it without ROS (gui.stack_backend),
+the map pictures (gui.map_pictures), who may do what (gui.web_access). The page itself is in
+src/birs_planner/web/."""

@@ -223,7 +223,7 @@ class Snapshots:
     def png(self, finding):
         """PNG bytes: the map ``view_width`` across around ``finding``, north up, the finding's
         box outlined in red (an equipment item gets a cross at its estimate too)."""
-        from birs_planner.gui.operator_gui import encode_png
+        from birs_planner.common.png import encode_png
         grid, image = self._picture(finding.storey)
         res, (ox, oy) = grid.resolution, grid.origin
         half = view_width(finding) / 2.0
