@@ -13,13 +13,17 @@ the clock first and times out on the wall clock. :class:`ArrivalOrderActionServe
 whose id a finished goal had as the new goal it is, orders goals by arrival (actionlib's
 SimpleActionServer cancels a goal stamped before the current one: stamps from different
 processes do not compare) and logs every goal, cancel, recall and preemption with who sent it.
+:class:`ServerGroup` runs one goal at a time across a node's servers and tells the client of a
+goal whose server died (a respawned node) instead of leaving it waiting.
 """
 import copy
+import threading
 import time
 
 import actionlib
+from actionlib.status_tracker import StatusTracker
 import rospy
-from actionlib_msgs.msg import GoalStatus
+from actionlib_msgs.msg import GoalID, GoalStatus
 
 TERMINAL = frozenset((GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED,
                       GoalStatus.RECALLED, GoalStatus.LOST))
@@ -34,13 +38,16 @@ class ArrivalOrderActionServer(actionlib.SimpleActionServer):
     """SimpleActionServer (execute callback, one goal at a time): the goal that arrived last wins,
     and the log says what happened to each goal and why."""
 
-    def __init__(self, name, action_spec, execute_cb, log_name, announce=False):
+    def __init__(self, name, action_spec, execute_cb, log_name, announce=False, group=None):
         """``announce``: publish each goal as it starts executing on ``<name>/accepted_goal`` (the
         action's goal message, with the id its status and result carry). Watchers (the merger's
         missions) follow that, not ``<name>/goal``: a client process that sends its goal right
         after connecting to the server, and exits, may be gone before their connection to it is
-        made."""
+        made. ``group`` (:class:`ServerGroup`): one goal at a time across its servers, the running
+        goal's id kept across a restart (then start the servers with ``group.start()``)."""
         self.accepted_pub = None
+        if group is not None:
+            execute_cb = group.remembered(name, self, execute_cb)
         super().__init__(name, action_spec, execute_cb, auto_start=False)
         self.log_name = log_name
         if announce:
@@ -93,6 +100,11 @@ class ArrivalOrderActionServer(actionlib.SimpleActionServer):
             self.accepted_pub.publish(announced)
         return goal
 
+    def finish(self, outcome, result, text):
+        """End the current goal: ``outcome`` "succeeded", "preempted" or "aborted"."""
+        {"succeeded": self.set_succeeded, "preempted": self.set_preempted, "aborted": self.set_aborted}[outcome](
+            result, text)
+
     def internal_goal_callback(self, goal):
         """The goal that arrived last preempts the current one and replaces a pending one."""
         with self.execute_condition:
@@ -109,6 +121,86 @@ class ArrivalOrderActionServer(actionlib.SimpleActionServer):
                               self.current_goal.get_goal_id().id)
                 self.preempt_request = True
             self.execute_condition.notify()
+
+
+class ServerGroup:
+    """A node's action servers driving one robot: a goal that starts on one preempts the goal
+    running on another. And goals that outlive the process of their server (a respawned node):
+    while a goal runs, its id is kept in the parameter ``<key>/<action>``; a server that starts
+    and finds one aborts it (status ABORTED with ``text``, listed ``status_s`` s, and a result once
+    the client has reconnected), so the client is told instead of waiting, and a re-sent goal runs
+    normally. ``params``: get_param, set_param, has_param, delete_param (rospy's)."""
+
+    def __init__(self, text, log_name, key="~active_goals", status_s=10.0, params=rospy):
+        self.text = text
+        self.log_name = log_name
+        self.key = key
+        self.status_s = status_s
+        self.params = params
+        self.servers = {}  # action name -> server, in the order they were made
+        self.active = None  # name of the server whose goal started last
+        self.sleep = time.sleep
+
+    def remembered(self, name, server, execute):
+        """``execute`` claiming the robot (:meth:`claim`), with the goal's id kept in ``<key>/<name>``
+        while it runs, so a respawned server can abort a goal its predecessor died with."""
+        self.servers[name] = server
+
+        def run(goal):
+            goal_id = server.current_goal.get_goal_id()
+            key = f"{self.key}/{name}"
+            self.params.set_param(key, {"id": goal_id.id, "secs": goal_id.stamp.secs, "nsecs": goal_id.stamp.nsecs})
+            try:
+                self.claim(name)
+                execute(goal)
+            finally:
+                if self.params.has_param(key):
+                    self.params.delete_param(key)
+        return run
+
+    def claim(self, name):
+        """A new goal on server ``name`` preempts the other servers' goals."""
+        for other_name, other in self.servers.items():
+            if other_name != name and other.is_active():
+                rospy.loginfo("%s: a %s goal preempts the running %s goal", self.log_name, name, self.active)
+                other.preempt_request = True
+        self.active = name
+
+    def abort_orphan(self, name):
+        """The GoalStatus (ABORTED) of a goal the previous server died with, listed in the new
+        server's status so its client learns what happened instead of waiting forever; else None."""
+        key = f"{self.key}/{name}"
+        saved = self.params.get_param(key, None)
+        if not isinstance(saved, dict) or not saved.get("id"):
+            return None
+        self.params.delete_param(key)
+        status = GoalStatus(goal_id=GoalID(id=str(saved["id"]), stamp=rospy.Time(int(saved.get("secs", 0)),
+                                                                               int(saved.get("nsecs", 0)))),
+                            status=GoalStatus.ABORTED, text=self.text)
+        tracker = StatusTracker(status.goal_id, GoalStatus.ABORTED)
+        tracker.status.text = self.text
+        tracker.handle_destruction_time = rospy.Time.now() + rospy.Duration(self.status_s)  # listed a while
+        self.servers[name].action_server.status_list.append(tracker)
+        rospy.logwarn("%s: restarted while %s goal %s was running: aborted", self.log_name, name, saved["id"])
+        return status
+
+    def publish_orphan_result(self, server, status):
+        """The result that ends the orphan goal for its client, once the client has reconnected."""
+        deadline = time.monotonic() + self.status_s
+        while time.monotonic() < deadline and server.action_server.result_pub.get_num_connections() == 0:
+            self.sleep(0.1)
+        self.sleep(0.5)  # let the status with ABORTED reach the client first
+        server.action_server.publish_result(status, server.action_server.ActionResultType())
+
+    def start(self):
+        """Abort the orphan goals, start the servers, then end the orphans for their clients."""
+        orphans = {name: self.abort_orphan(name) for name in self.servers}
+        for server in self.servers.values():
+            server.start()
+        for name, status in orphans.items():
+            if status is not None:
+                threading.Thread(target=self.publish_orphan_result, daemon=True,
+                                 args=(self.servers[name], status)).start()
 
 
 def navigate(goal, action="navigate_to_room", server_timeout=60.0, result_timeout=600.0, feedback=None):
