@@ -207,7 +207,9 @@ class AmclParams:
                 continue
             v, default = values[f.name], f.default
             try:
-                if isinstance(default, tuple):
+                if isinstance(default, tuple):  # a list, or a string "glass,door" / "[glass door]"
+                    if isinstance(v, str):
+                        v = v.replace(",", " ").replace("[", " ").replace("]", " ").split()
                     v = tuple(str(c) for c in (v if isinstance(v, (list, tuple)) else [v]))
                 elif isinstance(default, bool):  # "false" is not True
                     words = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}

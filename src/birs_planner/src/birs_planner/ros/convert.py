@@ -7,7 +7,8 @@ import math
 
 import genpy
 import numpy as np
-from geometry_msgs.msg import Point, Point32, Polygon, Pose, PoseStamped, Quaternion, Vector3
+from geometry_msgs.msg import (Point, Point32, Polygon, Pose, PoseArray, PoseStamped, PoseWithCovarianceStamped,
+                               Quaternion, TransformStamped, Vector3)
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Path
 
 from birs_msgs.msg import Door as DoorMsg
@@ -40,6 +41,29 @@ def quaternion_to_yaw(q):
 
 def pose_xyyaw(x, y, yaw):
     return Pose(position=Point(float(x), float(y), 0.0), orientation=yaw_to_quaternion(float(yaw)))
+
+
+def transform_stamped(parent, child, stamp, x, y, yaw, z=0.0):
+    """TransformStamped parent -> child: a planar pose (x, y, yaw) at height ``z``."""
+    t = TransformStamped()
+    t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = x, y, z
+    t.transform.rotation = yaw_to_quaternion(yaw)
+    return t
+
+
+def pose_with_covariance_stamped(frame_id, stamp, xyyaw, covariance):
+    """PoseWithCovarianceStamped of a planar pose with its 6 x 6 row-major ``covariance``."""
+    out = PoseWithCovarianceStamped()
+    out.header.frame_id, out.header.stamp = frame_id, stamp
+    out.pose.pose = pose_xyyaw(*xyyaw)
+    out.pose.covariance = covariance
+    return out
+
+
+def pose_array(header, poses):
+    """PoseArray of planar poses [(x, y, yaw)] (a particle cloud)."""
+    return PoseArray(header=header, poses=[pose_xyyaw(x, y, a) for x, y, a in poses])
 
 
 def pose_to_xyyaw(pose):
