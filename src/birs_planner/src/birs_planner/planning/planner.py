@@ -194,15 +194,43 @@ class Planner:
         edges = self._best_edges(s, t, wv, we, level)
         return edges, edges is not None
 
-    def _best_edges(self, s, t, wv, we, allowed):
+    def room_weights(self, room_ids, weights=None, now=None):
+        """(K, K) lowest route weights between the rooms ``room_ids`` (one storey): entry [i, j] is
+        what plan(room i, room j) totals without room i's own weight (the rooms entered and the
+        doors crossed), inf where no route joins them; indoor routes first, as plan() has it.
+        What a tour through those rooms weighs is the sum along it (planning.campaign)."""
+        from scipy.sparse.csgraph import dijkstra  # see _edge_graph
+        g, weights = self.graph, weights or self.building.weights
+        try:
+            nodes = [g.index[g.find_room(r).id] for r in room_ids]
+        except KeyError as exc:
+            raise PlanningError(exc.args[0]) from None
+        if len({int(g.room_storey[i]) for i in nodes}) > 1:
+            raise PlanningError("the rooms are on several storeys: BIRS plans on one storey at a time")
+        if not nodes:
+            return np.zeros((0, 0))
+        g.refresh_site_knowledge()
+        wv = g.node_weights(weights, resolve_now(now))
+        we = g.edge_weights(weights)
+        level = g.storey == g.room_storey[nodes[0]]
+        indoor = level & (g.tail != g.outside) & (g.head != g.outside)
+        out = np.full((len(nodes), len(nodes)), np.inf)
+        for allowed in (indoor, level):  # through the outside only where no indoor route exists
+            graph = self._edge_graph(wv, we, allowed)[0]
+            if graph is not None:
+                out = np.where(np.isfinite(out), out, dijkstra(graph, directed=True, indices=nodes)[:, nodes])
+        np.fill_diagonal(out, 0.0)
+        return out
+
+    def _edge_graph(self, wv, we, allowed):
+        """(sparse matrix of each allowed edge's cost: its link's weight and the weight of the room
+        it enters; the edge indices, costs, tails, heads kept) or (None, ...) without edges."""
         # here, not at the top: the planner server starts without scipy (0.1 s of CPU)
         import scipy.sparse as sp
-        from scipy.sparse.csgraph import breadth_first_order, dijkstra
         g = self.graph
-        n = g.n
         idx = np.flatnonzero(allowed)
         if not idx.size:
-            return None
+            return None, idx, None, None, None
         cost = we[idx] + wv[g.head[idx]]
         tail, head = g.tail[idx], g.head[idx]
         if g.has_parallel_links:
@@ -212,8 +240,16 @@ class Planner:
             keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
             sel = order[keep]
             idx, cost, tail, head = idx[sel], cost[sel], tail[sel], head[sel]
+        return sp.csr_matrix((cost, (tail, head)), shape=(g.n, g.n)), idx, cost, tail, head
 
-        graph = sp.csr_matrix((cost, (tail, head)), shape=(n, n))
+    def _best_edges(self, s, t, wv, we, allowed):
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import breadth_first_order, dijkstra
+        g = self.graph
+        n = g.n
+        graph, idx, cost, tail, head = self._edge_graph(wv, we, allowed)
+        if graph is None:
+            return None
         dist = dijkstra(graph, directed=True, indices=s)
         if not np.isfinite(dist[t]):
             return None
