@@ -55,7 +55,8 @@ def test_held_karp_is_exact_where_brute_force_can_check_it_and_the_large_case_us
     assert tour_weight(w, campaign._held_karp(w, True), True) == pytest.approx(brute_force_tour(w, True)[1])
     big = building_like_weights(rng, 40)
     order, total = order_tour(big)
-    assert sorted(order) == list(range(1, 41)) and total == pytest.approx(tour_weight(big, campaign.heuristic_tour(big)))
+    assert sorted(order) == list(range(1, 41))
+    assert total == pytest.approx(tour_weight(big, campaign.heuristic_tour(big)))
     assert order_tour(big) == (order, total)  # deterministic
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from birs_planner.grid.rasterize import polygon_cells
+from birs_planner.grid.rasterize import room_floor
 
 
 @dataclass(frozen=True)
@@ -40,15 +40,9 @@ def room_areas(grid, rooms):
     in the order given; a room without any (off the map, or all wall) has no coverage to measure."""
     areas = []
     for room in rooms:
-        cells = polygon_cells(room.footprint, grid)
-        if cells is None:
-            continue
-        r0, c0, inside = cells
-        h, w = inside.shape
-        free = grid.occupancy[r0:r0 + h, c0:c0 + w] == 0
-        mask = inside & free
-        if mask.any():
-            areas.append(RoomArea(room.id, r0, c0, mask))
+        floor = room_floor(grid, room)
+        if floor is not None and floor[2].any():
+            areas.append(RoomArea(room.id, *floor))
     return areas
 
 

@@ -159,6 +159,19 @@ def polygon_cells(polygon, grid):
     return r0, c0, mask
 
 
+def room_floor(grid, room):
+    """(row0, col0, mask) of a room's floor: the cells inside its footprint that the grid has
+    free (walls, furniture and unknown cells are not floor the robot can scan), as a mask of the
+    footprint's bounding box; None when the room lies outside the grid. What laser coverage is
+    measured on (bim_map_merge.coverage) and planned for (planning.viewpoints)."""
+    cells = polygon_cells(room.footprint, grid)
+    if cells is None:
+        return None
+    r0, c0, inside = cells
+    h, w = inside.shape
+    return r0, c0, inside & (grid.occupancy[r0:r0 + h, c0:c0 + w] == FREE)
+
+
 def _polygon_mask(polygon, grid):
     """Cells whose centre lies inside a polygon [(x, y), ...]."""
     mask = np.zeros(grid.occupancy.shape, dtype=bool)
