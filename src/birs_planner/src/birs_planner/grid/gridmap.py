@@ -89,6 +89,15 @@ class GridMap:
     def occupied_mask(self, threshold=50):
         return self.occupancy >= threshold
 
+    def blocking_mask(self, transparent_classes=(), threshold=50):
+        """(H, W) bool: the cells that stop a sensor that sees through ``transparent_classes``
+        (a lidar through "glass"): occupied and of none of those classes."""
+        block = self.occupied_mask(threshold)
+        ids = [self.class_names.index(n) for n in transparent_classes if n in self.class_names]
+        if ids:
+            block &= ~np.isin(self.classes, np.asarray(ids, dtype=np.uint8))
+        return block
+
     def free_mask(self):
         return (self.occupancy >= 0) & (self.occupancy < 50)
 

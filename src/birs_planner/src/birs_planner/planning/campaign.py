@@ -71,7 +71,7 @@ def select_rooms(building, storey, now, rooms=(), older_than_days=0.0, coverage_
     now = resolve_now(now)
     on_storey = [r for r in building.rooms_on(name) if r.id != OUTSIDE]
     if rooms:
-        wanted = []
+        wanted = set()
         for key in rooms:
             try:
                 room = building.room(key)
@@ -79,9 +79,8 @@ def select_rooms(building, storey, now, rooms=(), older_than_days=0.0, coverage_
                 raise CampaignError(str(exc.args[0] if exc.args else exc)) from None
             if room.storey != name:
                 raise CampaignError(f"room {room.label} is on storey {room.storey or '(none)'}, not {name}")
-            if room not in wanted:
-                wanted.append(room)
-        candidates = [r for r in on_storey if r in wanted]
+            wanted.add(room.id)
+        candidates = [r for r in on_storey if r.id in wanted]
     else:
         candidates = on_storey
     out = Selection(storey=name)
@@ -229,11 +228,11 @@ def _or_opt(w, tour, return_to_start):
     """Move a stretch of 1 to 3 consecutive rooms elsewhere, in the same direction, when that
     shortens the tour; the stretch's own cost is unchanged, so each move costs O(1) to weigh."""
     n = len(tour)
+    path = _path(tour, return_to_start)  # the tour is unchanged until a move is made
     for length in (1, 2, 3):
         for i in range(0, n - length + 1):
             seg = tour[i:i + length]
             rest = tour[:i] + tour[i + length:]
-            path = _path(tour, return_to_start)
             p = path[i]  # before the stretch (path = [0] + tour ...)
             q = path[i + length + 1] if i + length + 1 < len(path) else None
             removed = w[p, seg[0]] + (w[seg[-1], q] - w[p, q] if q is not None else 0.0)

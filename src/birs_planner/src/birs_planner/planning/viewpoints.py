@@ -55,15 +55,6 @@ class ViewpointPlan:
     reason: str = ""  #: why the target is not predicted ("" when it is)
 
 
-def blocking_cells(grid, transparent=("glass",)):
-    """(H, W) bool: the cells that stop the lidar (occupied, not of a transparent class)."""
-    block = grid.occupancy == OCCUPIED
-    for name in transparent:
-        if name in grid.class_names:
-            block &= grid.classes != grid.class_names.index(name)
-    return block
-
-
 def visible_from(blocking, row, col, radius_cells, rays):
     """(H, W) bool of the cells of ``blocking``'s window seen from its cell (row, col): along
     ``rays`` rays in steps of half a cell, up to ``radius_cells``, each ray stopping in the first
@@ -89,7 +80,7 @@ def _seen_from(grid, window, spot_cells, params):
     r0, c0, floor = window
     h, w = floor.shape
     # rays cast in the room's bounding box only: a straight ray that leaves a box never comes back
-    box = blocking_cells(grid, params.transparent)[r0:r0 + h, c0:c0 + w]
+    box = grid.blocking_mask(params.transparent)[r0:r0 + h, c0:c0 + w]
     radius = params.lidar_range / grid.resolution
     return [visible_from(box, r - r0, c - c0, radius, params.rays) & floor for r, c in spot_cells]
 
@@ -119,8 +110,7 @@ def plan_viewpoints(grid, room, entry, params=ViewpointParams()):
     if n == 0:
         return ViewpointPlan(room.id, [], 0.0, 0, "the room has no free floor on the map")
     res = grid.resolution
-    clear = _clear_of_obstacles(grid.occupancy == OCCUPIED, params.clearance / res)
-    rows, cols = np.nonzero(floor & clear[r0:r0 + h, c0:c0 + w])
+    rows, cols = np.nonzero(floor & _clear_of_obstacles(grid, r0, c0, h, w, params.clearance / res))
     step = max(1, int(round(params.spacing / res)), int(math.ceil(math.sqrt(rows.size / params.max_candidates))))
     keep = ((rows % step) == (step // 2)) & ((cols % step) == (step // 2))
     candidates = list(zip((rows[keep] + r0).tolist(), (cols[keep] + c0).tolist()))
@@ -144,10 +134,15 @@ def plan_viewpoints(grid, room, entry, params=ViewpointParams()):
     return ViewpointPlan(room.id, _nearest_first(spots, entry), predicted, n, reason)
 
 
-def _clear_of_obstacles(occupied, radius_cells):
-    """(H, W) bool: cells farther than ``radius_cells`` from every occupied cell."""
+def _clear_of_obstacles(grid, r0, c0, h, w, radius_cells):
+    """(h, w) bool over the window at (r0, c0): cells farther than ``radius_cells`` from every
+    occupied cell (the distance transform of the window and a margin of that radius only)."""
     from scipy import ndimage  # here: only a campaign's planning needs it
-    return ndimage.distance_transform_edt(~occupied) > radius_cells
+    pad = int(math.ceil(radius_cells)) + 1
+    a0, b0 = max(r0 - pad, 0), max(c0 - pad, 0)
+    occupied = grid.occupancy[a0:r0 + h + pad, b0:c0 + w + pad] == OCCUPIED
+    clear = ndimage.distance_transform_edt(~occupied) > radius_cells
+    return clear[r0 - a0:r0 - a0 + h, c0 - b0:c0 - b0 + w]
 
 
 def _nearest_first(spots, start):

@@ -42,11 +42,8 @@ class SensorMap:
     @classmethod
     def from_grid(cls, grid, transparent_classes=DEFAULT_TRANSPARENT_CLASSES, occupied_threshold=OCCUPIED_THRESHOLD):
         names = tuple(sorted({str(n).strip() for n in transparent_classes if str(n).strip()}))
-        ids = [grid.class_names.index(n) for n in names if n in grid.class_names]
         missing = tuple(n for n in names if n not in grid.class_names)
-        blocking = grid.occupied_mask(occupied_threshold)
-        if ids:
-            blocking &= ~np.isin(grid.classes, np.asarray(ids, dtype=np.uint8))
+        blocking = grid.blocking_mask(names, occupied_threshold)
         h = hashlib.sha1(grid.digest().encode())
         h.update(("|".join(names) + f"|occ>={int(occupied_threshold)}").encode())
         return cls(grid, names, np.ascontiguousarray(blocking), missing, int(occupied_threshold), h.hexdigest())
