@@ -62,6 +62,7 @@
     <arg name="now" value="$(arg now)"/>
     <arg name="storey" value="$(arg storey)"/>
     <arg name="follower" value="false"/>
+    <arg name="campaign_robots" value="$(eval str(names.split()))"/>
   </include>
   <include if="$(arg sim)" file="$(find jackal_sim2d)/launch/sim.launch">
     <arg name="building" value="$(arg building)"/>

@@ -9,6 +9,8 @@ Phases (one progress line each):
   4. report the unmapped obstacle the merger found (a pallet in the north corridor);
   5. survey the goal room and register the two UWB-tagged items;
   6. plan and drive back east -> west, through rooms not just visited;
+  6b. a scan campaign (birs_msgs/ScanCampaign): every room older than 30 days at the scenario's
+     date, each from planned viewpoints until the merger measures 80 % of its floor;
   7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots:
      the overview and a view following the robot, side by side), the findings for the BIM team
      (findings.bcfzip, as_found.ifc: birs_planner.reporting.export) and the mission report
@@ -164,6 +166,8 @@ def run(args, database, launch):
     progress(6, "planning and driving back east -> west")
     back = drive(6, GOAL_ROOM, START_ROOM)
 
+    report["campaign"] = scan_campaign(stack)
+
     progress(7, "checking the database and writing the report")
     building = bim.read(database)
     names = {r.id: r.label for r in building.rooms}
@@ -209,6 +213,32 @@ def run(args, database, launch):
               file=sys.stderr)
         return 1
     return 0
+
+
+def scan_campaign(stack):
+    """Phase 6b: a campaign over every room older than 30 days; its result as report data."""
+    from actionlib_msgs.msg import GoalStatus
+    from birs_msgs.msg import ScanCampaignGoal
+    progress(6, "scan campaign: every room last scanned more than 30 days ago")
+    seen = set()
+
+    def feedback(f):
+        if (f.room_index, f.room) not in seen:
+            seen.add((f.room_index, f.room))
+            progress(6, f"campaign: room {f.room_index} of {f.room_count}: {f.room}, about {f.eta_s / 60:.1f} min left")
+    state, result = stack.campaign(ScanCampaignGoal(older_than_days=30), 900, feedback)
+    if state != GoalStatus.SUCCEEDED or result is None:
+        raise SystemExit(f"demo: scan campaign failed: {result.message if result else 'no result'}")
+    for r in result.campaign.rooms:
+        progress(6, f"campaign: {r.room}: {r.outcome}, coverage {max(r.coverage_before, 0):.0%} -> "
+                    f"{max(r.coverage_after, 0):.0%} ({r.reason})")
+    progress(6, f"campaign: {result.message}")
+    return {"id": result.campaign.id, "message": result.message, "report": result.report,
+            "distance_m": round(result.distance_m, 1), "duration_s": round(result.duration_s, 1),
+            "rooms": [{"room": r.room, "outcome": r.outcome, "reason": r.reason,
+                       "coverage_before": round(r.coverage_before, 3), "coverage_after": round(r.coverage_after, 3),
+                       "viewpoints": f"{r.viewpoints_driven}/{len(r.viewpoints)}", "distance_m": round(r.distance_m, 1)}
+                      for r in result.campaign.rooms]}
 
 
 def wait_for_missions(database, count, timeout=30.0):
@@ -302,6 +332,15 @@ def write_markdown(out, report):
                                         "date written within the scenario, no room of another storey touched)."
                                         if not db["problems"] else "**failed**:"), ""]
     lines += [f"- {text}" for text in db["problems"]]
+    campaign = report.get("campaign")
+    if campaign:
+        lines += ["", "## Scan campaign (every room older than 30 days)", "", campaign["message"] + ".", "",
+                  "| room | outcome | coverage before → after | viewpoints driven | distance (m) | why |",
+                  "|---|---|---|---|---|---|"]
+        for r in campaign["rooms"]:
+            before, after = (f"{v:.0%}" if v >= 0 else "–" for v in (r["coverage_before"], r["coverage_after"]))
+            lines.append(f"| {r['room']} | {r['outcome']} | {before} → {after} | {r['viewpoints']} | "
+                         f"{r['distance_m']} | {r['reason']} |")
     lines += ["", "## Pictures", "", "![plot](plot.png)", ""] + [
         f"![{name}](rviz_{name}.png)" for name in report["screenshots"]]
     with open(os.path.join(out, "report.md"), "w") as f:

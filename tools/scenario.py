@@ -242,6 +242,23 @@ class StackClient:
         from birs_msgs.srv import StartSurvey
         return self.rospy.ServiceProxy("/locator/start_survey", StartSurvey)(room=room, positions=positions)
 
+    def campaign(self, goal, timeout, feedback=None):
+        """Run one ScanCampaign goal on /birs/scan_campaign: (state, result)."""
+        import actionlib
+        from birs_msgs.msg import ScanCampaignAction
+        rospy = self.rospy
+        client = actionlib.SimpleActionClient("/birs/scan_campaign", ScanCampaignAction)
+        if not client.wait_for_server(rospy.Duration(60)):
+            raise RuntimeError("no /birs/scan_campaign action server")
+        client.send_goal(goal, feedback_cb=feedback)
+        deadline = time.monotonic() + timeout
+        while not client.wait_for_result(rospy.Duration(0.5)):
+            if time.monotonic() > deadline:
+                client.cancel_goal()
+                client.wait_for_result(rospy.Duration(30))
+                break
+        return client.get_state(), client.get_result()
+
 
 # -- the final database against the truth -------------------------------------------------------------
 EQUIPMENT_TOLERANCE_M = 0.3

@@ -7,6 +7,7 @@ import argparse
 import json
 import os
 import sys
+import textwrap
 
 from birs_planner import bim
 from birs_planner.model.building import OLD_DATABASE
@@ -169,8 +170,8 @@ def _add_cache_option(p):
                         "keyed by the file's content, shared with the ROS nodes)")
 
 
-def _read(args):
-    return bim.read(args.building, cache_dir=None if args.no_cache else bim.default_cache_dir())
+def _read(args, progress=None):
+    return bim.read(args.building, progress=progress, cache_dir=None if args.no_cache else bim.default_cache_dir())
 
 
 def format_route(route):
@@ -277,3 +278,169 @@ def export_main(argv=None):
                               report_dir=args.report):
         print(line)
     return 0
+
+
+CAMPAIGN_EXAMPLE = """example (the sample building's scan dates are relative to 2026-12-01):
+  rosrun birs_planner birs_campaign src/birs_planner/data/sample_floor.ifc --now 2026-12-01 --older-than 30
+  rosrun birs_planner birs_campaign office.birs.xml --storey 'Level 1' --robots jackal1 jackal2 \\
+      --starts 2,15 60,15 --json"""
+
+
+def campaign_main(argv=None):
+    from birs_planner.planning.campaign import CampaignError
+    from birs_planner.planning.campaign_plan import DEFAULT_SPEED
+    p = argparse.ArgumentParser(
+        prog="birs_campaign", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=CAMPAIGN_EXAMPLE,
+        description=textwrap.fill(  # filled here: the raw formatter keeps the example's lines
+            "Plan a scan campaign offline (no ROS master needed), as the campaign server would: the rooms of "
+            "a storey whose last scan is older than --older-than days at --now (or whose measured coverage "
+            "is below --coverage), in the order of least route weight, the viewpoints to stand at in each, "
+            "their predicted laser coverage and the estimated distance and time. High-hazard rooms are "
+            "skipped unless --confirm-hazard. ROOM is a room's Name, LongName or GlobalId.", 79))
+    p.add_argument("building", help="IFC file or .birs.xml database")
+    p.add_argument("--storey", default="", help="storey name (default: the one with the most rooms)")
+    p.add_argument("--rooms", nargs="+", default=[], metavar="ROOM", help="only these rooms (default: every room)")
+    p.add_argument("--older-than", type=float, default=0.0, metavar="DAYS",
+                   help="rooms last scanned more than DAYS ago (default 0: any scan age)")
+    p.add_argument("--now", help="the clock's date (YYYY-MM-DD or ISO date-time) for scan ages; default: wall clock")
+    p.add_argument("--coverage", type=float, default=0.8, metavar="FRACTION",
+                   help="target laser coverage of each room, in (0, 1] (default 0.8)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"),
+                       help="where the robot is, in the map frame (default: the centre of the storey's first room "
+                            "with an exterior door, else of its first room)")
+    where.add_argument("--start-room", metavar="ROOM", help="the robot starts at this room's centre")
+    p.add_argument("--robots", nargs="+", default=[], metavar="NAME",
+                   help="a fleet: the rooms are split among these robots (needs --starts)")
+    p.add_argument("--starts", nargs="+", default=[], metavar="X,Y", help="with --robots: where each robot is")
+    p.add_argument("--confirm-hazard", action="store_true", help="scan high-hazard rooms too")
+    p.add_argument("--return-to-start", action="store_true", help="the tour ends back in the start room")
+    p.add_argument("--speed", type=float, default=DEFAULT_SPEED, metavar="M/S",
+                   help=f"speed for the time estimates (default {DEFAULT_SPEED} m/s)")
+    p.add_argument("--json", action="store_true", help="print the plan as one JSON object (progress on stderr)")
+    _add_cache_option(p)
+    args = p.parse_args(argv)
+    if args.robots and (args.start or args.start_room):
+        p.error("--robots takes --starts (one X,Y per robot), not --start or --start-room")
+    if args.starts and not args.robots:
+        p.error("--starts needs --robots (one name per position); the lone robot takes --start X Y")
+    # before the (long) read: the options' names in the message, not the library's
+    if not 0.0 < args.coverage <= 1.0:
+        raise CampaignError(f"--coverage must be in (0, 1], got {args.coverage:g}")
+    if not args.older_than >= 0:
+        raise CampaignError(f"--older-than must be >= 0 days, got {args.older_than:g}")
+    if not args.speed > 0:
+        raise CampaignError(f"--speed must be > 0 m/s, got {args.speed:g}")
+    from birs_planner.planning.hypergraph import resolve_now
+    now = resolve_now(bim.parse_time(args.now, "--now") if args.now else None)
+    robots = _fleet(args.robots, args.starts)
+
+    building = _read(args, progress=_progress)
+    storey = building.storey_name(args.storey)
+    if robots:
+        starts, start_note = robots, ""
+    else:
+        x, y, start_note = _lone_start(building, storey, args.start, args.start_room)
+        starts = {"": (x, y)}
+    if args.json:
+        _progress(f"start: {_starts_text(starts, start_note)}")
+    from birs_planner.grid.rasterize import rasterize
+    from birs_planner.planning.campaign_plan import plan_campaign
+    _progress(f"rasterising storey {storey or '(none)'}")
+    grid = rasterize(building, storey=storey, cache_dir=None if args.no_cache else bim.default_cache_dir())
+    _progress("planning the campaign (viewpoints per room)")
+    plan = plan_campaign(building, grid, starts, now, storey, args.rooms, args.older_than, args.coverage,
+                         args.confirm_hazard, args.return_to_start, speed=args.speed)
+    if args.json:
+        out = dict(plan.to_json(building), now=bim.format_time(now),
+                   tour_weight=round(sum(plan.tour_weight.values()), 3),
+                   starts={name: [round(v, 3) for v in xy] for name, xy in starts.items()})
+        print(json.dumps(out))
+    else:
+        print(format_campaign(plan, building, now, args.older_than, _starts_text(starts, start_note)))
+    return 0
+
+
+def _fleet(names, positions):
+    """{robot: (x, y)} of --robots and --starts ({} for the lone robot)."""
+    from birs_planner.planning import fleet
+    robots = [fleet.check_robot_name(n, "--robots") for n in names]
+    if len(set(robots)) != len(robots):
+        raise ValueError(f"--robots: a robot is listed twice: {' '.join(robots)}")
+    if robots and len(positions) != len(robots):
+        raise ValueError(f"--starts must give one X,Y per robot ({len(robots)}), got {len(positions)}")
+    starts = {}
+    for name, text in zip(robots, positions):
+        try:
+            x, y = (float(v) for v in text.split(","))
+        except ValueError:
+            raise ValueError(f"--starts: expected X,Y (two numbers, e.g. 2.5,15), got {text!r}") from None
+        starts[name] = (x, y)
+    return starts
+
+
+def _lone_start(building, storey, point, room_key):
+    """(x, y, what it is) where the lone robot starts: --start, --start-room's centre, or the
+    centre of the storey's first room with an exterior door (where a robot comes in), else of its
+    first room."""
+    if point:
+        return point[0], point[1], ""
+    if room_key:
+        room = building.room(room_key)
+        if room.storey != storey:
+            raise ValueError(f"--start-room: room {room.label} is on storey {room.storey or '(none)'}, "
+                             f"not {storey or '(none)'}")
+        return room.center[0], room.center[1], f"the centre of {room.label}"
+    rooms = [r for r in building.rooms_on(storey) if r.id != bim.OUTSIDE]
+    if not rooms:
+        raise ValueError(f"storey {storey or '(none)'} has no rooms")
+    entrances = {i for d in building.doors if bim.OUTSIDE in d.rooms for i in d.rooms}
+    room = next((r for r in rooms if r.id in entrances), None)
+    why = "the first room with an exterior door"
+    if room is None:
+        room, why = rooms[0], "the first room: none has an exterior door"
+    return room.center[0], room.center[1], f"the centre of {room.label} ({why}; --start or --start-room to change)"
+
+
+def _starts_text(starts, note=""):
+    text = ", ".join(f"{name + ' ' if name else ''}({x:.2f}, {y:.2f})" for name, (x, y) in starts.items())
+    return f"{text}, {note}" if note else text
+
+
+def _duration(seconds):
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.1f} min"
+
+
+def format_campaign(plan, building, now, older_than_days, start=""):
+    """The plan as people read it: rooms in visiting order, skipped rooms, totals."""
+    label = {r.id: r.label for r in building.rooms}
+    fleet = plan.robots != [""]
+    age = f"last scanned over {older_than_days:g} days ago" if older_than_days else "scanned at any age"
+    lines = [f"scan campaign on storey {plan.storey or '(none)'}, clock {bim.format_time(now)}",
+             f"  rooms {age} or never, or seen below the coverage target {plan.coverage_target:.0%}"]
+    if start:
+        lines.append(f"  start: {start}")
+    lines.append(f"{_plural(len(plan.rooms), 'room')} to scan, in visiting order:" if plan.rooms else "no room to scan")
+    for k, r in enumerate(plan.rooms, 1):
+        who = f" [{r.robot}]" if fleet else ""
+        spots = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in r.viewpoints) or "none"
+        lines.append(f"  {k}. {r.label}{who}: {r.why}")
+        lines.append(f"     viewpoints: {spots}")
+        note = f" ({r.plan_note})" if r.plan_note else ""
+        lines.append(f"     predicted coverage {r.predicted:.0%}{note}; "
+                     f"about {r.distance_m:.1f} m, {_duration(r.time_s)}")
+    if plan.skipped:
+        lines.append(f"skipped: {len(plan.skipped)}")
+        lines += [f"  {label.get(i, i)} ({outcome}): {why}" for i, outcome, why in plan.skipped]
+    lines.append(f"not selected: {_plural(len(plan.not_selected), 'room')} (scanned recently enough)")
+    weight = sum(plan.tour_weight.values())
+    if not fleet:
+        lines.append(f"total: about {plan.distance_m:.1f} m, {_duration(plan.time_s())}, route weight {weight:g}")
+        return "\n".join(lines)
+    lines.append(f"total: about {plan.distance_m:.1f} m, {_duration(plan.time_s())} (the longest robot's tour), "
+                 f"route weight {weight:g}")
+    for name in plan.robots:
+        tour = plan.tour(name)
+        lines.append(f"  robot {name}: {_plural(len(tour), 'room')}, about {sum(r.distance_m for r in tour):.1f} m, "
+                     f"{_duration(plan.time_s(name))}, route weight {plan.tour_weight.get(name, 0.0):g}")
+    return "\n".join(lines)

@@ -13,6 +13,7 @@ import numpy as np
 
 from birs_planner.common.atomic_file import ensure_directory
 from birs_planner.bim import source
+from birs_planner.bim.xml_campaigns import campaigns_from_xml, campaigns_to_xml
 from birs_planner.model.weights import Weights
 from birs_planner.model.building import Building, BuildingError, check_model
 from birs_planner.model.elements import (Door, Element, Equipment, MapChange, Mesh, Mission, Passage, Room,
@@ -146,6 +147,7 @@ def to_element_tree(building, path=None):
             for c in m.coverage:
                 etree.SubElement(e, "coverage", room_id=c.room_id, mission=repr(float(c.mission)),
                                  total=repr(float(c.total)))
+    campaigns_to_xml(root, building.campaigns)
     return etree.ElementTree(root)
 
 
@@ -317,6 +319,7 @@ def from_element_tree(tree):
                       for c in e.findall("coverage")],
             **{k: _opt_float(e.get(k)) for k in ("position_std_mean", "position_std_max", "error_mean",
                                                   "error_max")}))
+    b.campaigns = campaigns_from_xml(root)
     return b
 
 
@@ -333,6 +336,10 @@ def _check_references(building, path):
         for side in p.rooms:
             if side not in room_ids:
                 raise BuildingError(f"{path}: passage {p.name} ({p.id}) joins unknown room {side!r}")
+    for c in building.campaigns:
+        for r in c.rooms:
+            if r.room_id not in room_ids:
+                raise BuildingError(f"{path}: campaign {c.id} visits unknown room {r.room_id!r}")
     for r in building.rooms:
         missing = [w for w in r.wall_ids if w not in element_ids]
         if missing:

@@ -14,6 +14,7 @@ import numpy as np
 
 from birs_planner.model.elements import (OUTSIDE, PASSAGE_KINDS, Door, Element, Equipment, MapChange, Mesh, Mission,
                                          Passage, Room, Storey, on_storey)
+from birs_planner.model.campaign import Campaign
 from birs_planner.model.weights import Weights
 
 #: What to tell people about a building whose ``passage_params`` is None.
@@ -42,6 +43,7 @@ class Building:
     equipment: List[Equipment] = field(default_factory=list)
     changes: List[MapChange] = field(default_factory=list)
     missions: List[Mission] = field(default_factory=list)
+    campaigns: List[Campaign] = field(default_factory=list)  #: scan campaigns, in the order they started
     weights: Weights = field(default_factory=Weights)
     #: Non-fatal import notes for people (not persisted, not compared).
     warnings: List[str] = field(default_factory=list, repr=False)
@@ -52,7 +54,7 @@ class Building:
         if not isinstance(other, Building):
             return NotImplemented
         keys = ("name", "schema", "storeys", "rooms", "doors", "passages", "passage_params", "elements",
-                "equipment", "changes", "missions", "weights")
+                "equipment", "changes", "missions", "campaigns", "weights")
         return all(getattr(self, k) == getattr(other, k) for k in keys)
 
     # -- lookups -------------------------------------------------------------

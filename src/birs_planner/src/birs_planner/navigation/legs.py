@@ -12,6 +12,7 @@ from typing import Any, Callable
 
 from birs_planner.navigation.astar import PathError
 from birs_planner.navigation.drive import Cancelled
+from birs_planner.planning.campaign_run import BLOCKED, HAZARD, RESTARTED, UNREACHABLE
 
 
 class Rooms:
@@ -34,15 +35,33 @@ class Rooms:
         return self.room_at(x, y)[0]
 
 
+#: How a follower that restarted ends the goal it had (birs_planner.ros.action.ServerGroup).
+FOLLOWER_RESTARTED = "the waypoint follower restarted during this goal: the robot stopped; send the goal again"
+HAZARD_REFUSAL = "the route crosses high-hazard room(s) "
+#: A leg whose grid path failed (PathError): the way is blocked (a closed door, an obstacle).
+BLOCKED_LEG = "waypoint "
+
+
 def route_refusal(route, confirm_hazard):
     """Why a planned route (PlanSemanticPath response: success, message, warning, hazard_rooms)
     is not driven, or None."""
     if not route.success:
         return route.message
     if route.warning and not confirm_hazard:
-        return ("the route crosses high-hazard room(s) " + ", ".join(route.hazard_rooms)
+        return (HAZARD_REFUSAL + ", ".join(route.hazard_rooms)
                 + ": resend the goal with confirm_hazard=true to drive it")
     return None
+
+
+def failure_kind(text):
+    """What an aborted navigate_to_room's message says happened (planning.campaign_run's kinds)."""
+    if text.startswith(FOLLOWER_RESTARTED):
+        return RESTARTED
+    if text.startswith(HAZARD_REFUSAL):
+        return HAZARD
+    if text.startswith(BLOCKED_LEG):
+        return BLOCKED
+    return UNREACHABLE
 
 
 def room_goal(step, planner, radius, room_id_at, log, lookup_errors=()):
@@ -202,7 +221,7 @@ class RouteLegs:
             except Cancelled:
                 return "preempted", "preempted"
             except PathError as exc:
-                return "aborted", f"waypoint {step.name}: {exc}"
+                return "aborted", f"{BLOCKED_LEG}{step.name}: {exc}"
             new_room = self.leg_done(step)
             hooks.status.set(route=self.remaining_route(leg.index))
             if new_room is not None:

@@ -53,6 +53,17 @@ def in_start_order(missions, mission):
     return missions[:position] + [mission] + missions[position:]
 
 
+def _raise_coverage(rooms, measured):
+    """Raise rooms[id].coverage to each (id, value) of ``measured`` where larger; the rooms raised."""
+    raised = []
+    for room_id, value in measured:
+        r = rooms.get(room_id)
+        if r is not None and (r.coverage is None or value > r.coverage):
+            r.coverage = min(1.0, float(value))
+            raised.append(r)
+    return raised
+
+
 class BuildingStore:
     """``storey`` is the active storey (a name or GlobalId; "" = the one with the most rooms):
     the room of registered equipment is looked up on it. ``clock`` (a clock.DateClock) dates
@@ -127,6 +138,7 @@ class BuildingStore:
                                 passage_params=b.passage_params, elements=b.elements,
                                 equipment=copy.deepcopy(b.equipment), changes=copy.deepcopy(b.changes),
                                 missions=list(b.missions),  # record_mission replaces, never edits, a record
+                                campaigns=list(b.campaigns),  # so does record_campaign
                                 weights=b.weights)
 
     def equipment(self, item_id):
@@ -243,15 +255,37 @@ class BuildingStore:
             old_missions = list(b.missions)
             old_coverage = [(r, r.coverage) for r in b.rooms]
             b.missions = in_start_order([m for m in b.missions if m.id != mission.id], mission)
-            raised = []
-            for c in mission.coverage:
-                r = rooms.get(c.room_id)
-                if r is not None and (r.coverage is None or c.total > r.coverage):
-                    r.coverage = c.total
-                    raised.append(r)
+            raised = _raise_coverage(rooms, [(c.room_id, c.total) for c in mission.coverage])
 
             def undo():
                 b.missions = old_missions
+                for r, value in old_coverage:
+                    r.coverage = value
+            self._commit(undo)
+            return raised
+
+    def record_campaign(self, campaign):
+        """Keep a scan campaign's state (bim.Campaign; one of the same id is replaced, in place):
+        written after every room, so a restarted campaign server resumes it. Each room's stored
+        coverage becomes its coverage after the turn where that is larger. Returns the rooms raised."""
+        with self.lock:
+            b = self.building
+            rooms = {r.id: r for r in b.rooms}
+            unknown = [c.room_id for c in campaign.rooms if c.room_id not in rooms]
+            if unknown:
+                raise KeyError(f"campaign {campaign.id}: unknown room(s) {', '.join(unknown)}")
+            old_campaigns = list(b.campaigns)
+            old_coverage = [(r, r.coverage) for r in b.rooms]
+            ids = [c.id for c in b.campaigns]
+            if campaign.id in ids:
+                b.campaigns[ids.index(campaign.id)] = campaign
+            else:
+                b.campaigns.append(campaign)
+            raised = _raise_coverage(rooms, [(c.room_id, c.coverage_after) for c in campaign.rooms
+                                             if c.coverage_after is not None])
+
+            def undo():
+                b.campaigns = old_campaigns
                 for r, value in old_coverage:
                     r.coverage = value
             self._commit(undo)

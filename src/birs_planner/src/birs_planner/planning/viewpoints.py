@@ -24,6 +24,10 @@ from birs_planner.grid.gridmap import OCCUPIED
 from birs_planner.grid.rasterize import room_floor
 
 
+#: Cells between a ray's samples (half a cell: a diagonal ray cannot slip between two cells).
+RAY_STEP = 0.5
+
+
 @dataclass(frozen=True)
 class ViewpointParams:
     lidar_range: float = 8.0  #: m, as the merger's max_range: farther cells do not count as seen
@@ -57,22 +61,23 @@ class ViewpointPlan:
 
 def visible_from(blocking, row, col, radius_cells, rays):
     """(H, W) bool of the cells of ``blocking``'s window seen from its cell (row, col): along
-    ``rays`` rays in steps of half a cell, up to ``radius_cells``, each ray stopping in the first
-    blocking cell (seen itself) or where it leaves the window."""
+    ``rays`` rays in steps of RAY_STEP cells, up to ``radius_cells`` (or the window's diagonal),
+    each ray stopping in the first blocking cell (seen itself) or where it leaves the window."""
     h, w = blocking.shape
     angles = np.linspace(0.0, 2.0 * math.pi, rays, endpoint=False)
-    steps = np.arange(0.0, radius_cells, 0.5)
-    rr = np.floor(row + 0.5 + np.sin(angles)[:, None] * steps[None, :]).astype(np.int64)
-    cc = np.floor(col + 0.5 + np.cos(angles)[:, None] * steps[None, :]).astype(np.int64)
-    inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
-    hit = np.zeros(rr.shape, dtype=bool)
-    hit[inside] = blocking[rr[inside], cc[inside]]
-    # a sample is seen when no earlier sample of its ray was blocking; leaving the map ends the ray
-    ended = np.cumsum(hit | ~inside, axis=1) - (hit & inside)
-    seen = inside & (ended == 0)
-    out = np.zeros((h, w), dtype=bool)
+    steps = np.arange(0.0, min(radius_cells, math.hypot(h, w) + 1.0), RAY_STEP)
+    # a border of blocking cells round the window ends every ray that leaves it (never seen)
+    padded = np.ones((h + 2, w + 2), dtype=bool)
+    padded[1:-1, 1:-1] = blocking
+    rr = np.clip(np.floor(row + 1.5 + np.sin(angles)[:, None] * steps[None, :]).astype(np.intp), 0, h + 1)
+    cc = np.clip(np.floor(col + 1.5 + np.cos(angles)[:, None] * steps[None, :]).astype(np.intp), 0, w + 1)
+    hit = padded[rr, cc]
+    # each ray's first blocking sample (seen itself), or its end within range
+    first = np.where(hit.any(axis=1), hit.argmax(axis=1), steps.size - 1)
+    seen = np.arange(steps.size)[None, :] <= first[:, None]
+    out = np.zeros((h + 2, w + 2), dtype=bool)
     out[rr[seen], cc[seen]] = True
-    return out
+    return out[1:-1, 1:-1]
 
 
 def _seen_from(grid, window, spot_cells, params):

@@ -6,7 +6,8 @@
 For each mission (bim.Mission: a NavigateToRoom goal or a survey) it lists the rooms visited
 with entry and exit times, the laser coverage per room, the distance, the time and the
 localization quality; then the findings (map changes and located equipment, as the BCF export
-has them) and every room's coverage over all missions. ``report.html`` is one self-contained
+has them) and every room's coverage over all missions; then the scan campaigns (each room's turn:
+how it ended and why, its coverage before and after). ``report.html`` is one self-contained
 file (pictures inline): the storey's map with each room shaded by its coverage and the findings
 marked, then the tables; ``pictures`` (e.g. the demo's rviz screenshots) are appended.
 """
@@ -18,6 +19,7 @@ import json
 import os
 
 from birs_planner import bim
+from birs_planner.model.campaign import DONE, NOT_REACHED, SKIPPED
 
 from birs_planner.reporting import bcf_export
 from birs_planner.common.atomic_file import ensure_directory, write_bytes
@@ -42,9 +44,40 @@ def _clock(iso):
     return iso[:19].replace("T", " ") if iso else ""
 
 
-def build_report(building, now=None, storey=None, found=None):
+def _campaign(c, label):
+    """One scan campaign of the report: the request, how it went and each room's turn."""
+    duration = (c.ended - c.started).total_seconds() if c.started is not None and c.ended is not None else None
+    return {
+        "id": c.id, "storey": c.storey, "state": c.state, "message": c.message,
+        "started": _time(c.started), "ended": _time(c.ended),
+        "duration_s": None if duration is None else round(max(0.0, duration), 1),
+        "older_than_days": c.older_than_days, "coverage_target": c.coverage_target, "robots": list(c.robots),
+        "distance_m": round(c.distance_m, 2), "report": c.report, "counts": c.counts(),
+        "rooms": [{"room_id": r.room_id, "room": label(r.room_id), "robot": r.robot, "outcome": r.outcome,
+                   "reason": r.reason, "coverage_before": r.coverage_before, "coverage_after": r.coverage_after,
+                   "predicted": r.predicted, "viewpoints_driven": r.viewpoints_driven,
+                   "viewpoints_planned": len(r.viewpoints), "distance_m": round(r.distance_m, 2),
+                   "started": _time(r.started), "ended": _time(r.ended)}
+                  for r in c.rooms],
+    }
+
+
+def _chosen_campaigns(building, campaign_id):
+    """The building's campaigns, or only ``campaign_id`` (KeyError naming the known ids if unknown)."""
+    if campaign_id is None:
+        return list(building.campaigns)
+    chosen = [c for c in building.campaigns if c.id == campaign_id]
+    if not chosen:
+        known = ", ".join(c.id for c in building.campaigns) or "none"
+        raise KeyError(f"no scan campaign {campaign_id!r} in the building (its campaigns: {known})")
+    return chosen
+
+
+def build_report(building, now=None, storey=None, found=None, campaign_id=None):
     """The report as plain data (what report.json holds). ``found``: bcf_export.findings(building),
-    when the caller has them already."""
+    when the caller has them already; ``campaign_id``: list only that scan campaign (KeyError if
+    the building has none of that id), the missions and rooms stay all of them."""
+    campaigns = _chosen_campaigns(building, campaign_id)  # an unknown id fails before the rest is gathered
     storey = building.storey_name() if storey is None else storey
     rooms = {r.id: r for r in building.rooms}
 
@@ -81,6 +114,7 @@ def build_report(building, now=None, storey=None, found=None):
                    "coverage": r.coverage, "last_scan": _time(r.last_scan)} for r in building.rooms_on(storey)],
         "missions": missions,
         "findings": findings,
+        "campaigns": [_campaign(c, label) for c in campaigns],
     }
 
 
@@ -140,12 +174,33 @@ def _metres(value):
     return "–" if value is None else f"{value:.2f} m"
 
 
+def _campaign_html(c):
+    """A campaign's heading line and its table of rooms, one row per room's turn."""
+    counts = c["counts"]
+    tally = [f"{counts.get(DONE, 0)} done", f"{counts.get(NOT_REACHED, 0)} {NOT_REACHED}",
+             f"{sum(counts.get(s, 0) for s in SKIPPED)} skipped"]
+    # turns that ended otherwise (timed out, cancelled) or are still to come are named too
+    tally += [f"{n} {outcome}" for outcome, n in counts.items() if outcome not in (DONE, NOT_REACHED) + SKIPPED]
+    heading = (f"<h3>Campaign {html.escape(c['id'])}: {html.escape(c['state'])}</h3>"
+               f"<p>Storey {html.escape(c['storey'] or '(none)')}; coverage target {_percent(c['coverage_target'])}; "
+               f"started {html.escape(_clock(c['started']) or '–')}, ended {html.escape(_clock(c['ended']) or '–')}; "
+               f"rooms: {html.escape(', '.join(tally))}"
+               + (f"; {html.escape(c['message'])}" if c["message"] else "") + "</p>")
+    return heading + _table(
+        ["room", "robot", "outcome", "why", "coverage before", "coverage after", "predicted",
+         "viewpoints driven / planned", "distance"],
+        [[r["room"], r["robot"], r["outcome"], r["reason"], _percent(r["coverage_before"]),
+          _percent(r["coverage_after"]), _percent(r["predicted"]),
+          f"{r['viewpoints_driven']} / {r['viewpoints_planned']}", _metres(r["distance_m"])] for r in c["rooms"]])
+
+
 def render_html(report, map_picture=None, pictures=()):
     """report.html text from :func:`build_report`'s dict; ``pictures``: [(caption, PNG bytes)]."""
     parts = [f"<h1>Mission report: {html.escape(report['building'])}</h1>",
              f"<p>Storey {html.escape(report['storey'] or '(none)')}; generated {html.escape(_clock(report['generated']))} "
              "UTC (all times UTC); "
-             f"{len(report['missions'])} mission(s), {len(report['findings'])} finding(s).</p>"]
+             f"{len(report['missions'])} mission(s), {len(report['findings'])} finding(s)"
+             + (f", {len(report['campaigns'])} scan campaign(s)" if report["campaigns"] else "") + ".</p>"]
     if map_picture is not None:
         parts.append(_img(map_picture, "map with coverage per room"))
     parts.append("<h2>Missions</h2>")
@@ -168,6 +223,9 @@ def render_html(report, map_picture=None, pictures=()):
             parts.append("<p>Also seen (not entered)</p>")
             parts.append(_table(["room", "coverage (mission)", "coverage (total)"],
                                 [[c["room"], _percent(c["mission"]), _percent(c["total"])] for c in seen_only]))
+    if report["campaigns"]:
+        parts.append("<h2>Scan campaigns</h2>")
+        parts.extend(_campaign_html(c) for c in report["campaigns"])
     parts.append("<h2>Findings</h2>")
     parts.append(_table(["kind", "title", "room", "x", "y", "date"],
                         [[f["kind"].replace("_", " "), f["title"], f["room"], f"{f['x']:.2f}", f"{f['y']:.2f}",
@@ -185,19 +243,20 @@ def render_html(report, map_picture=None, pictures=()):
             + "\n".join(parts) + "</body></html>\n")
 
 
-def report_files(building, now=None, pictures=(), cache_dir=None, found=None):
-    """{file name: bytes} of the report, built in memory (nothing written)."""
+def report_files(building, now=None, pictures=(), cache_dir=None, found=None, campaign_id=None):
+    """{file name: bytes} of the report, built in memory (nothing written); ``campaign_id``: as
+    :func:`build_report`."""
     found = bcf_export.findings(building) if found is None else found
-    report = build_report(building, now, found=found)
+    report = build_report(building, now, found=found, campaign_id=campaign_id)
     picture = map_png(building, report["storey"], cache_dir=cache_dir, found=found)
     return {JSON_FILE: (json.dumps(report, indent=1, ensure_ascii=False) + "\n").encode(),
             HTML_FILE: render_html(report, picture, pictures).encode()}
 
 
-def write_report(building, directory, now=None, pictures=(), cache_dir=None):
+def write_report(building, directory, now=None, pictures=(), cache_dir=None, campaign_id=None):
     """Write report.html and report.json into ``directory`` (created), each atomically; returns
-    their paths."""
-    files = report_files(building, now, pictures, cache_dir)
+    their paths. ``campaign_id``: as :func:`build_report` (nothing written when unknown)."""
+    files = report_files(building, now, pictures, cache_dir, campaign_id=campaign_id)
     ensure_directory(directory)
     paths = []
     for name, data in files.items():
