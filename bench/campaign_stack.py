@@ -47,18 +47,14 @@ def coverage(rooms):
 def run_campaign(args, launch, rooms, labels):
     from actionlib_msgs.msg import GoalStatus
     from birs_msgs.msg import ScanCampaignGoal
-    with_stack = bench_stack("bench_campaign", launch, args.log_dir)
-    stack, _database = next(with_stack)
-    try:
+    with bench_stack("bench_campaign", launch, args.log_dir) as (stack, _database):
         t0 = time.monotonic()
         state, result = stack.campaign(ScanCampaignGoal(rooms=rooms, storey=args.storey, older_than_days=0),
                                        args.timeout)
         wall = time.monotonic() - t0
-    finally:
-        with_stack.close()
     if result is None:
         raise SystemExit("campaign: no result")
-    print(f"campaign ({GoalStatus.to_string(state) if hasattr(GoalStatus, 'to_string') else state}): "
+    print(f"campaign ({'succeeded' if state == GoalStatus.SUCCEEDED else f'state {state}'}): "
           f"{result.message}; {wall:.0f} s wall")
     print("| room | outcome | coverage before -> after | viewpoints | m | why |")
     print("|---|---|---|---|---|---|")
@@ -70,17 +66,12 @@ def run_campaign(args, launch, rooms, labels):
 
 def run_centres(args, launch, rooms, labels):
     """The same rooms driven to their centres (navigate_to_room), the merger's coverage after."""
-    from birs_msgs.msg import NavigateToRoomGoal
-    with_stack = bench_stack("bench_campaign_centres", launch, args.log_dir)
-    stack, _database = next(with_stack)
-    try:
+    with bench_stack("bench_campaign_centres", launch, args.log_dir) as (stack, _database):
         driven = 0.0
         for room in rooms:
-            state, result, _ = stack.drive(room, args.timeout / len(rooms))
+            _state, result, _ = stack.drive(room, args.timeout / len(rooms))
             driven += result.distance_m if result is not None else 0.0
         return coverage(rooms), driven
-    finally:
-        with_stack.close()
 
 
 def main():

@@ -1,6 +1,7 @@
 // BIRS operator GUI (vanilla JS, no external assets). Talks to the JSON API of the
 // operator_gui node: /api/building, /api/map, /api/weights, /api/plan, /api/navigate,
-// /api/cancel, /api/status (polled at 4 Hz), /api/export (the Findings panel).
+// /api/cancel, /api/status (polled at 4 Hz), /api/export (the Findings panel); the Scan
+// campaign panel's /api/campaign/* are campaign.js's.
 // One storey at a time: the storey selector picks the rooms, doors and passages shown. The
 // robot and the BIM grid are on the stack's active storey only; other storeys show outlines.
 // A fleet (the status lists robots): a robot selector ("nearest free robot" by default) for
@@ -532,6 +533,7 @@ function drawBuilding() {
   drawLinks();
   drawExtras();
   drawRoute();
+  drawCampaign();
   showAttributes();
 }
 
@@ -879,6 +881,7 @@ function showStatus(s) {
     if (state.navSeq !== null && !active && nav.state === "aborted") showMessage(`${nav.robot || "robot"} stopped: ${nav.message}`);
     if (!active) state.navSeq = nav.seq;
   }
+  showCampaignStatus(s.campaign);
   const key = JSON.stringify([s.equipment, s.changes, s.route]);
   if (key !== state.liveExtrasKey) {
     state.liveExtrasKey = key;
@@ -922,6 +925,7 @@ function init() {
   $("cancel").addEventListener("click", guarded(cancelGoal));
   $("robot").addEventListener("change", updateCancelButton);
   $("export").addEventListener("click", guarded(exportFindings));
+  wireCampaign();
   $("save-weights").addEventListener("click", guarded(saveWeights));
   $("reload-weights").addEventListener("click", guarded(async () => {
     if (await loadWeights()) showMessage("weights reloaded from the planner", "info");

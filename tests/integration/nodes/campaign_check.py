@@ -84,7 +84,10 @@ class ScanCampaign(unittest.TestCase):
             self.assertGreaterEqual(measured[r.room_id], TARGET, f"{r.room}: the merger's coverage now")
         # the feedback followed the rooms, and the result's totals agree with its rooms
         self.assertTrue(feedback)
-        self.assertEqual({f.room_count for f in feedback}, {len(rooms)})
+        # room i of N counts the rooms it drives to, not those the plan skipped (never started)
+        visited = [r for r in result.campaign.rooms if r.started]
+        self.assertEqual({f.room_count for f in feedback}, {len(visited)})
+        self.assertEqual(sorted({f.room_index for f in feedback}), list(range(1, len(visited) + 1)))
         self.assertEqual(result.rooms_done, len(reachable))
         self.assertEqual(result.rooms_skipped, 2)
         self.assertAlmostEqual(result.distance_m, sum(r.distance_m for r in result.campaign.rooms), places=3)

@@ -4,7 +4,8 @@
 See the one storey of the sample building (selected, the map drawn, the robot's room looked up
 on it), choose a room and see its attributes, plan, raise a weight and see the route change, have
 bad weights refused by the page and the server, meet the hazard confirmation (it blocks until
-Confirm), press Move Robot and see the pose move, Cancel and see it stop. Then access control:
+Confirm), press Move Robot and see the pose move, Cancel and see it stop; last, preview, start and
+cancel a scan campaign (the campaign server of planner.launch). Then access control:
 a second GUI bound to 0.0.0.0 answers 401 without its token and works after the ?token= link, and
 a page served from another origin cannot make either GUI send a goal (403; no goal message, the
 robot does not move). Screenshots go to out/gui/*.png in the repository.
@@ -475,6 +476,72 @@ class OperatorGuiBrowser(unittest.TestCase):
                      ".json": "123,10,32,34"}[os.path.splitext(name)[1]]  # {\n "
             self.assertEqual(got[2], magic, name)
         self.shot("12_export.png")
+
+    def test_9y_scan_campaign_preview_start_and_cancel(self):  # last: the campaign drives the robot
+        """The Scan campaign panel: Preview draws the rooms plan_campaign plans (every room older
+        than 30 days, numbered in visiting order, with their viewpoints; CORRIDOR SUD 1 skipped:
+        high hazard, not confirmed); Start runs the campaign server's campaign (its room, coverage
+        and ETA on the page); Cancel stops the robot and the table gives each room's outcome."""
+        self.driver.get(self.url)
+        self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30, "the rooms never appeared")
+        if not self.api("GET", "/api/status")[1]["room"]:  # test_6 may have stopped it in a doorway
+            self.assertEqual(self.api("POST", "/api/navigate", {"room": "W"})[0], 200)
+            self.wait(lambda: self.nav_state() == "succeeded", 60, "the robot never got back to W")
+        self.el("campaign-preview").click()
+        self.wait(lambda: self.driver.find_elements(By.CSS_SELECTOR, "#campaign-layer .campaign-badge"), 60,
+                  f"no campaign preview on the map (message: {self.text('message')!r})")
+        plan = self.driver.execute_script("return campaignView.preview")  # what /api/campaign/preview answered
+        self.assertTrue(plan["rooms"], plan)  # (not asked again: a plan takes seconds on this loaded machine)
+        self.assertEqual(plan["coverage_target"], 0.8)
+        badges = [b.text for b in self.driver.find_elements(By.CSS_SELECTOR, "#campaign-layer .campaign-badge")]
+        self.assertEqual(badges, [str(i + 1) for i in range(len(plan["rooms"]))], "one number per room, in order")
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#campaign-layer .campaign-viewpoint")),
+                         sum(len(r["viewpoints"]) for r in plan["rooms"]))
+        self.assertEqual({r["label"]: r["outcome"] for r in plan["skipped"]}.get("CORRIDOR SUD 1"), "skipped: hazard")
+        self.assertIn("CORRIDOR SUD 1: skipped: hazard", self.text("campaign-skipped"))
+        old = {r["id"] for r in self.api("GET", "/api/building")[1]["rooms"]
+               if r["scan_age_days"] is None or r["scan_age_days"] > 30}
+        self.assertLessEqual(old, {r["id"] for r in plan["rooms"] + plan["skipped"]}, "every room older than 30 days")
+        listed = self.driver.find_elements(By.CSS_SELECTOR, "#campaign-rooms li")
+        self.assertEqual([li.text.split(":")[0] for li in listed], [f"{r['order']}. {r['label']}" for r in plan["rooms"]])
+        self.shot("13_campaign_preview.png")
+
+        self.wait(lambda: self.el("campaign-start").is_enabled(), 30, "Start never enabled (campaign server down?)")
+        self.el("campaign-start").click()
+        self.wait(lambda: self.el("campaign-state").text.startswith("room "), 90,
+                  f"the campaign never reached its first room ({self.text('campaign-state')!r})")
+        campaign = self.api("GET", "/api/status")[1]["campaign"]
+        self.assertEqual(campaign["state"], "running", campaign)
+        self.assertIn(campaign["room"], [r["label"] for r in plan["rooms"]])
+        self.assertEqual((campaign["room_count"], campaign["coverage_target"]),
+                         (len(plan["rooms"]) + len(plan["skipped"]), 0.8))
+        self.wait_text("campaign-progress-text", "coverage", 10)
+        self.assertEqual(self.driver.find_element(By.CSS_SELECTOR, "#campaign-layer .campaign-current")
+                         .get_attribute("data-room-id"),
+                         next(r["id"] for r in plan["rooms"] if r["label"] == campaign["room"]))
+        code, reply = self.api("POST", "/api/campaign/start", {"older_than_days": 30})
+        self.assertEqual(code, 409, reply)  # a second campaign would preempt this one
+        self.shot("14_campaign_running.png")
+
+        self.el("campaign-cancel").click()
+        self.wait(lambda: self.el("campaign-state").get_attribute("data-state") == "finished", 90,
+                  f"the campaign never ended after Cancel ({self.text('campaign-state')!r})")
+        campaign = self.api("GET", "/api/status")[1]["campaign"]
+        self.assertEqual(campaign["outcome"], "cancelled", campaign)
+        outcomes = {r["label"]: r["outcome"] for r in campaign["result"]["rooms"]}
+        self.assertEqual(outcomes["CORRIDOR SUD 1"], "skipped: hazard")
+        self.assertIn("cancelled", outcomes.values())
+        self.assertTrue(self.el("campaign-results").is_displayed())
+        rows = self.driver.find_elements(By.CSS_SELECTOR, "#campaign-results-body tr")
+        self.assertEqual([r.find_elements(By.TAG_NAME, "td")[0].text for r in rows],
+                         [r["label"] for r in campaign["result"]["rooms"]])
+        self.assertTrue(campaign["result"]["report"], "the campaign's report was written")
+        self.assertIn(campaign["result"]["report"], self.text("campaign-report"))
+        stopped = self.page_pose()
+        time.sleep(2.0)
+        moved = math.hypot(self.page_pose()[0] - stopped[0], self.page_pose()[1] - stopped[1])
+        self.assertLess(moved, 0.1, f"the robot kept moving {moved:.2f} m after the campaign's Cancel")
+        self.shot("15_campaign_cancelled.png")
 
 
 #: Served from another origin: what a malicious page in the supervisor's browser could try.

@@ -87,12 +87,29 @@ class Backend:
         active storey, "" if none), "navigation": {state, goal, message, feedback}, "route":
         [[x, y]], "equipment": [...], "changes": [...], "stack": {"ok", "message"}}; a fleet adds
         "robots" [{name, x, y, yaw, room, room_id, state, detail, goal_room, route_rooms, holding,
-        navigation}] and "reservations" [{link, robot}] (the server fills [] when absent)."""
+        navigation}] and "reservations" [{link, robot}] (the server fills [] when absent); "campaign":
+        the scan campaign's progress (campaign_panel.CampaignProgress.snapshot; the server fills
+        an idle one when absent)."""
         raise NotImplementedError
 
     def export(self):
         """Export the findings for the BIM team (the planner's export service); returns
         (message, [absolute paths of the files written])."""
+        raise NotImplementedError
+
+    def campaign_preview(self, request):
+        """The scan campaign the planner plans for ``request`` (a campaign_panel.CampaignRequest),
+        from where the robots are, as campaign_panel.preview_json shapes it; RequestError with
+        the planner's reason when it refuses (an unknown room or storey, the robot in no room)."""
+        raise NotImplementedError
+
+    def campaign_start(self, request):
+        """Start the scan campaign of ``request`` (the ScanCampaign action); returns a message;
+        Conflict while the one started before runs."""
+        raise NotImplementedError
+
+    def campaign_cancel(self):
+        """Cancel the running scan campaign; returns a message."""
         raise NotImplementedError
 
 

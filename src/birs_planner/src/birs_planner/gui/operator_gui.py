@@ -36,6 +36,18 @@ API::
                          file and the as-found IFC; answers {message, files: [{name, url}]}
     GET  /api/export/ID/NAME   one of those files, as an attachment (only files an export
                          of this server returned: the URL names no path)
+    POST /api/campaign/preview  {"older_than_days": days >= 0, "coverage_target": 0-1, "rooms": [room],
+                         "storey": name, "confirm_hazard": bool, "return_to_start": bool} (all
+                         optional) -> the planner's scan campaign: rooms in visiting order
+                         [{order, id, label, robot, why, viewpoints, predicted, time_s}], skipped
+                         [{id, label, outcome, why}], distance_m, duration_s, message
+    POST /api/campaign/start    the same and "max_duration" (s, 0 = no limit) -> ScanCampaign goal;
+                         409 while a campaign this server started runs
+    POST /api/campaign/cancel   {}                                  -> cancels it
+    (GET /api/status has its "campaign": state idle, running or finished, room_index of
+    room_count, room, robot, coverage, coverage_target, distance_m, eta_s, message, and when
+    finished outcome and result {rooms [{outcome, reason, coverage_before, coverage_after}],
+    rooms_done, ..., report}; birs_planner.gui.campaign_panel)
 
 Fleet (the backend's ``robots()`` names robots; [] = a lone robot: no "robot" needed, answers
 say "robot": ""). A robot's state is idle, driving, waiting, stopped (birs_planner.planning.fleet) or
@@ -57,7 +69,7 @@ from birs_planner import bim
 
 from birs_planner.planning import fleet
 
-from birs_planner.gui import http_handler, web_access
+from birs_planner.gui import campaign_panel, http_handler, web_access
 from birs_planner.gui.api import Conflict, RequestError, bool_field, check_keys, parse_weights_body, scan_age_days, \
     text_field
 from birs_planner.gui.map_pictures import OVERVIEW_MAX_PX, MapPictures
@@ -273,7 +285,18 @@ class OperatorGuiServer:
         status = self.backend.status()
         status.setdefault("robots", [])
         status.setdefault("reservations", [])
+        status.setdefault("campaign", campaign_panel.idle_state())
         return status
+
+    def api_campaign_preview(self, body):
+        return self.backend.campaign_preview(campaign_panel.parse_campaign_body(body))
+
+    def api_campaign_start(self, body):
+        return {"message": self.backend.campaign_start(campaign_panel.parse_campaign_body(body, start=True))}
+
+    def api_campaign_cancel(self, body):
+        check_keys(body)
+        return {"message": self.backend.campaign_cancel()}
 
     def api_export(self, body):
         check_keys(body)
@@ -306,5 +329,6 @@ class OperatorGuiServer:
                       "/api/weights": self.api_weights, "/api/status": self.api_status}
         post_routes = {"/api/weights": self.api_set_weights, "/api/plan": self.api_plan,
                        "/api/navigate": self.api_navigate, "/api/cancel": self.api_cancel,
-                       "/api/export": self.api_export}
+                       "/api/export": self.api_export, "/api/campaign/preview": self.api_campaign_preview,
+                       "/api/campaign/start": self.api_campaign_start, "/api/campaign/cancel": self.api_campaign_cancel}
         return http_handler.handler_class(self, get_routes, post_routes)

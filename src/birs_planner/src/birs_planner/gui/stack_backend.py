@@ -35,25 +35,13 @@ class PoseUnknown(Exception):
         return text.splitlines()[0] if text else type(self.reason).__name__
 
 
-class NavigationProgress:
-    """One robot's NavigateToRoom action and the progress of the last goal sent to it (the page's
-    "navigation" block). ``next_seq`` numbers goals across every robot, so the page sees a new
-    goal even when it goes to another robot. A subclass sends and cancels the goals
-    (``send_goal``, ``cancel_goal``) and reports the action's status messages (``on_status``),
-    feedback (``on_feedback``) and end (``finish``)."""
+class ActionServerWatch:
+    """Whether the action server ``action`` is up: it publishes its status at 5 Hz, and the node
+    reports each status message (``on_status``)."""
 
-    def __init__(self, action, robot, lock, next_seq, clock=time.monotonic):
-        self.action, self.robot, self.lock, self.next_seq, self.clock = action, robot, lock, next_seq, clock
+    def __init__(self, action, clock=time.monotonic):
+        self.action, self.clock = action, clock
         self.status_at = None  # clock time of the last action status message
-        self.state = {"state": "idle", "goal": "", "goal_label": "", "message": "", "feedback": None, "seq": 0,
-                      "robot": robot}
-
-    def send_goal(self, seq, room, confirm_hazard, share_room):
-        """Send the goal numbered ``seq`` to the action server."""
-        raise NotImplementedError
-
-    def cancel_goal(self):
-        raise NotImplementedError
 
     def on_status(self, _msg=None):
         self.status_at = self.clock()
@@ -63,6 +51,27 @@ class NavigationProgress:
 
     def unavailable(self):
         return f"stack not running: {self.action} action server unavailable"
+
+
+class NavigationProgress(ActionServerWatch):
+    """One robot's NavigateToRoom action and the progress of the last goal sent to it (the page's
+    "navigation" block). ``next_seq`` numbers goals across every robot, so the page sees a new
+    goal even when it goes to another robot. A subclass sends and cancels the goals
+    (``send_goal``, ``cancel_goal``) and reports the action's status messages (``on_status``),
+    feedback (``on_feedback``) and end (``finish``)."""
+
+    def __init__(self, action, robot, lock, next_seq, clock=time.monotonic):
+        super().__init__(action, clock)
+        self.robot, self.lock, self.next_seq = robot, lock, next_seq
+        self.state = {"state": "idle", "goal": "", "goal_label": "", "message": "", "feedback": None, "seq": 0,
+                      "robot": robot}
+
+    def send_goal(self, seq, room, confirm_hazard, share_room):
+        """Send the goal numbered ``seq`` to the action server."""
+        raise NotImplementedError
+
+    def cancel_goal(self):
+        raise NotImplementedError
 
     def snapshot(self):
         with self.lock:
@@ -110,10 +119,13 @@ class StackBackend(Backend):
     sets ``model``), ``pose(robot)`` and the service-backed methods of Backend.
 
     ``robot_names``: the fleet ([] = a lone robot); ``navigation(action, robot, lock, next_seq)``
-    makes each robot's NavigationProgress; ``loginfo(fmt, *args)`` logs the goals sent."""
+    makes each robot's NavigationProgress; ``loginfo(fmt, *args)`` logs the goals sent;
+    ``campaign``: the scan campaign client (a birs_planner.gui.campaign_panel.CampaignProgress;
+    None: the campaign requests answer 503)."""
 
-    def __init__(self, robot_names, navigate_action, navigation=NavigationProgress, loginfo=None):
+    def __init__(self, robot_names, navigate_action, navigation=NavigationProgress, loginfo=None, campaign=None):
         self.lock = threading.Lock()
+        self.campaign = campaign
         self.loginfo = loginfo or (lambda fmt, *args: None)
         self.model = None  # (Building, active storey) of the last get_building: the room lookups
         self.grid = None
@@ -238,6 +250,40 @@ class StackBackend(Backend):
     def cancel(self, robot=""):
         return self.navs[robot].cancel()
 
+    # -- scan campaigns ---------------------------------------------------------------------------
+    def plan_campaign(self, request, robots, starts):
+        """The page's preview (campaign_panel.preview_json) of the campaign the planner plans for
+        ``request`` (a campaign_panel.CampaignRequest), ``robots`` (the fleet, [] = the lone robot)
+        and ``starts`` ([(x, y)] of the lone robot; [] = the fleet's own status)."""
+        raise NotImplementedError
+
+    def campaign_client(self):
+        if self.campaign is None:
+            raise BackendUnavailable("stack not running: no scan campaign client")
+        return self.campaign
+
+    def campaign_preview(self, request):
+        starts = []
+        if not self.fleet_names:  # a fleet's robots are where /birs/fleet says; the lone robot is where tf says
+            try:
+                x, y, _ = self.pose()
+            except PoseUnknown as exc:
+                raise RequestError(f"the robot's position is unknown ({exc}): a campaign is planned from where "
+                                   "it is") from None
+            starts = [(x, y)]
+        return self.plan_campaign(request, list(self.fleet_names), starts)
+
+    def campaign_start(self, request):
+        client = self.campaign_client()
+        if not client.server_up():
+            raise BackendUnavailable(client.unavailable())
+        message = client.send(request, list(self.fleet_names))
+        self.loginfo("operator_gui: scan campaign sent (%s)", request.summary())
+        return message
+
+    def campaign_cancel(self):
+        return self.campaign_client().cancel()
+
     def status(self):
         pose, pose_error, room = None, "", ""
         if self.fleet_names:
@@ -256,7 +302,10 @@ class StackBackend(Backend):
         down = [nav.action for nav in self.navs.values() if not nav.server_up()]
         stack_message = (f"stack not running: {', '.join(down)} action server{'s' if len(down) > 1 else ''} "
                          "unavailable" if down else "")
-        return {"pose": pose, "pose_error": pose_error, "room": room, "navigation": self.last_nav.snapshot(),
-                "route": self.live_route, "equipment": equipment, "changes": self.live_changes, "robots": robots,
-                "reservations": reservations,
-                "stack": {"ok": not down, "message": stack_message}}
+        status = {"pose": pose, "pose_error": pose_error, "room": room, "navigation": self.last_nav.snapshot(),
+                  "route": self.live_route, "equipment": equipment, "changes": self.live_changes, "robots": robots,
+                  "reservations": reservations,
+                  "stack": {"ok": not down, "message": stack_message}}
+        if self.campaign is not None:  # the campaign server is not part of the "stack running" light
+            status["campaign"] = self.campaign.snapshot()
+        return status
