@@ -13,7 +13,9 @@ their centres (a navigate_to_room goal per room, today's behaviour) on a fresh s
     python3 bench/campaign_stack.py [--rooms 12] [--building IFC --storey S --x X --y Y --yaw A]
 """
 import argparse
+import json
 import os
+import subprocess
 import sys
 import time
 
@@ -86,7 +88,15 @@ def main():
     ap.add_argument("--real-time-factor", type=float, default=2.0)
     ap.add_argument("--no-centres", action="store_true", help="skip the drive-to-centres comparison")
     ap.add_argument("--log-dir", default=os.path.join(ROOT, "build", "bench_campaign_stack"))
+    ap.add_argument("--centres-only", nargs="+", metavar="ROOM_ID",
+                    help=argparse.SUPPRESS)  # the comparison's own process: rospy runs one node per process
     args = ap.parse_args()
+    launch = [f"building:={args.building}", f"storey:={args.storey}", f"x:={args.x}", f"y:={args.y}",
+              f"yaw:={args.yaw}", "anchors:=", f"real_time_factor:={args.real_time_factor}"]
+    if args.centres_only:
+        seen, driven = run_centres(args, launch, args.centres_only, {})
+        print(json.dumps({"coverage": seen, "driven_m": driven}))
+        return 0
     if not os.path.exists(args.building):
         print(f"campaign_stack: skipped, no {args.building}")
         return 0
@@ -94,15 +104,20 @@ def main():
     rooms, labels = campaign_rooms(args.building, args.storey, (args.x, args.y), args.rooms)
     print(f"{os.path.basename(args.building)} {args.storey}: {len(rooms)} rooms: "
           + ", ".join(labels[r] for r in rooms))
-    launch = [f"building:={args.building}", f"storey:={args.storey}", f"x:={args.x}", f"y:={args.y}",
-              f"yaw:={args.yaw}", "anchors:=", f"real_time_factor:={args.real_time_factor}"]
     result = run_campaign(args, launch, rooms, labels)
     after = {r.room_id: max(r.coverage_after, 0.0) for r in result.campaign.rooms}
     mean_campaign = sum(after.values()) / len(after)
     print(f"campaign: mean coverage {mean_campaign:.0%}, {result.distance_m:.0f} m driven, "
           f"{mean_campaign * len(after) / max(result.distance_m, 1.0):.4f} rooms' coverage per metre")
     if not args.no_centres:
-        seen, driven = run_centres(args, launch, rooms, labels)
+        argv = [sys.executable, os.path.abspath(__file__), "--building", args.building, "--storey", args.storey,
+                "--x", str(args.x), "--y", str(args.y), "--yaw", str(args.yaw), "--timeout", str(args.timeout),
+                "--real-time-factor", str(args.real_time_factor), "--log-dir", args.log_dir + "_centres",
+                "--centres-only", *rooms]
+        os.makedirs(args.log_dir + "_centres", exist_ok=True)
+        out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1]
+        measured = json.loads(out)
+        seen, driven = measured["coverage"], measured["driven_m"]
         mean_centres = sum(seen.values()) / len(seen)
         print(f"centres:  mean coverage {mean_centres:.0%}, {driven:.0f} m driven, "
               f"{mean_centres * len(seen) / max(driven, 1.0):.4f} rooms' coverage per metre")
