@@ -111,7 +111,7 @@ class ScanCampaign(unittest.TestCase):
             self.assertGreaterEqual(room.coverage, TARGET, room.label)
 
     def test_2_a_restarted_campaign_server_resumes(self):
-        rooms = ["BUREAU", "SALLE POLYVALENTE"]
+        rooms = ["CORRIDOR NORD", "BUREAU"]  # next to where the first campaign ends (OPEN SPACE)
         killed = {}
 
         def kill_after_first_room(f):

@@ -23,6 +23,9 @@ ROOM_BEHIND_A_DOOR = "115"
 #: and roslaunch, 109 MB then, are not nodes and are left out here); the stack must hold half.
 ISSUE_19_NODE_RSS_MB = {"map_server": 257, "simulator": 258, "planner_server": 240, "amcl": 140,
                         "waypoint_follower": 133, "merger": 117, "locator": 98}
+#: Nodes added since (MiB): what each may hold on Office_A. The campaign server (issue 36) is a
+#: rospy node with tf and actionlib, 52 MiB before any BIRS code; it holds no map.
+NEW_NODE_RSS_MIB = {"campaign_server": 64}
 
 
 class OfficeALevel1(unittest.TestCase):
@@ -106,8 +109,13 @@ class OfficeALevel1(unittest.TestCase):
         rss = node_rss_mib(rospy.get_name())
         rospy.loginfo("office_a: RSS (MiB) %s, total %.0f", {k: round(v) for k, v in rss.items()}, sum(rss.values()))
         self.assertTrue({"/" + name for name in ISSUE_19_NODE_RSS_MB} <= set(rss), rss)
-        total_mb = sum(rss.values()) * 2 ** 20 / 1e6  # rosout (11 MiB) included
+        # the nodes issue 19 measured (rosout, 11 MiB, included) against half of what they held
+        new = {"/" + name for name in NEW_NODE_RSS_MIB}
+        total_mb = sum(v for k, v in rss.items() if k not in new) * 2 ** 20 / 1e6
         self.assertLessEqual(total_mb, sum(ISSUE_19_NODE_RSS_MB.values()) / 2, rss)
+        for name, budget in NEW_NODE_RSS_MIB.items():
+            self.assertIn("/" + name, rss)
+            self.assertLessEqual(rss["/" + name], budget, f"{name}: {rss['/' + name]:.0f} MiB")
 
     def test_6_goals_from_new_client_processes_all_arrive_and_are_recorded(self):
         """Ten goals in a row between corridor 121 and the room behind its door, each from a new

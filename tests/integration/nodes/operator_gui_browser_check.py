@@ -513,8 +513,8 @@ class OperatorGuiBrowser(unittest.TestCase):
         campaign = self.api("GET", "/api/status")[1]["campaign"]
         self.assertEqual(campaign["state"], "running", campaign)
         self.assertIn(campaign["room"], [r["label"] for r in plan["rooms"]])
-        self.assertEqual((campaign["room_count"], campaign["coverage_target"]),
-                         (len(plan["rooms"]) + len(plan["skipped"]), 0.8))
+        # room i of N counts the rooms it drives to: not the ones the plan skipped
+        self.assertEqual((campaign["room_count"], campaign["coverage_target"]), (len(plan["rooms"]), 0.8))
         self.wait_text("campaign-progress-text", "coverage", 10)
         self.assertEqual(self.driver.find_element(By.CSS_SELECTOR, "#campaign-layer .campaign-current")
                          .get_attribute("data-room-id"),
