@@ -9,8 +9,9 @@ Phases (one progress line each):
   4. report the unmapped obstacle the merger found (a pallet in the north corridor);
   5. survey the goal room and register the two UWB-tagged items;
   6. plan and drive back east -> west, through rooms not just visited;
-  6b. a scan campaign (birs_msgs/ScanCampaign): every room older than 30 days at the scenario's
-     date, each from planned viewpoints until the merger measures 80 % of its floor;
+  6b. a scan campaign (birs_msgs/ScanCampaign): every room last scanned more than 30 days before
+     the scenario's date or seen less than 80 % (the coverage stored from the drives so far), each
+     from planned viewpoints until the merger measures 80 % of its floor;
   7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots:
      the overview and a view following the robot, side by side), the findings for the BIM team
      (findings.bcfzip, as_found.ifc: birs_planner.reporting.export) and the mission report
@@ -167,6 +168,7 @@ def run(args, database, launch):
     back = drive(6, GOAL_ROOM, START_ROOM)
 
     report["campaign"] = scan_campaign(stack)
+    shot("campaign")  # the campaign's viewpoints, coloured by each room's outcome
 
     progress(7, "checking the database and writing the report")
     building = bim.read(database)
@@ -216,10 +218,10 @@ def run(args, database, launch):
 
 
 def scan_campaign(stack):
-    """Phase 6b: a campaign over every room older than 30 days; its result as report data."""
+    """Phase 6b: a campaign over every room scanned more than 30 days ago or seen too little; its result."""
     from actionlib_msgs.msg import GoalStatus
     from birs_msgs.msg import ScanCampaignGoal
-    progress(6, "scan campaign: every room last scanned more than 30 days ago")
+    progress(6, "scan campaign: every room last scanned more than 30 days ago or seen less than 80 %")
     seen = set()
 
     def feedback(f):
@@ -334,7 +336,8 @@ def write_markdown(out, report):
     lines += [f"- {text}" for text in db["problems"]]
     campaign = report.get("campaign")
     if campaign:
-        lines += ["", "## Scan campaign (every room older than 30 days)", "", campaign["message"] + ".", "",
+        lines += ["", "## Scan campaign (every room scanned more than 30 days ago or seen less than 80 %)", "",
+                  campaign["message"] + ".", "",
                   "| room | outcome | coverage before → after | viewpoints driven | distance (m) | why |",
                   "|---|---|---|---|---|---|"]
         for r in campaign["rooms"]:

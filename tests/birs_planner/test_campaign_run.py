@@ -10,7 +10,7 @@ import pytest
 
 from birs_planner.model.campaign import (ACTIVE, CANCELLED, DONE, FINISHED, NOT_REACHED, PENDING, SKIPPED_CLOSED,
                                          SKIPPED_HAZARD, SKIPPED_UNREACHABLE, TIMED_OUT, Campaign, CampaignRoom)
-from birs_planner.navigation.legs import FOLLOWER_RESTARTED, failure_kind, route_refusal
+from birs_planner.navigation.legs import FOLLOWER_RESTARTED, PLANNER_UNAVAILABLE, failure_kind, route_refusal
 from birs_planner.planning.campaign_run import (BLOCKED, HAZARD, PREEMPTED, RESTARTED, RETRIES, UNREACHABLE,
                                                 CampaignRunner, Drive, not_reached_reason, summary)
 
@@ -334,6 +334,9 @@ def test_failure_kind_classifies_the_followers_abort_messages():
     no_route = route_refusal(route(success=False, message="no route from BUREAU to ATELIER on storey Niveau 0"),
                              confirm_hazard=False)
     assert failure_kind(FOLLOWER_RESTARTED) == RESTARTED
+    # a planner server restarting is waited for and the room sent again, not skipped
+    assert failure_kind(PLANNER_UNAVAILABLE + "timeout exceeded while waiting for service /birs/plan_semantic_path") \
+        == RESTARTED
     assert failure_kind(hazard) == HAZARD
     assert failure_kind("waypoint D12: no path to (3.00, 4.00): the goal is in an obstacle") == BLOCKED
     assert failure_kind(no_route) == UNREACHABLE

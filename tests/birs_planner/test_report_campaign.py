@@ -118,3 +118,21 @@ def test_a_building_without_campaigns_has_none_in_the_report(building):
     assert data["campaigns"] == []
     page = report.render_html(data)
     assert "Scan campaigns" not in page and "scan campaign(s)" not in page
+
+
+def test_campaign_markers_colour_each_rooms_viewpoints_by_its_outcome(building):
+    from visualization_msgs.msg import Marker
+
+    from birs_planner.reporting.markers import CAMPAIGN_COLOURS, CAMPAIGN_ENDED_BADLY, campaign_markers
+    c = campaign(building)
+    out = campaign_markers(c, building, "map")
+    assert out.markers[0].action == Marker.DELETEALL  # a new state replaces the last one whole
+    spheres = [m for m in out.markers if m.type == Marker.SPHERE]
+    assert len(spheres) == sum(len(r.viewpoints) for r in c.rooms) > 0
+    for i, turn in enumerate(c.rooms):
+        colour = CAMPAIGN_COLOURS.get(turn.outcome, CAMPAIGN_ENDED_BADLY)
+        mine = [m for m in spheres if m.id // 100 == i]
+        assert [(m.pose.position.x, m.pose.position.y) for m in mine] == [tuple(v) for v in turn.viewpoints]
+        assert all((m.color.r, m.color.g, m.color.b) == pytest.approx(colour[:3]) for m in mine)
+        label = next(m for m in out.markers if m.type == Marker.TEXT_VIEW_FACING and m.id == i * 100 + 98)
+        assert label.text == f"{i + 1}. {turn.outcome}"

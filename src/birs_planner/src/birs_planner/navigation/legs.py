@@ -40,6 +40,8 @@ FOLLOWER_RESTARTED = "the waypoint follower restarted during this goal: the robo
 HAZARD_REFUSAL = "the route crosses high-hazard room(s) "
 #: A leg whose grid path failed (PathError): the way is blocked (a closed door, an obstacle).
 BLOCKED_LEG = "waypoint "
+#: The route could not be asked for: the planner server is down or restarting.
+PLANNER_UNAVAILABLE = "planner server unavailable: "
 
 
 def route_refusal(route, confirm_hazard):
@@ -55,7 +57,7 @@ def route_refusal(route, confirm_hazard):
 
 def failure_kind(text):
     """What an aborted navigate_to_room's message says happened (planning.campaign_run's kinds)."""
-    if text.startswith(FOLLOWER_RESTARTED):
+    if text.startswith(FOLLOWER_RESTARTED) or text.startswith(PLANNER_UNAVAILABLE):
         return RESTARTED
     if text.startswith(HAZARD_REFUSAL):
         return HAZARD
@@ -105,7 +107,7 @@ def navigate_to_room(goal, result, hooks, driver, cancelled, params, robot=""):
     except hooks.pose_errors as exc:
         return abort(f"no robot pose: {exc}")
     except hooks.service_errors as exc:
-        return abort(f"planner server unavailable: {exc}")
+        return abort(f"{PLANNER_UNAVAILABLE}{exc}")
     refusal = route_refusal(route, goal.confirm_hazard)
     if refusal is not None:
         return abort(refusal)

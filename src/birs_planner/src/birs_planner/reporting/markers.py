@@ -74,3 +74,38 @@ def route_markers(route, frame_id="map", stamp=None):
     clear.header.frame_id = frame_id
     out.markers.insert(0, clear)
     return out
+
+
+#: Viewpoint colours by the room's outcome: to come (blue), under way (yellow), done (green),
+#: target not reached (orange), skipped, timed out or cancelled (red).
+CAMPAIGN_COLOURS = {"pending": (0.2, 0.5, 0.95, 1.0), "active": (1.0, 0.85, 0.0, 1.0), "done": (0.2, 0.75, 0.2, 1.0),
+                    "target not reached": (1.0, 0.55, 0.0, 1.0)}
+CAMPAIGN_ENDED_BADLY = (0.9, 0.15, 0.15, 1.0)
+
+
+def campaign_markers(campaign, building, frame_id="map", stamp=None):
+    """A scan campaign (model.campaign.Campaign) for rviz: each room's viewpoints (spheres in the
+    colour of the room's outcome) joined in visiting order, and the room's number in the tour."""
+    out = MarkerArray()
+    clear = Marker(ns="campaign_viewpoints", action=Marker.DELETEALL)
+    clear.header.frame_id = frame_id
+    out.markers.append(clear)
+    rooms = {r.id: r for r in building.rooms}
+    for i, turn in enumerate(campaign.rooms):
+        colour = CAMPAIGN_COLOURS.get(turn.outcome, CAMPAIGN_ENDED_BADLY)
+        for k, (x, y) in enumerate(turn.viewpoints):
+            dot = _marker("campaign_viewpoints", i * 100 + k, Marker.SPHERE, frame_id, stamp, colour, (0.35, 0.35, 0.35))
+            dot.pose.position = Point(x, y, 0.15)
+            out.markers.append(dot)
+        if len(turn.viewpoints) > 1:
+            path = _marker("campaign_viewpoints", i * 100 + 99, Marker.LINE_STRIP, frame_id, stamp, colour, (0.05, 0, 0))
+            path.points = [Point(x, y, 0.15) for x, y in turn.viewpoints]
+            out.markers.append(path)
+        room = rooms.get(turn.room_id)
+        if room is not None:
+            label = _marker("campaign_viewpoints", i * 100 + 98, Marker.TEXT_VIEW_FACING, frame_id, stamp, colour,
+                            (0, 0, 0.9))
+            label.pose.position = Point(room.center[0], room.center[1], 1.2)
+            label.text = f"{i + 1}. {turn.outcome}"
+            out.markers.append(label)
+    return out

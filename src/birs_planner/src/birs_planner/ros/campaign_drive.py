@@ -31,8 +31,10 @@ class CampaignDrive:
     """Hooks of one campaign run. ``names``: action, service and frame names (the node's
     parameters); ``clock``: the stack's date clock (planning.clock); ``cancelled()``."""
 
-    def __init__(self, names, clock, cancelled, progress, tf_buffer):
+    def __init__(self, names, clock, cancelled, progress, tf_buffer, show=None):
+        """``show(campaign, building)``: after every change of state (rviz markers)."""
         self.names, self.clock, self.is_cancelled, self.progress_cb = names, clock, cancelled, progress
+        self.show = show
         self.tf = tf_buffer
         self.clients = {}
         self.client_lock = threading.Lock()
@@ -72,6 +74,8 @@ class CampaignDrive:
         restarted server resumes from (the runner ends the rest "cancelled" on the way out)."""
         if rospy.is_shutdown():
             return False
+        if self.show is not None and self.building is not None:
+            self.show(campaign, self.building)
         msg = campaign_to_msg(campaign, self.building)
         deadline = time.monotonic() + self.names.save_timeout
         while True:
@@ -111,7 +115,13 @@ class CampaignDrive:
         if state == GoalStatus.LOST:
             return Drive(UNREACHABLE, text, distance)
         message = (result.message if result is not None and result.message else text) or STATE_NAMES.get(state, "")
-        return Drive(failure_kind(message), message, distance)
+        kind = failure_kind(message)
+        if kind == RESTARTED:  # a follower or planner server restarting: give it time before the retry
+            try:
+                wait_for_service(self.names.ns + "/plan_semantic_path", timeout=self.names.server_timeout)
+            except SERVICE_ERRORS:
+                pass
+        return Drive(kind, message, distance)
 
     def drive_to(self, robot, x, y):
         goal = MoveBaseGoal(target_pose=PoseStamped())
