@@ -342,3 +342,18 @@ def test_failure_kind_classifies_the_followers_abort_messages():
     assert failure_kind(no_route) == UNREACHABLE
     assert failure_kind("the robot at (1.00, 2.00) is in no room; give start_room") == UNREACHABLE
     assert failure_kind("") == UNREACHABLE
+
+
+def test_a_campaign_the_stack_stopped_during_is_ended_not_driven_again():
+    from birs_planner.planning.campaign_run import interrupt
+    c = make_campaign("A", "B", "C")
+    c.rooms[0].outcome, c.rooms[0].coverage_after = DONE, 0.9
+    c.rooms[1].outcome, c.rooms[1].viewpoints_driven = ACTIVE, 1
+    interrupt(c, T0, "the stack stopped during it")
+    assert [r.outcome for r in c.rooms] == [DONE, CANCELLED, CANCELLED]
+    assert c.rooms[0].reason == "never scanned"  # what had ended stays as it was
+    assert all(r.reason == "the stack stopped during it" and r.ended == T0 for r in c.rooms[1:])
+    assert (c.state, c.ended) == ("aborted", T0)
+    assert c.remaining() == []
+    assert c.message.startswith("campaign aborted (the stack stopped during it): 1 of 3 room(s) done")
+    assert "2 cancelled" in c.message

@@ -17,6 +17,8 @@ The campaign is saved (``hooks.save``) when a turn starts and when it ends, so a
 with the rooms still pending, and an interrupted turn starts again at its next viewpoint.
 Cancelling (``hooks.cancelled()``) stops between two drives (the drive itself is preempted by
 the hooks) and marks the rest ``cancelled``; past ``max_duration`` the rest are ``timed out``.
+A campaign the stack stopped during (not a restarted node of the same launch) is ended by
+``interrupt`` when the next stack starts: a robot never drives off on its own at start-up.
 """
 from dataclasses import dataclass
 import threading
@@ -165,6 +167,17 @@ class CampaignRunner:
             where = f"from {room.viewpoints_driven} viewpoint(s)" if room.viewpoints_driven else "on arrival"
             return self._end(room, DONE, f"{seen:.0%} seen {where}")
         return self._end(room, NOT_REACHED, not_reached_reason(room, seen, c.coverage_target, failures))
+
+
+def interrupt(campaign, now, reason):
+    """End a campaign no server is running any more (the stack stopped during it): its rooms still
+    to come are cancelled with ``reason`` and the campaign "aborted", so a stack started later
+    does not drive off on its own. Returns the campaign."""
+    for room in campaign.remaining():
+        room.outcome, room.reason, room.ended = CANCELLED, reason, now
+    campaign.state, campaign.ended = "aborted", now
+    campaign.message = f"campaign aborted ({reason}): " + summary(campaign).split(": ", 1)[1]
+    return campaign
 
 
 def _reached(coverage, target):
