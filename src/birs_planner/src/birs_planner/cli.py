@@ -10,7 +10,9 @@ import sys
 import textwrap
 
 from birs_planner import bim
+from birs_planner.bim.site_file import read_site_file, with_site_lifts
 from birs_planner.model.building import OLD_DATABASE
+from birs_planner.model.transitions import find_transitions, transitions_by_storey_pair
 from birs_planner.grid.gridmap import MapFileError
 from birs_planner.planning.planner import PlanningError
 
@@ -43,7 +45,8 @@ def _progress(msg):
     print(f"  .. {msg}", file=sys.stderr, flush=True)
 
 
-def format_summary(building):
+def format_summary(building, transitions=None):
+    """``transitions``: the building's lifts, stairs and ramps (default: found in the model)."""
     s = building.summary()
     never = sum(1 for r in building.rooms if r.last_scan is None)
     high = sum(1 for r in building.rooms if r.hazard_level == "high")
@@ -78,9 +81,29 @@ def format_summary(building):
             else:
                 how = ", closed off: no door or passage reaches it"
             lines.append(f"    {k}. {_plural(len(names), 'room')}{how}: {', '.join(shown)}")
+    lines += format_transitions(transitions if transitions is not None else find_transitions(building))
     if building.passage_params is None:
         lines.append(f"note: this database was {OLD_DATABASE}")
     return "\n".join(lines)
+
+
+def format_transitions(transitions):
+    """Lines: the lifts, stairs and ramps per storey pair (model.transitions), and why a robot
+    cannot use one."""
+    pairs = transitions_by_storey_pair(t for t in transitions if len(t.storeys) >= 2)
+    lines = [f"storey transitions: {_plural(len(pairs), 'storey pair')} joined"
+             + (" (a plan stays on one storey without one)" if not pairs else "")]
+    for (a, b), found in pairs.items():
+        lines.append(f"  {a} <-> {b}:")
+        for t in found:
+            use = "passable" if t.passable else ("never passable for a wheeled robot" if t.kind == "stair" else
+                                                 f"too steep (slope {t.slope:.2f})" if t.kind == "ramp" else "not used")
+            lines.append(f"    {t.kind} {t.name} at ({t.position[0]:.2f}, {t.position[1]:.2f}): {use}; from {t.source}")
+    for t in transitions:
+        if len(t.storeys) < 2:
+            lines.append(f"  {t.kind} {t.name} at ({t.position[0]:.2f}, {t.position[1]:.2f}) serves "
+                         f"{t.storeys[0] if t.storeys else 'no storey'} only: not a transition ({t.source})")
+    return lines
 
 
 #: The largest island lists this many room names (the small ones, the interesting ones, all).
@@ -142,6 +165,8 @@ def import_main(argv=None):
     p.add_argument("-o", "--output", help="write the BIRS XML database here (atomically)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--site", metavar="YAML", help="a site file: lifts and hoists the model lacks or gets wrong "
+                                                  "(see birs_planner.bim.site_file)")
     _add_passage_options(p)
     args = p.parse_args(argv)
     if args.output:
@@ -151,14 +176,20 @@ def import_main(argv=None):
     if not args.quiet:
         for w in building.warnings:
             print(f"  warning: {w}", file=sys.stderr)
+    transitions = find_transitions(building)
+    if args.site:
+        transitions = with_site_lifts(transitions, read_site_file(args.site, building))
     if args.output:
         bim.save(building, args.output)
     if args.json:
         out = dict(building.summary(), source=building.source, output=args.output or "",
-                   active_storey=building.storey_name(), by_storey=storey_reports(building))
+                   active_storey=building.storey_name(), by_storey=storey_reports(building),
+                   transitions=[{"id": t.id, "name": t.name, "kind": t.kind, "x": round(t.position[0], 3),
+                                 "y": round(t.position[1], 3), "storeys": t.storeys, "passable": t.passable,
+                                 "slope": t.slope, "source": t.source} for t in transitions])
         print(json.dumps(out, sort_keys=True))
     else:
-        print(format_summary(building))
+        print(format_summary(building, transitions))
         if args.output:
             print(f"wrote {args.output}")
     return 0

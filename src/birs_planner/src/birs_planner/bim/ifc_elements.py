@@ -5,6 +5,7 @@ import re
 from birs_planner.bim.ifc_file import CURRENT
 from birs_planner.bim.ifc_findings import birs_finding
 from birs_planner.model.elements import Element
+from birs_planner.model.transitions import is_lift_name
 
 #: IFC classes kept as physical elements (subtypes included), with their category.
 ELEMENT_CLASSES = (
@@ -22,7 +23,11 @@ ELEMENT_CLASSES = (
     ("IfcStairFlight", "other"),
     ("IfcRamp", "other"),
     ("IfcRampFlight", "other"),
+    ("IfcTransportElement", "lift"),
 )
+#: Classes kept only when their name says lift (Revit exports a lift as "M_Elevator-Hydraulic", an
+#: IfcFlowTerminal; ArchiCAD as a proxy): model.transitions finds the lifts among them.
+LIFT_NAMED_CLASSES = ("IfcFlowTerminal", "IfcBuildingElementProxy")
 
 # Word starts only: "Fiberglass Batt" is insulation, not a glass wall.
 _GLASS = re.compile(r"\b(glass|glaz|verre|vitr|glas\b)", re.IGNORECASE)
@@ -77,6 +82,18 @@ def element_products(model):
                 seen.add(p.id())
                 if not birs_finding(p):  # what an as-found IFC adds is site knowledge, not a building element
                     products.append((p, category))
+    for ifc_class in LIFT_NAMED_CLASSES:
+        try:
+            found = model.by_type(ifc_class)
+        except RuntimeError:
+            continue
+        for p in found:
+            if is_lift_name(getattr(p, "Name", "") or ""):
+                if p.id() not in seen:
+                    seen.add(p.id())
+                    products.append((p, "lift"))
+                else:  # a proxy kept as "other" above
+                    products = [(q, "lift" if q.id() == p.id() else c) for q, c in products]
     return products
 
 

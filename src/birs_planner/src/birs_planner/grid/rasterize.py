@@ -240,6 +240,8 @@ def _base_grid(building, opts, level):
             continue
         if e.category == "door" and e.id not in closed_door_ids:
             continue  # open door leaves do not block the opening
+        if e.category == "lift":
+            continue  # a lift's car moves: where it stands is not a wall
         if e.mesh.crosses_height(z):
             elements.append(e)
 

@@ -22,7 +22,9 @@ HAZARD_LEVELS = ("none", "low", "high")
 MATERIAL_CLASSES = ("free", "concrete", "drywall", "glass", "door", "furniture", "other")
 
 #: Element categories kept from IFC.
-CATEGORIES = ("wall", "curtain_wall", "window", "door", "column", "furniture", "other")
+#: "lift": a lift's car or machine as the model has it (model.transitions); it moves, so neither
+#: the BIM grid nor the simulator makes it an obstacle (the shaft's walls are walls).
+CATEGORIES = ("wall", "curtain_wall", "window", "door", "column", "furniture", "other", "lift")
 
 
 def parse_time(text, what="time"):
