@@ -1,4 +1,4 @@
-"""Scan campaigns in the BIRS XML database (bim/xml_campaigns.py, birs.xsd) and in the planner
+"""Scan campaigns in the BIRS XML database (bim/xml.py, birs.xsd) and in the planner
 server's store (BuildingStore.record_campaign)."""
 import copy
 import datetime as dt

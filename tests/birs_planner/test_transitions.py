@@ -148,7 +148,7 @@ def test_a_declared_hoist_is_a_lift_and_replaces_a_found_one_nearby(tmp_path, tw
     ("lifts:\n  - {name: h, x: five, y: 5, storeys: [Ground, First]}\n", "x and y must be numbers"),
     ("lifts:\n  - {name: h, x: 5, y: 5, storeys: [Ground, First]}\n  - {name: h, x: 6, y: 6, storeys: [Ground, First]}\n",
      "a name of its own"),
-    ("hoists: []\n", "expected a mapping with 'lifts'"),
+    ("hoists: []\n", "a mapping with the single key 'lifts', got keys ['hoists']"),
     ("lifts: [\n", "not valid YAML"),
 ])
 def test_bad_site_files_are_one_clear_error(tmp_path, two_storeys, text, expected):

@@ -22,7 +22,7 @@ from birs_planner.bim.source import file_sha256
 #: Source files whose content is part of the key (relative to this package).
 _READER_FILES = ("ifc.py", "ifc_elements.py", "ifc_file.py", "ifc_findings.py", "ifc_geometry.py", "ifc_passages.py",
                  "ifc_spaces.py", "../model/building.py", "../model/elements.py", "../model/transitions.py", "xml.py",
-                 "xml_campaigns.py", "birs.xsd", "passages.py", "../grid/rasterize.py")
+                 "birs.xsd", "passages.py", "../grid/rasterize.py")
 _reader_digest = None
 
 

@@ -1,7 +1,7 @@
 """The site file: what a construction site has that the building model does not, such as a hoist,
 or a lift the model gets wrong (issue 37). YAML:
 
-    lifts:
+    lifts:                       # (or the list alone)
       - name: hoist_north        # unique; a lift the model has within 2 m on those storeys is replaced
         x: 12.5                  # map frame, m: the spot it joins on every storey it serves
         y: 30.0
@@ -13,8 +13,7 @@ the file, the entry and what was expected (SiteFileError, a ValueError).
 """
 import math
 
-import yaml
-
+from birs_planner.common.params import read_yaml_list
 from birs_planner.model.building import BuildingError
 from birs_planner.model.transitions import SAME_LIFT_M, Transition
 
@@ -25,21 +24,7 @@ class SiteFileError(ValueError):
 
 def read_site_file(path, building):
     """[Transition] of the site file at ``path`` for ``building`` (validated)."""
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise SiteFileError(f"{path}: cannot read the site file: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise SiteFileError(f"{path}: not valid YAML: {exc}") from None
-    if data is None:
-        return []
-    if not isinstance(data, dict) or not set(data) <= {"lifts"}:
-        raise SiteFileError(f"{path}: expected a mapping with 'lifts' (a list), got "
-                            f"{sorted(data) if isinstance(data, dict) else type(data).__name__}")
-    entries = data.get("lifts") or []
-    if not isinstance(entries, list):
-        raise SiteFileError(f"{path}: 'lifts' must be a list")
+    entries = read_yaml_list(path, "lifts", SiteFileError)
     out, names = [], set()
     for k, entry in enumerate(entries):
         where = f"{path}: lifts[{k}]"

@@ -340,6 +340,11 @@ def point_in_polygon(x, y, polygon):
     return inside
 
 
+def polyline_length(points):
+    """Metres along the points [(x, y)] in order."""
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
+
+
 def polygon_area(polygon):
     """Signed area (positive when counter-clockwise)."""
     if len(polygon) < 3:

@@ -8,9 +8,9 @@ planning.viewpoints places the spots). The campaign server drives it, ``birs_cam
 **Fleet.** With several robots each gets a tour (``split_rooms``): rooms are handed out one by
 one, the farthest from every robot first, each to the robot whose estimated finishing time grows
 the least, then single rooms move from the robot that finishes last to another while that
-lowers the last finishing time (the makespan). Estimates are straight lines between door and
-room centres at ``speed`` plus ``dwell_s`` per viewpoint; each robot's own tour is then ordered
-by the paper's weights (order_tour), as a lone robot's is.
+lowers the last finishing time (the makespan). The split's estimate of a robot's time is a
+nearest-neighbour tour over straight lines between room centres at ``speed``; each robot's own
+tour is then ordered by the paper's weights (order_tour), as a lone robot's is.
 
 **Estimates.** Distance: the straight legs of the semantic route between consecutive rooms
 (room and door centres, from the previous room's last viewpoint) and between a room's
@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from birs_planner.model.campaign import Campaign, CampaignRoom, SKIPPED_HAZARD, SKIPPED_UNREACHABLE
+from birs_planner.model.elements import polyline_length
 from birs_planner.planning.campaign import CampaignError, order_tour, select_rooms
 from birs_planner.planning.planner import Planner, PlanningError
 from birs_planner.planning.viewpoints import ViewpointParams, plan_viewpoints
@@ -97,10 +98,6 @@ class CampaignPlan:
         }
 
 
-def _length(points):
-    return sum(math.hypot(q[0] - p[0], q[1] - p[1]) for p, q in zip(points, points[1:]))
-
-
 def plan_campaign(building, grid, starts, now, storey="", rooms=(), older_than_days=0.0, coverage_target=0.8,
                   confirm_hazard=False, return_to_start=False, weights=None, speed=DEFAULT_SPEED,
                   dwell_s=DEFAULT_DWELL_S, viewpoint_params=None, planner=None):
@@ -164,7 +161,7 @@ def plan_campaign(building, grid, starts, now, storey="", rooms=(), older_than_d
             entry, legs = _entry(planner, previous, room, weights, now, here)
             vp = plan_viewpoints(grid, room, entry, params)
             spots = vp.viewpoints or [tuple(room.center)]
-            distance = legs + _length([entry] + spots)
+            distance = legs + polyline_length([entry] + spots)
             out.rooms.append(PlannedRoom(room.id, room.label, name, selection.reasons[room.id], entry, vp.viewpoints,
                                          vp.predicted, vp.reason, distance, distance / speed + dwell_s * len(spots)))
             here, previous = spots[-1], room.id
@@ -195,7 +192,7 @@ def _entry(planner, previous, room, weights, now, here):
         return tuple(room.center), math.hypot(room.center[0] - here[0], room.center[1] - here[1])
     points = [here] + [tuple(p) for p in route.waypoints[1:-1]]
     entry = points[-1] if len(points) > 1 else tuple(room.center)
-    return entry, _length(points)
+    return entry, polyline_length(points)
 
 
 def split_rooms(weights, centres, robots, speed=DEFAULT_SPEED):

@@ -25,6 +25,7 @@ import re
 from typing import Dict, List
 
 from birs_planner.common.params import read_yaml_list
+from birs_planner.model.elements import polyline_length
 
 #: A robot's name is a ROS name: it is the namespace of its nodes and the prefix of its frames.
 ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -244,8 +245,7 @@ def nearest_free_robot(robots, route_length):
 def route_length(start_xy, waypoints):
     """Metres from ``start_xy`` along the route's room and door centres (the follower drives
     between them, so this orders robots like their drives, without an A* per robot)."""
-    pts = [tuple(start_xy)] + [tuple(p) for p in waypoints[1:]]
-    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+    return polyline_length([tuple(start_xy)] + [tuple(p) for p in waypoints[1:]])
 
 
 # -- the fleet file ----------------------------------------------------------------------------

@@ -250,43 +250,39 @@ class BuildingStore:
         topic): the new one goes after every mission that started before it, so the database and
         the mission report read in the order the missions began."""
         with self.lock:
-            b = self.building
-            rooms = {r.id: r for r in b.rooms}
-            old_missions = list(b.missions)
-            old_coverage = [(r, r.coverage) for r in b.rooms]
-            b.missions = in_start_order([m for m in b.missions if m.id != mission.id], mission)
-            raised = _raise_coverage(rooms, [(c.room_id, c.total) for c in mission.coverage])
-
-            def undo():
-                b.missions = old_missions
-                for r, value in old_coverage:
-                    r.coverage = value
-            self._commit(undo)
-            return raised
+            missions = in_start_order([m for m in self.building.missions if m.id != mission.id], mission)
+            return self._record("missions", missions, [(c.room_id, c.total) for c in mission.coverage])
 
     def record_campaign(self, campaign):
         """Keep a scan campaign's state (bim.Campaign; one of the same id is replaced, in place):
         written after every room, so a restarted campaign server resumes it. Each room's stored
         coverage becomes its coverage after the turn where that is larger. Returns the rooms raised."""
         with self.lock:
-            b = self.building
-            rooms = {r.id: r for r in b.rooms}
-            unknown = [c.room_id for c in campaign.rooms if c.room_id not in rooms]
+            known = {r.id for r in self.building.rooms}
+            unknown = [c.room_id for c in campaign.rooms if c.room_id not in known]
             if unknown:
                 raise KeyError(f"campaign {campaign.id}: unknown room(s) {', '.join(unknown)}")
-            old_campaigns = list(b.campaigns)
-            old_coverage = [(r, r.coverage) for r in b.rooms]
-            ids = [c.id for c in b.campaigns]
+            campaigns = list(self.building.campaigns)
+            ids = [c.id for c in campaigns]
             if campaign.id in ids:
-                b.campaigns[ids.index(campaign.id)] = campaign
+                campaigns[ids.index(campaign.id)] = campaign
             else:
-                b.campaigns.append(campaign)
-            raised = _raise_coverage(rooms, [(c.room_id, c.coverage_after) for c in campaign.rooms
-                                             if c.coverage_after is not None])
+                campaigns.append(campaign)
+            return self._record("campaigns", campaigns, [(c.room_id, c.coverage_after) for c in campaign.rooms
+                                                         if c.coverage_after is not None])
 
-            def undo():
-                b.campaigns = old_campaigns
-                for r, value in old_coverage:
-                    r.coverage = value
-            self._commit(undo)
-            return raised
+    def _record(self, records, new_list, measured):
+        """The building's ``records`` list ("missions", "campaigns") becomes ``new_list`` and each
+        room's coverage rises to the ``measured`` [(room id, share)] where larger; persisted, or
+        undone when the write fails. Returns the rooms raised. The caller holds the lock."""
+        b = self.building
+        old_list, old_coverage = getattr(b, records), [(r, r.coverage) for r in b.rooms]
+        setattr(b, records, new_list)
+        raised = _raise_coverage({r.id: r for r in b.rooms}, measured)
+
+        def undo():
+            setattr(b, records, old_list)
+            for r, value in old_coverage:
+                r.coverage = value
+        self._commit(undo)
+        return raised
