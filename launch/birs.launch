@@ -7,6 +7,7 @@
        with sim:=true (default), the jackal_sim2d digital twin on sim time. -->
   <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc" doc="IFC file or .birs.xml database"/>
   <arg name="storey" default="" doc="the storey the robot is on (name or GlobalId); '' = the one with the most rooms"/>
+  <arg name="site" default="" doc="site file (YAML): lifts and hoists the model lacks (birs_planner.bim.site_file)"/>
   <arg name="database" default="" doc="BIRS database (default $ROS_HOME/birs/NAME.birs.xml)"/>
   <arg name="reset_database" default="false"/>
   <arg name="now" default="" doc="fixed ISO scenario date: the base of scan ages and of every date written to the database (default: wall clock)"/>
@@ -45,6 +46,7 @@
     <arg name="now" value="$(arg now)"/>
     <arg name="cruise_vel_x" value="$(arg cruise_vel_x)"/>
     <arg name="storey" value="$(arg storey)"/>
+    <arg name="site" value="$(arg site)"/>
   </include>
 
   <include if="$(arg sim)" file="$(find jackal_sim2d)/launch/sim.launch">

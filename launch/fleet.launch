@@ -20,6 +20,7 @@
   <arg name="names" default="$(eval ' '.join([robot1, robot2, robot3, robot4][:int(robots)]))" doc="(derived: do not set)"/>
   <arg name="building" default="$(find birs_planner)/data/sample_floor.ifc"/>
   <arg name="storey" default=""/>
+  <arg name="site" default="" doc="site file (YAML): lifts and hoists the model lacks (birs_planner.bim.site_file)"/>
   <arg name="database" default=""/>
   <arg name="reset_database" default="false"/>
   <arg name="now" default=""/>
@@ -61,6 +62,7 @@
     <arg name="reset_database" value="$(arg reset_database)"/>
     <arg name="now" value="$(arg now)"/>
     <arg name="storey" value="$(arg storey)"/>
+    <arg name="site" value="$(arg site)"/>
     <arg name="follower" value="false"/>
     <arg name="campaign_robots" value="$(eval str(names.split()))"/>
   </include>

@@ -118,7 +118,7 @@ def test_coverage_says_why_there_is_none_and_then_measures_the_rooms():
     clearing_scan(c, stamp=10.0)
     [(room, mission, total)] = c.room_coverage(None)
     assert room == "R" and 0 < total < 1 and mission == pytest.approx(total)
-    assert c.room_areas[0] == c.map_digest  # measured once per map
+    assert c.room_areas[0] == (c.map_digest, c.storey)  # measured once per map (and storey)
     [(_, mission, _)] = c.room_coverage(20.0)
     assert mission == 0.0
 

@@ -12,9 +12,9 @@ def by_name(building):
 def test_sample_counts(sample_building):
     b = sample_building
     assert b.schema == "IFC4"
-    assert len(b.rooms) == 15
-    assert len(b.doors) == 18
-    assert [s.name for s in b.storeys] == ["Niveau 0"]
+    assert len(b.rooms) == 18 and len(b.rooms_on("Niveau 0")) == 15  # Niveau 1 has 3 (test_sample_two_storeys)
+    assert len(b.doors) == 21 and len([d for d in b.doors if d.storey == "Niveau 0"]) == 18
+    assert [s.name for s in b.storeys] == ["Niveau 0", "Niveau 1"]
     s = b.summary()
     assert s["curtain_walls"] == 1
     assert s["walls_by_material"]["Glass"] == 1
@@ -227,7 +227,7 @@ def test_birs_import_cli_writes_database_and_summary(tmp_path):
     out = tmp_path / "sample.birs.xml"
     proc = run_script("birs_planner", "birs_import", SAMPLE_IFC, "-o", out)
     assert proc.returncode == 0, proc.stderr
-    assert "rooms:         15" in proc.stdout and "curtain walls: 1" in proc.stdout
+    assert "rooms:         18" in proc.stdout and "curtain walls: 1" in proc.stdout  # of both storeys
     assert bim.read(str(out)) == bim.read(str(SAMPLE_IFC))
 
 

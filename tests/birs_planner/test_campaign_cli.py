@@ -128,7 +128,7 @@ def test_a_fleet_splits_the_rooms_among_its_robots(campaign):
 
 
 @pytest.mark.parametrize("args,expected", [
-    (["--storey", "Level 9"], "unknown storey 'Level 9' (known: Niveau 0)"),
+    (["--storey", "Level 9"], "unknown storey 'Level 9' (known: Niveau 0, Niveau 1)"),
     (["--rooms", "Narnia"], "unknown room 'Narnia'"),
     (["--start-room", "Narnia"], "unknown room 'Narnia'"),
     (["--coverage", "1.5"], "--coverage must be in (0, 1], got 1.5"),

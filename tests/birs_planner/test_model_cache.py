@@ -133,7 +133,7 @@ def test_a_damaged_entry_is_imported_again_and_replaced(tmp_path, counted_import
     entry = next(p for p in c.iterdir() if p.name.endswith(".birs.xml"))
     entry.write_text("<birs>half a fi")
     again = bim.read(str(ifc), cache_dir=str(c))
-    assert len(counted_imports) == 2 and len(again.rooms) == 15
+    assert len(counted_imports) == 2 and len(again.rooms) == 18  # of both storeys
     assert bim.read(str(entry)).name == again.name  # replaced by a valid entry
 
 
@@ -151,7 +151,7 @@ def test_readers_started_together_import_once(tmp_path):
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     from_cache = sum("from the model cache" in out for out, _ in outs)
     assert from_cache == 2, [out for out, _ in outs]
-    assert all("rooms 15" in out for out, _ in outs)
+    assert all("rooms 18" in out for out, _ in outs)  # of both storeys
 
 
 def test_an_unusable_cache_directory_is_a_clear_error(tmp_path):

@@ -392,6 +392,35 @@ def test_a_route_that_fails_or_is_cancelled_says_where():
         "preempted", "preempted")
 
 
+def lift_step(id_, x, y, storey):
+    return SimpleNamespace(id=id_, name=id_, kind=3, ROOM=1, LIFT=3, position=SimpleNamespace(x=x, y=y), storey=storey)
+
+
+def test_a_lift_step_drives_into_the_car_rides_and_goes_on_on_the_new_storey():
+    """Issue 37: the leg to the lift's spot at the final-goal tolerance, the ride from the storey the
+    route was on, then the legs on the storey it arrives on."""
+    hooks, calls, _status = route_hooks({"R1": (-1.0, 2.0), "L0": (2.0, 4.0), "U1": (4.0, 9.0)})
+    rides = []
+    hooks.ride_lift = lambda s, frm, cancelled: rides.append((s.id, frm, s.storey)) or ""
+    steps = [step("R1", 0, 0, room=True), step("D1", 1.5, 0), step("L0", 3, 0, room=True),
+             lift_step("lift1", 3.0, 0.5, "Niveau 1"), step("U1", 6, 0, room=True)]
+    for s, storey in zip(steps, ["Niveau 0", "Niveau 0", "Niveau 0", "Niveau 1", "Niveau 1"]):
+        s.storey = storey
+    params = FollowerParams()
+    legs, driver = RouteLegs(steps, params), FakeDriver()
+    assert legs.drive(driver, lambda: False, hooks)[0] == "succeeded"
+    assert [(g, tol) for g, tol, _ in driver.goals][2] == ((3.0, 0.5), params.xy_goal_tolerance)
+    assert not driver.goals[2][2]  # a lift is no narrow passage to reserve
+    assert rides == [("lift1", "Niveau 0", "Niveau 1")]
+    assert "lift1" not in legs.crossed and legs.crossed[-1] == "U1"
+    # a ride that fails ends the route there, saying why; so does a follower without a lift interface
+    hooks.ride_lift = lambda s, frm, cancelled: "the car did not come"
+    assert RouteLegs(steps, params).drive(FakeDriver(), lambda: False, hooks) == (
+        "aborted", "lift lift1 to Niveau 1: the car did not come")
+    hooks.ride_lift = None
+    assert RouteLegs(steps, params).drive(FakeDriver(), lambda: False, hooks)[1].endswith("no lift interface")
+
+
 def route(success=True, warning=False):
     return SimpleNamespace(success=success, message="ok" if success else "no route", warning=warning,
                            hazard_rooms=["Lab"], total_weight=7.5, avoided_busy=["D9"], semantic_path=STEPS)

@@ -1,5 +1,7 @@
 """Door-less passages: found where the robot can pass, never through a wall; the rooms each
 storey's passages join, on synthetic floors and on the public IFC models."""
+import json
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,7 @@ from birs_planner import bim
 from birs_planner.grid import rasterize as bim_grid
 from birs_planner.bim.passages import PassageParams, find_passages
 from birs_planner.planning.planner import Planner, PlanningError
+from birs_planner.model.transitions import find_transitions
 from birs_planner.model.weights import Weights
 from conftest import run_script, shared_path
 
@@ -177,9 +180,10 @@ def test_a_tie_for_most_rooms_goes_to_the_storey_with_an_entrance_then_the_lowes
     assert bim.Building(name="empty").default_storey() == (None, "no storeys")
 
 
-def test_a_plan_across_storeys_fails_naming_both_storeys():
+def test_a_plan_across_storeys_without_a_lift_fails_naming_both_storeys():
     planner = Planner(stacked())
-    with pytest.raises(PlanningError, match="A is on storey L0 and D on storey L1"):
+    with pytest.raises(PlanningError, match="no route from A on storey L0 to D on storey L1: no lift or passable "
+                                            "ramp joins those storeys"):
         planner.plan("A", "D")
 
 
@@ -262,11 +266,35 @@ def test_office_a_corridor_121_lies_under_open_office_203(shared_ifc):
     assert b.room_at(*inside_both, "Level 2").name == "203"
 
 
-def test_cross_storey_plan_from_the_cli_exits_2_naming_both_storeys(model_cache):
-    path = shared_path("data", "ifc", "Office_A_20110811.ifc")
-    r = run_script("birs_planner", "birs_plan", "--building", path, "--from", "101", "--to", "203")
+def test_a_cross_storey_plan_without_a_lift_exits_2_naming_both_storeys(model_cache):
+    """FZK-Haus: only a stair joins its storeys."""
+    path = shared_path("data", "ifc", "AC20-FZK-Haus.ifc")
+    r = run_script("birs_planner", "birs_plan", "--building", path, "--from", "Flur", "--to", "Galerie")
     assert r.returncode == 2, r.stderr
-    assert "Level 1" in r.stderr and "Level 2" in r.stderr and "Traceback" not in r.stderr
+    assert "Erdgeschoss" in r.stderr and "Dachgeschoss" in r.stderr and "no lift or passable ramp" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_office_a_level_1_to_level_2_rides_its_revit_lift(model_cache):
+    """The lift is an IfcFlowTerminal with the space 124 ELEV on Level 1 only: on Level 2 it opens
+    on the nearest room (its shaft is no room there), and the car is floor on both grids."""
+    path = shared_path("data", "ifc", "Office_A_20110811.ifc")
+    r = run_script("birs_planner", "birs_plan", "--building", path, "--from", "101", "--to", "203", "--json")
+    assert r.returncode == 0, r.stderr
+    route = json.loads(r.stdout)
+    lifts = [s for s in route["semantic_path"] if s["kind"] == "lift"]
+    assert [(s["from_storey"], s["storey"]) for s in lifts] == [("Level 1", "Level 2")]
+    assert "M_Elevator-Hydraulic" in lifts[0]["name"] and route["storeys"] == ["Level 1", "Level 2"]
+    k = route["semantic_path"].index(lifts[0])
+    assert route["semantic_path"][k - 1]["name"] == "ELEV" and route["semantic_path"][k + 1]["storey"] == "Level 2"
+
+
+def test_office_a_lift_car_is_floor_on_both_storeys(shared_ifc):
+    b = shared_ifc("Office_A_20110811.ifc")
+    lift = next(t for t in find_transitions(b) if t.kind == "lift")
+    for storey in ("Level 1", "Level 2"):
+        grid = bim_grid.rasterize(b, storey=storey)
+        assert grid.position_problem(*lift.position) == "", storey
 
 
 def test_birs_import_reports_islands_per_storey():

@@ -94,8 +94,9 @@ def test_a_lift_on_one_storey_only_is_no_transition(two_storeys):
     assert transitions_by_storey_pair([t for t in find_transitions(b) if len(t.storeys) > 1]) == {}
 
 
-def test_the_sample_building_has_none(sample_building):
-    assert find_transitions(sample_building) == []
+def test_the_sample_building_has_its_lift_only(sample_building):
+    # the lift is tested in test_sample_two_storeys.py
+    assert [(t.kind, t.storeys) for t in find_transitions(sample_building)] == [("lift", ["Niveau 0", "Niveau 1"])]
 
 
 def test_office_a_lift_from_its_revit_elements_and_its_two_stairs(shared_ifc):

@@ -81,7 +81,8 @@ def test_doors_are_open_unless_closed(sample_building):
         assert sim.lidar.true_ranges(sim.true_pose)[beam(sim, math.pi)] == pytest.approx(2.12 - 0.1, abs=0.02)
     # Closed, the door also stops the robot driving out west through it.
     with make_sim(sample_building, x=2.0, y=15.0, yaw=math.pi, closed_doors="all", cmd_vel_timeout=0.0) as sim:
-        assert len(sim.world.closed_doors) == len(sample_building.doors)
+        # every door of the storey the world is of (the sample building has two)
+        assert sim.world.closed_doors == [d.name for d in sample_building.doors if d.storey == sim.storey]
         sim.drive(1.0, 0.0, 3.0)
         assert sim.true_pose[0] - sim.config.robot.length / 2 > 0.09
 

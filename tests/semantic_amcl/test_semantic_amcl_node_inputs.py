@@ -228,3 +228,22 @@ def test_transparent_classes_may_be_given_as_one_string():
     assert AmclParams.from_dict({"laser_transparent_classes": "glass,door"}).laser_transparent_classes == ("glass", "door")
     assert AmclParams.from_dict({"laser_transparent_classes": "[glass door]"}).laser_transparent_classes == ("glass", "door")
     assert AmclParams.from_dict({"laser_transparent_classes": ["glass"]}).laser_transparent_classes == ("glass",)
+
+
+def test_a_storey_pose_waits_for_its_storey_map_then_starts_the_filter_there(building):
+    """Issue 37: the storey switch's pose may come before the new storey's map is in use."""
+    params = AmclParams(max_particles=300, laser_max_beams=30)
+    loc = Localizer(Amcl(params, seed=1), UpdateBudget(BudgetParams(), 30, 300, params.min_particles))
+    cov = np.diag([0.09, 0.09, 0.07])
+    loc.use_map_models(loc.amcl.build_map_models(building), lambda: ((12.0, 11.5, 0.0), cov, None), "L0")
+    assert loc.map_storey == "L0"
+    message, failed = loc.storey_pose("L1", (14.0, 11.5, 0.5), cov)  # L0's map still in use
+    assert not failed and message.startswith("waiting for storey L1's map")
+    assert np.allclose(loc.amcl.estimate.mean[:2], (12.0, 11.5), atol=0.3)  # not moved on L0's map
+    message, failed = loc.use_map_models(loc.amcl.build_map_models(building), lambda: None, "L1")
+    assert not failed and message == "storey L1: 300 particles around (14.00, 11.50, 0.50)"
+    assert np.allclose(loc.amcl.estimate.mean[:2], (14.0, 11.5), atol=0.3) and loc.pending_pose is None
+    # on the storey in use (a person carried it on the same storey): at once
+    message, _ = loc.storey_pose("L1", (12.0, 11.5, 0.0), cov)
+    assert message.startswith("storey L1: 300 particles") and np.allclose(loc.amcl.estimate.mean[:2], (12, 11.5), atol=0.3)
+    assert loc.storey_pose("L1", (float("nan"), 0.0, 0.0), cov)[1]  # unusable: an error, the filter kept

@@ -2,6 +2,7 @@
 string id                  # tag / anchor id, e.g. "id34"
 string name
 string room_id             # GlobalId of the room containing it ("" if none)
+string storey              # the storey it was located on ("" = the stack's active storey)
 geometry_msgs/Point position   # map frame, metres
 float64[4] covariance_xy   # 2x2 row-major position covariance, m^2
 uint32 n_ranges            # number of ranges used by the estimate (0 if not measured)

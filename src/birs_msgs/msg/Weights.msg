@@ -18,3 +18,4 @@ float64 door_push               # W_E, door pushed (swings into the room entered
 float64 door_pull               # W_E, door pulled [6]
 float64 w_opening               # W_E, door-less passage: unfilled opening, virtual or open boundary [2]
 float64 w_busy                  # W_E added to a narrow door or passage (< two robot widths) another robot's route crosses: the cost of waiting for it [8]
+float64 w_lift                  # W_E of a lift ride (or a passable ramp) between two storeys [20]

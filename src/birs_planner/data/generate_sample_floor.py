@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generate ``sample_floor.ifc``, the single-storey sample building used by birs_planner.
+"""Generate ``sample_floor.ifc``, the two-storey sample building used by birs_planner.
 
 The model is written with the ifcopenshell 0.8 ``ifcopenshell.api`` and is
 byte-reproducible: GlobalIds are derived with ``uuid5`` from stable keys, the
@@ -14,9 +14,14 @@ Spatial structure (IFC4, SI units: metre, square metre)::
         IfcBuilding "BIRS Sample Building"
           IfcBuildingStorey "Niveau 0" (elevation 0.0; its frame == world frame)
             15 IfcSpace (aggregated), walls, curtain wall, doors, windows,
-            furniture (contained)
+            furniture, the lift "ASCENSEUR A1" (contained)
+          IfcBuildingStorey "Niveau 1" (elevation 3.5; x, y as on Niveau 0)
+            3 IfcSpace (aggregated), walls, doors (contained)
 
-Plan view (x east, y north, metres; floor outline [0, 64] x [0, 30])::
+Niveau 0 is the storey with the most rooms: the stack's default storey. Niveau 1 covers the
+east half of it; the lift joins corridor E (Niveau 0) and landing E1 (Niveau 1) at (61.5, 15).
+
+Niveau 0, plan view (x east, y north, metres; floor outline [0, 64] x [0, 30])::
 
     y=30 +----+=========== curtain wall (glass) ============+--------+
          |    |  N  CORRIDOR NORD                           |        |
@@ -33,14 +38,34 @@ Plan view (x east, y north, metres; floor outline [0, 64] x [0, 30])::
     y=0  +----+-------+--------------------+---------+------+--------+
          x=0  4      16       30  32      44        56      64
     (S1/S2 split at x=30, R002/R003 at x=32, M103/M104 and M103/M106 at x=34,
-     M104/M105 at x=46)
+     M104/M105 at x=46; the lift's car, 1.6 m x 1.6 m, stands in E at (61.5, 15))
 
-Walls, doors, openings, curtain wall and the determinism rules are those of ``ifc_floor.py``
-(beside this file), which writes the plan below: 18 doors, 6 windows, 4 tables, one curtain
-wall (the north facade y=30, x in [4, 56], "Glass"; the pieces x in [0, 4] and [56, 64] stay
-concrete). Every door has an IfcDoorType carrying the OperationType; the occurrence repeats it
-only on odd-numbered doors, so readers must fall back to the type. Spaces carry ``Pset_BIRS``
-(reference date 2026-12-01) and some carry ``Qto_SpaceBaseQuantities``.
+Niveau 1, plan view (outline [32, 64] x [0, 30], above the part x >= 32 of Niveau 0;
+every wall concrete)::
+
+    y=30 +-----------------------+--------+
+         |                       |        |
+         |   P101 PLATEAU NORD   D101     |
+         |                       | (y=23) |
+    y=16 +----------D103---------+   E1   |
+         |          (x=44)       | PALIER |
+         |   P102 PLATEAU SUD    D102 EST |
+         |                       | (y=8)  |
+    y=0  +-----------------------+--------+
+         x=32                    56       64
+    (D101 swings into P101, D102 and D103 into P102; the lift in E1 at (61.5, 15))
+
+Walls, doors, openings, curtain wall, lift and the determinism rules are those of
+``ifc_floor.py`` (beside this file), which writes the tables below. Niveau 0: 18 doors,
+6 windows, 4 tables, one curtain wall (the north facade y=30, x in [4, 56], "Glass"; the pieces
+x in [0, 4] and [56, 64] stay concrete). Niveau 1: 3 doors, of Niveau 0's door types. The lift is
+one IfcTransportElement (ELEVATOR) contained in Niveau 0, its car from the floor of Niveau 0
+(z = 0) to the ceiling of Niveau 1 (z = 6.5). Every door has an IfcDoorType carrying the
+OperationType; the occurrence repeats it only on odd-numbered doors of its storey, so readers
+must fall back to the type. Spaces carry ``Pset_BIRS`` (reference date 2026-12-01) and some of
+Niveau 0's carry ``Qto_SpaceBaseQuantities``. Niveau 0 is written first and Niveau 1's keys are
+prefixed with its name, so Niveau 0's GlobalIds and geometry are those of the one-storey sample
+that came before.
 
 Usage::
 
@@ -160,6 +185,12 @@ FURNITURE = [
     ("TABLE04", "M106", (45, 21)),
 ]
 
+# The lift: name, centre (x, y), car size (along x, along y), z bottom, z top. Its car spans
+# both storeys (Niveau 1's ceiling = its elevation + the storey height) at a spot of corridor E
+# and of landing E1 with nothing else standing there.
+ELEVATION_1 = 3.5  # Niveau 1's floor [m]; Niveau 0's walls are ifc_floor.STOREY_HEIGHT = 3.0 m high
+LIFT = ("ASCENSEUR A1", (61.5, 15.0), (1.6, 1.6), 0.0, ELEVATION_1 + ifc_floor.STOREY_HEIGHT)
+
 PLAN = ifc_floor.FloorPlan(
     project="BIRS Sample Project",
     building="BIRS Sample Building",
@@ -174,6 +205,44 @@ PLAN = ifc_floor.FloorPlan(
     windows=WINDOWS,
     furniture=FURNITURE,
     curtain_walls=[("Curtain wall north", "curtainwall/north", "y", CURTAIN_WALL_Y, *CURTAIN_WALL_X, True)],
+    lifts=[LIFT],
+)
+
+# --------------------------------------------------------------------------
+# Niveau 1
+# --------------------------------------------------------------------------
+
+OUTLINE_1 = (32.0, 64.0, 0.0, 30.0)
+
+ROOMS_1 = [
+    ("E1", "PALIER EST", (56, 64), (0, 30)),
+    ("P101", "PLATEAU NORD", (32, 56), (16, 30)),
+    ("P102", "PLATEAU SUD", (32, 56), (0, 16)),
+]
+
+SITE_STATUS_1 = {
+    "E1": ("2026-11-20", "none", ""),
+    "P101": ("2026-11-05", "none", ""),
+    "P102": (None, "low", "Faux-plafond"),
+}
+
+DOORS_1 = [
+    ("D101", (56, 23), "P101", "SINGLE_SWING_LEFT", DOOR_WIDTH),
+    ("D102", (56, 8), "P102", "SINGLE_SWING_LEFT", DOOR_WIDTH),
+    ("D103", (44, 16), "P102", "SINGLE_SWING_LEFT", DOOR_WIDTH),
+]
+
+PLAN_1 = ifc_floor.FloorPlan(
+    project=PLAN.project,
+    building=PLAN.building,
+    storey="Niveau 1",
+    elevation=ELEVATION_1,
+    outline=OUTLINE_1,
+    rooms=ROOMS_1,
+    corridors={"E1"},
+    site_status=SITE_STATUS_1,
+    doors=DOORS_1,  # of Niveau 0's door types, the building's
+    wall_material="Concrete",
 )
 
 
@@ -183,7 +252,7 @@ def main(argv=None):
         "-o", "--output", default=DEFAULT_OUTPUT, help="output IFC path (default: %(default)s)"
     )
     args = parser.parse_args(argv)
-    f = ifc_floor.build_model(PLAN, args.output)
+    f = ifc_floor.build_model(PLAN, args.output, upper_storeys=[PLAN_1])
     f.write(args.output)
     print(f"wrote {args.output}")
 

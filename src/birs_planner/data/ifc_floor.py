@@ -1,14 +1,16 @@
-"""Write a one-storey building of axis-aligned rectangular rooms as byte-reproducible IFC4.
+"""Write a building of storeys of axis-aligned rectangular rooms as byte-reproducible IFC4.
 
 Shared by the generators beside it (``generate_sample_floor.py``, ``generate_large_floor.py``):
-each describes its building as a :class:`FloorPlan` (rooms, doors, windows, curtain walls,
-furniture, unfilled openings, wall-less room boundaries) and :func:`build_model` writes it with
-``ifcopenshell.api``.
+each describes each storey of its building as a :class:`FloorPlan` (rooms, doors, windows,
+curtain walls, furniture, unfilled openings, wall-less room boundaries, lifts) and
+:func:`build_model` writes them with ``ifcopenshell.api``, the ground floor's plan naming the
+project and the building, and the storeys above at their ``elevation`` (x, y as on it).
 
-Walls (0.2 m thick, 3.0 m high, centred on the room-edge lines) are derived from the union of
-all room rectangle edges, merged into maximal collinear runs of one material, one IfcWall per run:
+Walls (0.2 m thick, 3.0 m high from the storey's floor, centred on the room-edge lines) are
+derived from the union of a storey's room rectangle edges, merged into maximal collinear runs of
+one material, one IfcWall per run (all of ``wall_material`` when the plan names one):
 
-* exterior outline                      -> "Concrete"
+* exterior outline                      -> "Concrete" (IsExternal)
 * interior, bounding a corridor         -> "Concrete block"
 * other interior partitions             -> "Gypsum board"
 * a span listed in ``curtain_walls``    -> no IfcWall; one IfcCurtainWall ("Glass") per span,
@@ -29,12 +31,14 @@ repeats it only on odd-numbered doors (1st, 3rd, ...), so readers must fall back
 
 Spaces carry ``Pset_BIRS`` (LastScanDate / HazardLevel / ConstructionActivity) and those in
 ``rooms_with_qto`` carry ``Qto_SpaceBaseQuantities`` (NetFloorArea = (width - 0.2) * (depth - 0.2)).
+A lift is an IfcTransportElement (ELEVATOR) of the storey listing it: its car over its whole travel.
 
 Byte reproducibility: GlobalIds are derived with ``uuid5`` from stable keys, the STEP header
 carries a fixed time stamp and author, and the unordered SET attributes of relationships are
-written in a canonical order.
+written in a canonical order. Storeys are written ground floor first, an upper one's keys and
+wall names carry its ``key_prefix`` (its name): adding one leaves those below as they were.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import os
 import uuid
 from typing import Dict, List, Optional, Set, Tuple
@@ -76,13 +80,8 @@ WINDOW_DEPTH = 0.1  # frame depth, centred in the wall
 FURNITURE_SIZE = (1.6, 0.8, 0.75)  # along x, along y, height [m]
 
 # name -> IFC material category
-MATERIALS = {
-    "Concrete": "concrete",
-    "Concrete block": "block",
-    "Gypsum board": "gypsum",
-    "Glass": "glass",
-    "Wood": "wood",
-}
+MATERIALS = {"Concrete": "concrete", "Concrete block": "block", "Gypsum board": "gypsum", "Glass": "glass",
+             "Wood": "wood"}
 
 
 @dataclass
@@ -99,7 +98,7 @@ class FloorPlan:
     rooms_with_qto: Set[str] = field(default_factory=set)
     #: (name, centre on the wall line (x, y), room it swings into, operation type, width)
     doors: List[tuple] = field(default_factory=list)
-    door_types: Dict[str, str] = field(default_factory=dict)  #: operation type -> type name
+    door_types: Dict[str, str] = field(default_factory=dict)  #: operation type -> name (ground floor: all storeys')
     windows: List[tuple] = field(default_factory=list)  #: (name, centre on the facade line)
     furniture: List[tuple] = field(default_factory=list)  #: (name, room, centre (x, y))
     #: (name, key, axis, coord, start, end, is_external): axis "y" = the line y = coord
@@ -108,6 +107,10 @@ class FloorPlan:
     open_boundaries: List[tuple] = field(default_factory=list)
     openings: List[tuple] = field(default_factory=list)  #: (name, centre, width): unfilled
     site_name: str = "BIRS Site"
+    elevation: float = 0.0  #: of the storey's floor [m]
+    wall_material: Optional[str] = None  #: every wall of this material instead of by position
+    lifts: List[tuple] = field(default_factory=list)  #: (name, centre, car size (x, y), z bottom, z top)
+    key_prefix: str = ""  #: of the stable keys and wall names; "" on the ground floor
 
     def room_rect(self, code):
         for room_code, _long_name, xr, yr in self.rooms:
@@ -128,6 +131,10 @@ def register_key(entity, key):
     """Remember the stable key from which the GlobalId of ``entity`` is derived."""
     _GUID_KEYS[entity.id()] = key
     return entity
+
+
+def storey_key(plan, key):
+    return f"{plan.key_prefix}/{key}" if plan.key_prefix else key
 
 
 def stable_guid(key):
@@ -167,14 +174,20 @@ def _within(spans, axis, coord, a, b):
     return any(s_axis == axis and s_coord == coord and s0 <= a and b <= s1 for s_axis, s_coord, s0, s1 in spans)
 
 
+def on_outline(plan, axis, coord):
+    xmin, xmax, ymin, ymax = plan.outline
+    return (axis == "x" and coord in (xmin, xmax)) or (axis == "y" and coord in (ymin, ymax))
+
+
 def classify_piece(plan, axis, coord, a, b, rooms):
     """Material of a wall piece, "Curtain wall" where a glass wall goes, None where no wall does."""
     if _within([c[2:6] for c in plan.curtain_walls], axis, coord, a, b):
         return "Curtain wall"
     if _within(plan.open_boundaries, axis, coord, a, b):
         return None
-    xmin, xmax, ymin, ymax = plan.outline
-    if (axis == "x" and coord in (xmin, xmax)) or (axis == "y" and coord in (ymin, ymax)):
+    if plan.wall_material:
+        return plan.wall_material
+    if on_outline(plan, axis, coord):
         return "Concrete"
     if any(code in plan.corridors for code in rooms):
         return "Concrete block"
@@ -279,18 +292,24 @@ def create_project(f, plan):
     building = register_key(
         ifcopenshell.api.root.create_entity(f, ifc_class="IfcBuilding", name=plan.building), "building"
     )
-    storey = register_key(
-        ifcopenshell.api.root.create_entity(f, ifc_class="IfcBuildingStorey", name=plan.storey), "storey"
-    )
-    storey.Elevation = 0.0
-    for element in (site, building, storey):
+    storey = create_storey(f, plan)
+    for element in (site, building):
         element.CompositionType = "ELEMENT"
     ifcopenshell.api.aggregate.assign_object(f, products=[site], relating_object=project)
     ifcopenshell.api.aggregate.assign_object(f, products=[building], relating_object=site)
     ifcopenshell.api.aggregate.assign_object(f, products=[storey], relating_object=building)
-    for element in (site, building, storey):  # identity placements: storey frame == world
+    for element in (site, building):  # identity placements: the building's frame == world
         ifcopenshell.api.geometry.edit_object_placement(f, product=element)
-    return body, storey
+    ifcopenshell.api.geometry.edit_object_placement(f, product=storey, matrix=placement_matrix((0, 0, plan.elevation)))
+    return body, building, storey
+
+
+def create_storey(f, plan):
+    storey = ifcopenshell.api.root.create_entity(f, ifc_class="IfcBuildingStorey", name=plan.storey)
+    register_key(storey, storey_key(plan, "storey"))
+    storey.Elevation = float(plan.elevation)
+    storey.CompositionType = "ELEMENT"
+    return storey
 
 
 def create_materials(f):
@@ -320,14 +339,15 @@ def create_spaces(f, plan, storey):
     spaces = {}
     for code, long_name, (x0, x1), (y0, y1) in plan.rooms:
         space = ifcopenshell.api.root.create_entity(f, ifc_class="IfcSpace", name=code, predefined_type="SPACE")
-        register_key(space, f"space/{code}")
+        register_key(space, storey_key(plan, f"space/{code}"))
         space.LongName = long_name
         space.CompositionType = "ELEMENT"
         ifcopenshell.api.aggregate.assign_object(f, products=[space], relating_object=storey)
         solid = extruded_box(builder, 0, x1 - x0, 0, y1 - y0, 0, STOREY_HEIGHT)
         representation = builder.get_representation(CONTEXT["body"], [solid])
         ifcopenshell.api.geometry.assign_representation(f, product=space, representation=representation)
-        ifcopenshell.api.geometry.edit_object_placement(f, product=space, matrix=placement_matrix((x0, y0)))
+        matrix = placement_matrix((x0, y0, plan.elevation))
+        ifcopenshell.api.geometry.edit_object_placement(f, product=space, matrix=matrix)
         add_space_properties(f, plan, space, code, (x1 - x0), (y1 - y0))
         spaces[code] = space
     return spaces
@@ -360,22 +380,18 @@ def create_walls(f, plan, storey, materials):
             name = f"Wall y={run['coord']:g} x={run['start']:g}..{run['end']:g}"
         else:
             name = f"Wall x={run['coord']:g} y={run['start']:g}..{run['end']:g}"
+        name = f"{name} {plan.key_prefix}" if plan.key_prefix else name  # storeys share wall lines
         representation = ifcopenshell.api.geometry.add_wall_representation(
-            f,
-            context=CONTEXT["body"],
-            length=length,
-            height=STOREY_HEIGHT,
-            thickness=WALL_THICKNESS,
-            offset=-WALL_THICKNESS / 2,  # centred on the line
-        )
-        matrix = placement_matrix((x0, y0), (x1 - x0, y1 - y0, 0.0))
+            f, context=CONTEXT["body"], length=length, height=STOREY_HEIGHT, thickness=WALL_THICKNESS,
+            offset=-WALL_THICKNESS / 2)  # centred on the line
+        matrix = placement_matrix((x0, y0, plan.elevation), (x1 - x0, y1 - y0, 0.0))
         material = run["material"]
         predefined = "PARTITIONING" if material == "Gypsum board" else "STANDARD"
-        wall = create_product(
-            f, "IfcWall", name, f"wall/{name}", storey, representation, matrix, materials[material], predefined
-        )
+        wall = create_product(f, "IfcWall", name, storey_key(plan, f"wall/{name}"), storey, representation, matrix,
+                              materials[material], predefined)
         pset = ifcopenshell.api.pset.add_pset(f, product=wall, name="Pset_WallCommon")
-        ifcopenshell.api.pset.edit_pset(f, pset=pset, properties={"IsExternal": material == "Concrete"})
+        is_external = on_outline(plan, run["axis"], run["coord"])
+        ifcopenshell.api.pset.edit_pset(f, pset=pset, properties={"IsExternal": is_external})
         walls.append((wall, (x0, y0, x1, y1)))
     return walls
 
@@ -387,7 +403,9 @@ def create_curtain_walls(f, plan, storey, materials):
     for name, key, axis, coord, start, end, is_external in plan.curtain_walls:
         a, b = start + CURTAIN_WALL_INSET, end - CURTAIN_WALL_INSET
         solid = extruded_box(builder, 0, b - a, -half, half, 0, STOREY_HEIGHT)
-        matrix = placement_matrix((a, coord)) if axis == "y" else placement_matrix((coord, a), (0.0, 1.0, 0.0))
+        z = plan.elevation
+        matrix = placement_matrix((a, coord, z)) if axis == "y" else placement_matrix((coord, a, z), (0.0, 1.0, 0.0))
+        key = storey_key(plan, key)
         curtain = create_product(f, "IfcCurtainWall", name, key, storey, [solid], matrix, materials["Glass"])
         pset = ifcopenshell.api.pset.add_pset(f, product=curtain, name="Pset_CurtainWallCommon")
         ifcopenshell.api.pset.edit_pset(f, pset=pset, properties={"IsExternal": bool(is_external)})
@@ -406,13 +424,13 @@ def find_host_wall(walls, centre, width):
     raise ValueError(f"no wall can host an opening of {width} m at {centre}")
 
 
-def create_opening(f, host, name, frame, width, zmin, height):
+def create_opening(f, plan, host, name, frame, width, zmin, height):
     """IfcOpeningElement voiding ``host``; ``frame`` is the 4x4 matrix at the opening centre."""
     builder = ShapeBuilder(f)
     depth = WALL_THICKNESS + 0.1  # overshoot both wall faces for a clean boolean
     solid = extruded_box(builder, -width / 2, width / 2, -depth / 2, depth / 2, zmin, height)
     opening = ifcopenshell.api.root.create_entity(f, ifc_class="IfcOpeningElement", name=f"Opening {name}")
-    register_key(opening, f"opening/{name}")
+    register_key(opening, storey_key(plan, f"opening/{name}"))
     opening.PredefinedType = "OPENING"
     representation = builder.get_representation(CONTEXT["body"], [solid])
     ifcopenshell.api.geometry.assign_representation(f, product=opening, representation=representation)
@@ -433,8 +451,9 @@ def create_door_types(f, plan):
     return door_types
 
 
-def create_doors(f, plan, storey, walls, materials):
-    door_types = create_door_types(f, plan)
+def create_doors(f, plan, storey, walls, materials, door_types):
+    if not door_types:  # operation type -> IfcDoorType: the building's, from its ground floor's plan
+        door_types.update(create_door_types(f, plan))
     doors = []
     for number, (name, centre, swing_room, operation_type, width) in enumerate(plan.doors, start=1):
         host, along = find_host_wall(walls, centre, width)
@@ -444,26 +463,18 @@ def create_doors(f, plan, storey, walls, materials):
         to_room = np.array(((rx0 + rx1) / 2 - centre[0], (ry0 + ry1) / 2 - centre[1]))
         y_axis = normal if np.dot(normal, to_room) > 0 else -normal
         x_axis = np.array((y_axis[1], -y_axis[0]))  # X = Y x Z keeps the frame right-handed
-        frame = placement_matrix(centre, (x_axis[0], x_axis[1], 0.0))
-        opening = create_opening(f, host, name, frame, width, 0.0, DOOR_HEIGHT)
+        frame = placement_matrix((*centre, plan.elevation), (x_axis[0], x_axis[1], 0.0))
+        opening = create_opening(f, plan, host, name, frame, width, 0.0, DOOR_HEIGHT)
 
         # The door body spans local x in [0, width], y in [0, wall thickness]:
         # shift its origin so the body is centred on the opening.
         origin = np.array(centre, dtype=float) - x_axis * width / 2 - y_axis * WALL_THICKNESS / 2
+        origin = (*origin, plan.elevation)
         representation = ifcopenshell.api.geometry.add_door_representation(
-            f,
-            context=CONTEXT["body"],
-            overall_height=DOOR_HEIGHT,
-            overall_width=width,
-            operation_type=operation_type,
-            lining_properties={
-                "LiningDepth": WALL_THICKNESS,
-                "CasingThickness": 0.0,
-                "ThresholdDepth": WALL_THICKNESS,
-            },
-        )
+            f, context=CONTEXT["body"], overall_height=DOOR_HEIGHT, overall_width=width, operation_type=operation_type,
+            lining_properties={"LiningDepth": WALL_THICKNESS, "CasingThickness": 0.0, "ThresholdDepth": WALL_THICKNESS})
         door = ifcopenshell.api.root.create_entity(f, ifc_class="IfcDoor", name=name, predefined_type="DOOR")
-        register_key(door, f"door/{name}")
+        register_key(door, storey_key(plan, f"door/{name}"))
         ifcopenshell.api.spatial.assign_container(f, products=[door], relating_structure=storey)
         ifcopenshell.api.geometry.assign_representation(f, product=door, representation=representation)
         ifcopenshell.api.feature.add_filling(f, opening=opening, element=door)
@@ -489,11 +500,11 @@ def create_windows(f, plan, storey, walls, materials):
         normal = np.array((-along[1], along[0]))
         y_axis = normal if np.dot(normal, building_centre - np.array(centre)) > 0 else -normal  # +Y inwards
         x_axis = np.array((y_axis[1], -y_axis[0]))
-        frame = placement_matrix(centre, (x_axis[0], x_axis[1], 0.0))
-        opening = create_opening(f, host, name, frame, WINDOW_WIDTH, WINDOW_SILL, WINDOW_HEIGHT)
+        frame = placement_matrix((*centre, plan.elevation), (x_axis[0], x_axis[1], 0.0))
+        opening = create_opening(f, plan, host, name, frame, WINDOW_WIDTH, WINDOW_SILL, WINDOW_HEIGHT)
 
         origin = np.array(centre, dtype=float) - x_axis * WINDOW_WIDTH / 2 - y_axis * WINDOW_DEPTH / 2
-        matrix = placement_matrix((origin[0], origin[1], WINDOW_SILL), (x_axis[0], x_axis[1], 0.0))
+        matrix = placement_matrix((origin[0], origin[1], plan.elevation + WINDOW_SILL), (x_axis[0], x_axis[1], 0.0))
         representation = ifcopenshell.api.geometry.add_window_representation(
             f,
             context=CONTEXT["body"],
@@ -503,7 +514,7 @@ def create_windows(f, plan, storey, walls, materials):
             lining_properties={"LiningDepth": WINDOW_DEPTH, "LiningOffset": 0.0},
         )
         window = ifcopenshell.api.root.create_entity(f, ifc_class="IfcWindow", name=name, predefined_type="WINDOW")
-        register_key(window, f"window/{name}")
+        register_key(window, storey_key(plan, f"window/{name}"))
         ifcopenshell.api.spatial.assign_container(f, products=[window], relating_structure=storey)
         ifcopenshell.api.geometry.assign_representation(f, product=window, representation=representation)
         ifcopenshell.api.feature.add_filling(f, opening=opening, element=window)
@@ -523,8 +534,9 @@ def create_furniture(f, plan, storey, materials):
     for name, room, centre in plan.furniture:
         assert in_rect(centre, plan.room_rect(room)), (name, room)
         solid = extruded_box(builder, -sx / 2, sx / 2, -sy / 2, sy / 2, 0, sz)
+        matrix = placement_matrix((*centre, plan.elevation))
         furniture = create_product(
-            f, "IfcFurniture", name, f"furniture/{name}", storey, [solid], placement_matrix(centre), materials["Wood"]
+            f, "IfcFurniture", name, storey_key(plan, f"furniture/{name}"), storey, [solid], matrix, materials["Wood"]
         )
         furniture.Description = f"Table in {room}"
         items.append(furniture)
@@ -536,9 +548,22 @@ def create_unfilled_openings(f, plan, walls):
     openings = []
     for name, centre, width in plan.openings:
         host, along = find_host_wall(walls, centre, width)
-        frame = placement_matrix(centre, (along[0], along[1], 0.0))
-        openings.append(create_opening(f, host, name, frame, width, 0.0, DOOR_HEIGHT))
+        frame = placement_matrix((*centre, plan.elevation), (along[0], along[1], 0.0))
+        openings.append(create_opening(f, plan, host, name, frame, width, 0.0, DOOR_HEIGHT))
     return openings
+
+
+def create_lifts(f, plan, storey):
+    """One IfcTransportElement (ELEVATOR) per lift: its car as a box over its whole travel."""
+    builder = ShapeBuilder(f)
+    lifts = []
+    for name, (cx, cy), (sx, sy), z_bottom, z_top in plan.lifts:
+        if not any(in_rect((cx, cy), (xr, yr)) for _code, _long_name, xr, yr in plan.rooms):
+            raise ValueError(f"{plan.storey}: lift {name} at ({cx:g}, {cy:g}) stands in none of its rooms")
+        solid = extruded_box(builder, -sx / 2, sx / 2, -sy / 2, sy / 2, 0, z_top - z_bottom)
+        lifts.append(create_product(f, "IfcTransportElement", name, storey_key(plan, f"lift/{name}"), storey,
+                                    [solid], placement_matrix((cx, cy, z_bottom)), predefined_type="ELEVATOR"))
+    return lifts
 
 
 # --------------------------------------------------------------------------
@@ -581,25 +606,42 @@ def set_header(f, output_path):
     header.authorization = "BIRS"
 
 
-def build_model(plan, output_path, progress=None):
-    """The IFC4 file of ``plan`` (ifcopenshell.file); ``progress(text)`` hears of each stage."""
+def build_model(plan, output_path, progress=None, upper_storeys=()):
+    """The IFC4 file (ifcopenshell.file) of the ground floor ``plan`` and the ``upper_storeys`` on
+    it (FloorPlans); ``progress(text)`` hears of each stage."""
     say = progress or (lambda _text: None)
+    upper_storeys = [replace(p, key_prefix=p.key_prefix or p.storey) for p in upper_storeys]
+    if len({p.key_prefix for p in [plan] + upper_storeys}) < len(upper_storeys) + 1:
+        raise ValueError("two storeys of one key prefix (an upper storey's default: its name)")
     _GUID_KEYS.clear()
     f = ifcopenshell.api.project.create_file(version="IFC4")
-    body, storey = create_project(f, plan)
+    body, building, storey = create_project(f, plan)
     CONTEXT["body"] = body
     materials = create_materials(f)
+    door_types = {}
+    write_storey(f, plan, storey, materials, door_types, say)
+    for upper in upper_storeys:
+        storey = create_storey(f, upper)
+        ifcopenshell.api.aggregate.assign_object(f, products=[storey], relating_object=building)
+        # its frame at its elevation; products are placed in world coordinates (made relative to it)
+        frame = placement_matrix((0, 0, upper.elevation))
+        ifcopenshell.api.geometry.edit_object_placement(f, product=storey, matrix=frame)
+        write_storey(f, upper, storey, materials, door_types, lambda text, name=upper.storey: say(f"{name}: {text}"))
+    make_deterministic(f)
+    set_header(f, output_path)
+    return f
+
+
+def write_storey(f, plan, storey, materials, door_types, say):
     say(f"{len(plan.rooms)} spaces")
     create_spaces(f, plan, storey)
     walls = create_walls(f, plan, storey, materials)
     say(f"{len(walls)} walls, {len(plan.curtain_walls)} curtain walls")
     create_curtain_walls(f, plan, storey, materials)
     say(f"{len(plan.doors)} doors, {len(plan.windows)} windows, {len(plan.furniture)} furniture, "
-        f"{len(plan.openings)} unfilled openings")
-    create_doors(f, plan, storey, walls, materials)
+        f"{len(plan.openings)} unfilled openings" + (f", {len(plan.lifts)} lifts" if plan.lifts else ""))
+    create_doors(f, plan, storey, walls, materials, door_types)
     create_windows(f, plan, storey, walls, materials)
     create_furniture(f, plan, storey, materials)
     create_unfilled_openings(f, plan, walls)
-    make_deterministic(f)
-    set_header(f, output_path)
-    return f
+    create_lifts(f, plan, storey)

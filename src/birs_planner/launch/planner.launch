@@ -11,7 +11,8 @@
   <arg name="lidar_height" default="0.3"/>
   <arg name="use_merged_map" default="true" doc="avoid obstacles found by bim_map_merge (/merged_map)"/>
   <arg name="cruise_vel_x" default="1.0"/>
-  <arg name="storey" default="" doc="the active storey (name or GlobalId); '' = the storey with the most rooms"/>
+  <arg name="storey" default="" doc="the storey at start (name or GlobalId); '' = the storey with the most rooms; /birs/set_storey changes it"/>
+  <arg name="site" default="" doc="site file (YAML): lifts and hoists the model lacks or gets wrong (birs_planner.bim.site_file)"/>
   <arg name="follower" default="true" doc="run the waypoint follower (false: a fleet runs one per robot, launch/robot.launch)"/>
   <arg name="campaign" default="true" doc="run the campaign server (/birs/scan_campaign: scan a storey's rooms)"/>
   <arg name="campaign_robots" default="[]" doc="the fleet's robots a campaign is split among (YAML list); [] = the lone robot"/>
@@ -22,11 +23,13 @@
 
   <node pkg="birs_planner" type="map_server" name="map_server" respawn="true" respawn_delay="1">
     <param name="building" value="$(arg building)"/>
+    <param name="site" value="$(arg site)"/>
     <param name="resolution" value="$(arg resolution)"/>
     <param name="lidar_height" value="$(arg lidar_height)"/>
   </node>
   <node pkg="birs_planner" type="planner_server" name="planner_server" respawn="true" respawn_delay="1">
     <param name="building" value="$(arg building)"/>
+    <param name="site" value="$(arg site)"/>
     <param name="database" value="$(arg database)"/>
     <param name="reset_database" value="$(arg reset_database)"/>
     <param name="now" value="$(arg now)"/>

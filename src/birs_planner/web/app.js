@@ -1,9 +1,11 @@
 // BIRS operator GUI (vanilla JS, no external assets). Talks to the JSON API of the
 // operator_gui node: /api/building, /api/map, /api/weights, /api/plan, /api/navigate,
 // /api/cancel, /api/status (polled at 4 Hz), /api/export (the Findings panel); the Scan
-// campaign panel's /api/campaign/* are campaign.js's.
+// campaign panel's /api/campaign/* are campaign.js's; lifts, lift requests and "robot carried
+// to this storey" (/api/lift/confirm, /api/storey) are storey.js's.
 // One storey at a time: the storey selector picks the rooms, doors and passages shown. The
 // robot and the BIM grid are on the stack's active storey only; other storeys show outlines.
+// When the stack changes storey (the status's active_storey), the view follows it (storey.js).
 // A fleet (the status lists robots): a robot selector ("nearest free robot" by default) for
 // Plan, Move Robot and Cancel; every robot on the map in its state's colour, with its route.
 "use strict";
@@ -18,7 +20,7 @@ const WEIGHT_GROUPS = [
   ["Room area (w_a)", ["area_small", "area_medium", "area_large", "area_small_below_m2", "area_large_above_m2"]],
   ["Scan age (w_s)", ["scan_recent", "scan_medium", "scan_old", "scan_recent_below_days", "scan_old_above_days"]],
   ["Hazard (w_h)", ["hazard_high", "hazard_low"]],
-  ["Doors and passages (W_E)", ["door_push", "door_pull", "w_opening", "w_busy"]],
+  ["Doors and passages (W_E)", ["door_push", "door_pull", "w_opening", "w_busy", "w_lift"]],
 ];
 const WEIGHT_LABELS = {
   material_curtain_wall: ["curtain wall (glass)", ""], material_other: ["other walls", ""],
@@ -29,6 +31,7 @@ const WEIGHT_LABELS = {
   hazard_high: ["high hazard", ""], hazard_low: ["low hazard", ""],
   door_push: ["pushed door", ""], door_pull: ["pulled door", ""], w_opening: ["door-less passage", ""],
   w_busy: ["narrow, another robot's route", ""],
+  w_lift: ["a lift ride between storeys", ""],
 };
 // A fleet robot's states (birs_planner.planning.fleet.STATES; "unknown": its follower never reported).
 const ROBOT_STATES = ["idle", "driving", "waiting", "stopped", "unknown"];
@@ -43,6 +46,8 @@ const state = {
   pendingHazardGoal: null, pendingHazardRobot: "", liveExtrasKey: "", fleetKey: "", loading: false,
   // the map's viewBox (SVG units = metres, y down): baseView shows the whole building
   view: null, baseView: null, tileImages: new Map(),
+  // storeyPickedAt: when the supervisor last chose a storey (the view then stays on it a while)
+  storeyPickedAt: 0, mapLoading: false,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -93,6 +98,12 @@ function storeyNames() {
 }
 
 function onActiveStorey() { return Boolean(state.building) && state.storey === (state.building.active_storey || ""); }
+
+// The grid's storey (the map server's /semantic_map says it; else the active one) is the one shown.
+function mapOnShownStorey() {
+  const m = state.mapMeta;
+  return Boolean(m && state.building) && state.storey === (m.storey || state.building.active_storey || "");
+}
 
 // Equipment and map changes show on their room's storey; without a known room, on the robot's.
 function onShownStorey(roomId) {
@@ -219,6 +230,8 @@ function loadIfMissing() {
 async function loadBuilding() {
   try {
     const b = await api("GET", "/api/building");
+    const live = state.status && state.status.active_storey;
+    if (live) b.active_storey = live;  // /birs/storey, as the status polled last said it: fresher
     state.building = b;
     state.roomsById = Object.fromEntries(b.rooms.map((r) => [r.id, r]));
     $("building-name").textContent = b.name || "";
@@ -234,11 +247,15 @@ async function loadBuilding() {
 }
 
 async function loadMap() {
+  if (state.mapLoading) return;
+  state.mapLoading = true;
   try {
     state.mapMeta = await api("GET", "/api/map");
     drawMapImage();
   } catch (e) {
     scheduleRetry(loadMap);  // the map may not be published yet; the rooms still show
+  } finally {
+    state.mapLoading = false;
   }
 }
 
@@ -278,6 +295,7 @@ function showStorey() {
   drawBuilding();
   drawRobot(state.status && state.status.pose);
   drawFleet();
+  showStoreyTools();
 }
 
 // -- rooms --------------------------------------------------------------------------------------
@@ -402,7 +420,7 @@ function drawMapImage() {
   const layer = $("map-image-layer");
   layer.replaceChildren();
   const m = state.mapMeta;
-  if (!m || !state.bounds || !onActiveStorey()) { updateTiles(); return; }  // the grid is of the active storey only
+  if (!m || !state.bounds || !mapOnShownStorey()) { updateTiles(); return; }  // the grid is of one storey
   const ov = m.overview;
   const w = ov.width * ov.scale * m.resolution, h = ov.height * ov.scale * m.resolution;
   svg("image", { id: "map-image", href: m.image, x: X(m.origin[0]), y: Y(m.origin[1] + h), width: w, height: h,
@@ -416,7 +434,7 @@ function updateTiles() {
   const pxPerMetre = ctm ? Math.abs(ctm.a) : 0;
   const overviewPxPerMetre = t ? 1 / (m.overview.scale * m.resolution) : Infinity;
   const wanted = new Set();
-  if (t && state.view && onActiveStorey() && pxPerMetre > 1.2 * overviewPxPerMetre) {
+  if (t && state.view && mapOnShownStorey() && pxPerMetre > 1.2 * overviewPxPerMetre) {
     const size = t.cells * m.resolution, v = state.view;
     const x0 = v.x - m.origin[0], x1 = x0 + v.w;
     const y1 = state.bounds.maxy - v.y - m.origin[1], y0 = y1 - v.h;  // view's top and bottom, world y from the origin
@@ -498,8 +516,9 @@ function wireZoomAndPan() {
   const end = () => { drag = null; map.classList.remove("panning"); };
   map.addEventListener("pointerup", end);
   map.addEventListener("pointercancel", end);
-  // a drag ends with a click on whatever is under the pointer: it must not select a room
-  map.addEventListener("click", (e) => { if (dragged) { e.stopPropagation(); dragged = false; } }, true);
+  // a drag ends with a click on whatever is under the pointer: it must not select a room (nor
+  // pick a spot: storey.js's click listener comes after this one)
+  map.addEventListener("click", (e) => { if (dragged) { e.stopImmediatePropagation(); dragged = false; } }, true);
   map.addEventListener("dblclick", () => setView(state.baseView));
   $("zoom-in").addEventListener("click", () => zoomBy(0.5));
   $("zoom-out").addEventListener("click", () => zoomBy(2));
@@ -531,6 +550,7 @@ function drawBuilding() {
     }
   }
   drawLinks();
+  drawTransitions();
   drawExtras();
   drawRoute();
   drawCampaign();
@@ -882,6 +902,8 @@ function showStatus(s) {
     if (!active) state.navSeq = nav.seq;
   }
   showCampaignStatus(s.campaign);
+  followStorey(s);
+  showLiftRequests(s.lift_requests || []);
   const key = JSON.stringify([s.equipment, s.changes, s.route]);
   if (key !== state.liveExtrasKey) {
     state.liveExtrasKey = key;
@@ -918,7 +940,7 @@ function init() {
   });
   $("destination").addEventListener("change", () => { showAttributes(); centreOn(state.roomsById[destination()]); });
   wireZoomAndPan();
-  $("storey").addEventListener("change", () => showStorey());
+  $("storey").addEventListener("change", () => { state.storeyPickedAt = Date.now(); showStorey(); });
   $("plan").addEventListener("click", guarded(planRoute));
   $("replan").addEventListener("click", guarded(planRoute));
   $("move").addEventListener("click", guarded(moveRobot));
@@ -926,6 +948,7 @@ function init() {
   $("robot").addEventListener("change", updateCancelButton);
   $("export").addEventListener("click", guarded(exportFindings));
   wireCampaign();
+  wireStorey();
   $("save-weights").addEventListener("click", guarded(saveWeights));
   $("reload-weights").addEventListener("click", guarded(async () => {
     if (await loadWeights()) showMessage("weights reloaded from the planner", "info");

@@ -1,6 +1,8 @@
 # UWB anchors (equipment tags) in the sample building (src/birs_planner/data/sample_floor.ifc).
 # One entry per anchor: id (unique), name (optional, defaults to id), x, y (m, map frame),
-# z (m above the floor). Seen from the default spawn pose (2, 15) in corridor W:
+# z (m above the floor of its storey), storey (optional: the storey's name or GlobalId; absent =
+# the storey the simulator starts on; only the anchors of the robot's storey are ranged).
+# Seen from the default spawn pose (2, 15) in corridor W:
 #   A1 is in the same corridor (line of sight, ~10 m);
 #   A2 is on the west wall of M101 SALLE DE REUNION, behind the concrete block wall x=4
 #      (non line of sight: its ranges may carry the NLOS bias).

@@ -2,6 +2,7 @@
      roslaunch jackal_sim2d sim.launch [building:=...] [x:= y:= yaw:=] [anchors:=...] [obstacles:=...]
        [closed_doors:="D01 D05" | all] [storey:=NAME] [real_time_factor:=3] [publish_map_to_odom:=true] [seed:=0]
        [robots:=FLEET.yaml]  (several robots, each under its name: see the simulator node's docstring)
+       [lift_ride_time:=6.0]  (s of sim time a ride of the simulated lift /birs/lift takes)
      Every other simulator parameter (python3 -m jackal_sim2d.config lists them) can be set
      from a YAML file with params:=path. -->
 <launch>
@@ -18,6 +19,7 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="publish_map_to_odom" default="false"/>
   <arg name="seed" default="0"/>
+  <arg name="lift_ride_time" default="6.0" doc="s of sim time a ride of the simulated lift (/birs/lift) takes"/>
   <arg name="params" default=""/>
 
   <param name="use_sim_time" value="true"/>
@@ -37,5 +39,6 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="publish_map_to_odom" value="$(arg publish_map_to_odom)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="lift_ride_time" value="$(arg lift_ride_time)"/>
   </node>
 </launch>

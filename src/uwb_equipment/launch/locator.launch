@@ -1,7 +1,7 @@
 <!-- The UWB equipment locator: listens to /uwb/ranges, locates and registers each anchor.
      roslaunch uwb_equipment locator.launch [anchors:=anchors.yaml] [min_positions:=70] [loss:=soft_l1]
        [robots:="jackal1 jackal2"]
-     anchors: the simulator's anchor file; only the ids, names and heights (z) are read.
+     anchors: the simulator's anchor file; only the ids, names, heights (z) and storeys are read.
      robots: a fleet; each robot's /NAME/uwb/ranges is heard and its surveys drive /NAME/move_base.
      Survey a room: rosservice call /locator/start_survey "{room: M104, positions: 70}"
        (a fleet: "{room: M104, positions: 70, robot: jackal1}") -->

@@ -5,7 +5,9 @@ See the one storey of the sample building (selected, the map drawn, the robot's 
 on it), choose a room and see its attributes, plan, raise a weight and see the route change, have
 bad weights refused by the page and the server, meet the hazard confirmation (it blocks until
 Confirm), press Move Robot and see the pose move, Cancel and see it stop; last, preview, start and
-cancel a scan campaign (the campaign server of planner.launch). Then access control:
+cancel a scan campaign (the campaign server of planner.launch); then the sample's two storeys: the
+lift drawn, a lift request's banner and its confirmation answered by the waypoint follower, the
+robot carried upstairs from the page (a refused spot first) and the view following it. Access control:
 a second GUI bound to 0.0.0.0 answers 401 without its token and works after the ?token= link, and
 a page served from another origin cannot make either GUI send a goal (403; no goal message, the
 robot does not move). Screenshots go to out/gui/*.png in the repository.
@@ -23,7 +25,8 @@ import urllib.request
 
 import rospy
 import rostest
-from birs_msgs.msg import NavigateToRoomActionGoal
+from birs_msgs.msg import LiftRequest, NavigateToRoomActionGoal
+from geometry_msgs.msg import Point
 from selenium import webdriver
 from selenium.common.exceptions import ElementClickInterceptedException, StaleElementReferenceException
 from selenium.webdriver.chrome.service import Service
@@ -542,6 +545,83 @@ class OperatorGuiBrowser(unittest.TestCase):
         moved = math.hypot(self.page_pose()[0] - stopped[0], self.page_pose()[1] - stopped[1])
         self.assertLess(moved, 0.1, f"the robot kept moving {moved:.2f} m after the campaign's Cancel")
         self.shot("15_campaign_cancelled.png")
+
+    def storey_options(self):
+        return self.driver.execute_script("return [...document.getElementById('storey').options].map((o) => o.text)")
+
+    def test_9z_lift_request_and_a_robot_carried_upstairs(self):  # after the campaign: it changes storey
+        """The sample's lift ASCENSEUR A1 joins Niveau 0 and Niveau 1: drawn on the map. A lift request
+        asking the supervisor (as the waypoint follower sends it without a lift interface) shows a
+        banner; its "Done" reaches the follower's /confirm_lift, which answers that the robot is not
+        waiting at a lift, and the page says so. Then "Robot carried to this storey": a spot in a wall
+        is refused with the map server's message; a free one switches the stack (/birs/set_storey) and
+        the view follows; switched back while the supervisor looks upstairs, the view stays there."""
+        self.driver.get(self.url)
+        self.wait(lambda: len(Select(self.el("destination")).options) == 15, 30, "the rooms never appeared")
+        building = self.api("GET", "/api/building")[1]
+        lifts = [t for t in building["transitions"] if t["kind"] == "lift"]
+        self.assertEqual([(t["name"], t["storeys"]) for t in lifts], [("ASCENSEUR A1", ["Niveau 0", "Niveau 1"])])
+        lift = lifts[0]
+        mark = f"#transitions-layer [data-transition-id='{lift['id']}']"
+        self.wait(lambda: self.driver.find_elements(By.CSS_SELECTOR, mark), 10, "the lift is not drawn on Niveau 0")
+        status = self.api("GET", "/api/status")[1]
+        self.assertEqual((status["active_storey"], status["map_storey"], status["lift_requests"]),
+                         ("Niveau 0", "Niveau 0", []))
+
+        requests = rospy.Publisher("/birs/lift_requests", LiftRequest, queue_size=2, latch=True)
+        request = LiftRequest(robot="", lift=lift["id"], lift_name=lift["name"], from_storey="Niveau 0",
+                              to_storey="Niveau 1", position=Point(lift["position"][0], lift["position"][1], 0.0),
+                              active=True, message="robot at lift ASCENSEUR A1 on Niveau 0: take it to Niveau 1, "
+                                                   "then confirm")
+        try:
+            requests.publish(request)
+            self.wait(lambda: self.driver.find_elements(By.CSS_SELECTOR, "#lift-requests .lift-confirm"), 20,
+                      "no banner for the lift request")
+            self.assertIn(request.message, self.text("lift-requests"))
+            confirm = self.driver.find_element(By.CSS_SELECTOR, "#lift-requests .lift-confirm")
+            self.assertEqual(confirm.text, "Done: the robot is on Niveau 1")
+            self.shot("16_lift_request.png")
+            confirm.click()
+            self.wait_text("message", "the robot is not waiting at a lift")  # the follower's own answer
+            request.active, request.message = False, ""
+            requests.publish(request)
+            self.wait(lambda: self.text("lift-requests") == "", 20, "the banner stayed after the request ended")
+        finally:
+            requests.unregister()
+
+        Select(self.el("storey")).select_by_value("Niveau 1")
+        self.wait(lambda: len(Select(self.el("destination")).options) == 3, 10, "Niveau 1's 3 rooms")
+        self.el("carried-open").click()
+        self.assertEqual(self.text("carried-title"), "Robot carried to storey Niveau 1")
+        for field, value in (("carried-x", "56"), ("carried-y", "15")):  # the wall between E1 and the plateaux
+            self.el(field).clear()
+            self.el(field).send_keys(value)
+        self.el("carried-submit").click()
+        self.wait_text("message", "occupied cell")
+        self.assertEqual(self.text("message"), "set_storey 'Niveau 1': the pose on storey Niveau 1: (56.00, 15.00) "
+                                               "is in an occupied cell (concrete)")
+        self.assertEqual(self.api("GET", "/api/status")[1]["active_storey"], "Niveau 0", "a refusal changes nothing")
+        for field, value in (("carried-x", "60"), ("carried-y", "22"), ("carried-yaw", "90")):  # in E1 PALIER EST
+            self.el(field).clear()
+            self.el(field).send_keys(value)
+        self.el("carried-submit").click()
+        self.wait_text("message", "the robot is on storey Niveau 1 now (carried)", 30)
+        self.wait(lambda: "Niveau 1 (robot)" in self.storey_options(), 10)
+        self.wait(lambda: self.driver.execute_script("return state.mapMeta && state.mapMeta.storey") == "Niveau 1"
+                  and self.driver.find_elements(By.ID, "map-image"), 30, "the map of Niveau 1 never showed")
+        self.assertFalse(self.el("carried-form").is_displayed())
+        self.assertFalse(self.el("storey-note").is_displayed(), "the robot and its map are on Niveau 1 now")
+        self.assertEqual(self.api("GET", "/api/status")[1]["map_storey"], "Niveau 1")
+        self.shot("17_carried_upstairs.png")
+
+        Select(self.el("storey")).select_by_value("Niveau 0")  # the supervisor looks downstairs, and up again
+        Select(self.el("storey")).select_by_value("Niveau 1")
+        code, reply = self.api("POST", "/api/storey", {"storey": "Niveau 0", "x": 2.0, "y": 15.0})  # back to the start
+        self.assertEqual(code, 200, reply)
+        self.wait_text("message", "the robot is on storey Niveau 0 now (carried); still showing Niveau 1, as you chose")
+        self.assertEqual(self.driver.execute_script("return document.getElementById('storey').value"), "Niveau 1")
+        self.assertIn("Niveau 0 (robot)", self.storey_options())
+        self.wait(lambda: self.api("GET", "/api/status")[1]["map_storey"] == "Niveau 0", 30)
 
 
 #: Served from another origin: what a malicious page in the supervisor's browser could try.

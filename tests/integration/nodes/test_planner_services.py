@@ -41,8 +41,9 @@ class PlannerServices(unittest.TestCase):
     def test_01_get_building(self):
         r = self.get_building()
         self.assertTrue(r.success)
-        self.assertEqual(len(r.rooms), 15)
-        self.assertEqual(len(r.doors), 18)
+        self.assertEqual(len(r.rooms), 18)  # of both storeys: 15 on Niveau 0, 3 on Niveau 1
+        self.assertEqual(len(r.doors), 21)
+        self.assertEqual((list(r.storeys), r.active_storey), (["Niveau 0", "Niveau 1"], "Niveau 0"))
         n = next(room for room in r.rooms if room.name == "N")
         self.assertTrue(n.has_curtain_wall)
         self.assertIn("Glass", n.wall_materials)

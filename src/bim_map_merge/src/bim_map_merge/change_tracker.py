@@ -13,6 +13,11 @@ the BIRS database at start-up):
   agreeing with the BIM again (:func:`~bim_map_merge.change_detection.agrees_with_bim`); a change
   whose area no scan reached this session is kept unchanged.
 
+Storeys: each change may carry the storey it is on (:attr:`ChangeTracker.storeys`: of a known one
+from its room, of a new one the storey of the map it was detected on). A round on one storey
+matches and clears only that storey's changes (and those of no known storey), so a change upstairs
+is never cleared by the free floor below it; ids stay unique over the building.
+
 :func:`merge_into` and :func:`commit` write the result into a building / BIRS database without
 losing changes recorded there by someone else meanwhile.
 """
@@ -67,21 +72,40 @@ def _boxes_touch(a_center, a_size, b_center, b_size, margin):
 class ChangeTracker:
     """The current list of map changes, kept consistent across detection rounds."""
 
-    def __init__(self, known=(), params=TrackerParams(), detection=cd.ChangeDetectionParams()):
+    def __init__(self, known=(), params=TrackerParams(), detection=cd.ChangeDetectionParams(), storey_of=None):
+        """``storey_of(change)``: the storey of a known change (None: not known: it is matched on
+        every storey)."""
         self.params = params
         self.detection = detection
         self._changes = {}
+        #: change id (cleared ones too) -> its storey; absent: none known
+        self.storeys = {}
         for c in known:
             if c.kind not in bim.CHANGE_KINDS:
                 raise ValueError(f"change {c.id!r}: unknown kind {c.kind!r} (expected one of {bim.CHANGE_KINDS})")
             self._changes[c.id] = replace(c)
+            storey = storey_of(c) if storey_of else None
+            if storey is not None:
+                self.storeys[c.id] = storey
         #: Ids cleared since start (so a commit removes them from the database too).
         self.cleared_ids = set()
 
     @property
     def changes(self):
-        """Known changes, in id order of creation."""
+        """Known changes (of every storey), in id order of creation."""
         return list(self._changes.values())
+
+    def _on(self, change_id, storey):
+        known = self.storeys.get(change_id)
+        return storey is None or known is None or known == storey
+
+    def changes_on(self, storey):
+        """The known changes of ``storey`` and those of no known storey (None: all)."""
+        return [c for c in self._changes.values() if self._on(c.id, storey)]
+
+    def cleared_on(self, storey):
+        """Sorted ids cleared on ``storey`` (or of no known storey; None: all)."""
+        return sorted(i for i in self.cleared_ids if self._on(i, storey))
 
     def _next_id(self):
         pattern = re.compile(re.escape(self.params.id_prefix) + r"(\d+)$")
@@ -89,7 +113,8 @@ class ChangeTracker:
         return f"{self.params.id_prefix}{max(used, default=0) + 1}"
 
     def update(self, merged, regions, building=None, now=None, storey=None):
-        """Match ``regions`` (from change_detection.detect on ``merged``) with the known changes.
+        """Match ``regions`` (from change_detection.detect on ``merged``) with the known changes
+        of ``storey`` (see the module docstring).
 
         A change's room is the room of ``storey`` (the map's storey; default: the building's active
         storey) containing its centre."""
@@ -99,9 +124,10 @@ class ChangeTracker:
         result = UpdateResult()
         matched = set()
         margin = self.params.match_distance
+        here = self.changes_on(storey)
         for region in sorted(regions, key=lambda r: -r.cells):
             best, best_d = None, math.inf
-            for c in self._changes.values():
+            for c in here:
                 if c.kind != region.kind or c.id in matched:
                     continue
                 d = math.hypot(c.center[0] - region.center[0], c.center[1] - region.center[1])
@@ -127,7 +153,9 @@ class ChangeTracker:
                 self._changes[change.id] = change
                 result.updated.append(change)
             matched.add(change.id)
-        for c in list(self._changes.values()):
+            if storey:  # "" = a map of no storey: the change is of none
+                self.storeys[change.id] = storey
+        for c in here:
             if c.id in matched:
                 continue
             if cd.agrees_with_bim(merged, c.kind, c.center, c.size, self.detection,
@@ -137,10 +165,11 @@ class ChangeTracker:
                 result.cleared.append(c)
         return result
 
-    def restore(self, changes, cleared_ids):
+    def restore(self, changes, cleared_ids, storey=None):
         """Continue from a snapshot of an earlier run of this tracker: its ``changes`` (pending or
         committed) replace the known ones of the same id, its ``cleared_ids`` are dropped again, so
-        a commit after a restart neither repeats nor resurrects a change."""
+        a commit after a restart neither repeats nor resurrects a change. ``storey``: the storey
+        the snapshot is of (None or "": not said): its changes are of it."""
         for c in changes:
             if c.kind not in bim.CHANGE_KINDS:
                 raise ValueError(f"change {c.id!r}: unknown kind {c.kind!r} (expected one of {bim.CHANGE_KINDS})")
@@ -148,6 +177,8 @@ class ChangeTracker:
         for cleared in cleared_ids:
             self._changes.pop(cleared, None)
             self.cleared_ids.add(cleared)
+        if storey:
+            self.storeys.update((i, storey) for i in [c.id for c in changes] + list(cleared_ids))
 
     def merge_into(self, building):
         """Replace ``building.changes`` by the tracker's, keeping changes recorded there by others.

@@ -30,6 +30,8 @@ PRIOR_FORMAT = "merger_prior_v1"
 KEEP_CACHED_PRIORS = 4
 #: The arrays a snapshot keeps (MergedMap.state).
 STATE_ARRAYS = ("log_odds", "hits", "misses", "observed_at")
+#: Kept too when the map has it: which fleet robots observed each cell (absent for a lone robot).
+OPTIONAL_ARRAYS = ("observed_by",)
 #: ``observed_at`` of a cell no scan has reached.
 NEVER = np.float32(-1.0)
 #: Robots of a fleet whose observations each cell keeps apart (one bit each of a uint8).
@@ -190,15 +192,21 @@ class MergedMap:
         bits = int(np.bitwise_or.reduce(self.observed_by[r0:r1, c0:c1], axis=None)) if r1 > r0 and c1 > c0 else 0
         return [name for k, name in enumerate(self.robots) if bits & (1 << k)]
 
-    def state(self, out=None):
-        """A copy of what the scans added (for a snapshot): log_odds, hits, misses, scans, touched.
+    def state(self, out=None, copy=True):
+        """A copy of what the scans added (for a snapshot): log_odds, hits, misses, observed_at,
+        observed_by (a fleet's), scans, touched.
 
         ``out``: an earlier state() to copy into (its arrays are reused when their shapes fit), so
-        periodic snapshots do not allocate three map-sized arrays each time."""
+        periodic snapshots do not allocate three map-sized arrays each time. ``copy=False``: the
+        map's own arrays, for a map nothing updates any more (a storey left: no copy at the switch)."""
         arrays = {}
-        for name in STATE_ARRAYS:
+        for name in STATE_ARRAYS + OPTIONAL_ARRAYS:
             mine, buf = getattr(self, name), (out or {}).get(name)
-            if isinstance(buf, np.ndarray) and buf.shape == mine.shape and buf.dtype == mine.dtype:
+            if mine is None:
+                continue
+            if not copy:
+                arrays[name] = mine
+            elif isinstance(buf, np.ndarray) and buf.shape == mine.shape and buf.dtype == mine.dtype:
                 np.copyto(buf, mine)
                 arrays[name] = buf
             else:
@@ -226,6 +234,10 @@ class MergedMap:
         self.hits[...] = np.minimum(state["hits"], COUNT_MAX)
         self.misses[...] = np.minimum(state["misses"], COUNT_MAX)
         self.observed_at[...] = np.maximum(state["observed_at"], NEVER)
+        seen_by = state.get("observed_by")
+        if self.observed_by is not None and seen_by is not None and np.shape(seen_by) == self.shape \
+                and np.asarray(seen_by).dtype == np.uint8:
+            self.observed_by[...] = seen_by  # else (a lone robot now, or none kept) nobody is named
         base = state.get("time_base")
         self.time_base = None if base is None else float(base)
         self.observed_latest = float(state.get("observed_latest") or 0.0)

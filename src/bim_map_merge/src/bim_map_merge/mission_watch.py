@@ -9,6 +9,10 @@ caller's ``deliver``). A mission that a new one supersedes waits ``outcome_grace
 outcome (a survey's end and the next goal arrive on two topics, in either order) before it is
 recorded as aborted.
 
+A mission that rides a lift spans storeys (:meth:`MissionWatch.change_storey`): its coverage of
+the storey it left is measured at the switch (that storey's map takes no more scans) and joins the
+coverage of the storey it ends on; its visits are rooms of the storey the robot was on then.
+
 No ROS here: the node hands in the messages' fields, a pose lookup, the clocks and a ``log``
 with info / warn / error (rospy's).
 """
@@ -52,15 +56,17 @@ class MissionWatch:
         self.outcome_grace = max(0.0, float(outcome_grace))
         self.truth = None  # (stamp s, x, y) of the latest true pose
         self.pending = []  # records the planner server has not taken yet
+        self.carried = ()  # the running mission's coverage of the storeys it left: [(room_id, mission, total)]
 
     # -- mission start and end --------------------------------------------------------------------
     def begin(self, kind, goal, identifier):
         """Start a mission; the one it supersedes is held back ~outcome_grace s for its own outcome."""
-        coverage = self.coverage_since(self.started_at) if self.recorder.active else ()  # of the one it ends
+        coverage = self.mission_coverage()  # of the one it ends
         with self.lock:
             ended = self.recorder.start(kind, goal, identifier, self.clock.now(), coverage, robot=self.robot,
                                         hold_for=self.outcome_grace)
             self.started_at = self.ros_time()
+            self.carried = ()
             if kind == "survey":
                 self.survey_id = self.recorder.current.id
             already = self.recorder.finish_early(self.clock.now())  # its result came first
@@ -72,12 +78,32 @@ class MissionWatch:
     def end(self, outcome, message, rooms_crossed=(), mission_id=None):
         """End mission ``mission_id`` (None: the running one), running or held; an outcome for a
         mission that is neither (not heard to start yet) is kept ~outcome_grace s for it."""
-        coverage = self.coverage_since(self.started_at) if self.recorder.active else ()
+        coverage = self.mission_coverage()
         with self.lock:
             mission = self.recorder.finish(self.clock.now(), outcome, message, coverage, rooms_crossed,
                                            mission_id=mission_id, keep_early_for=self.outcome_grace)
+            if not self.recorder.active:
+                self.carried = ()
         if mission is not None:
             self.deliver(mission)
+
+    def mission_coverage(self):
+        """The running mission's coverage (() when none runs): of the storeys it left and this one."""
+        if not self.recorder.active:
+            return ()
+        return merge_coverage(self.carried, self.coverage_since(self.started_at))
+
+    def change_storey(self, storey, had_map=True):
+        """The merger is about to switch to ``storey`` (``had_map``: it has a map of the storey it
+        leaves): the running mission keeps its coverage there, its visit there ends, and its
+        rooms are those of ``storey`` from now."""
+        left = self.coverage_since(self.started_at) if had_map and self.recorder.active else ()
+        with self.lock:
+            self.carried = merge_coverage(self.carried, left)
+            mission = self.recorder.current
+            if mission is not None and mission.visits and mission.visits[-1].exited is None:
+                mission.visits[-1].exited = self.clock.now()
+            self.recorder.storey = storey
 
     def coverage_since(self, since):
         """[(room_id, mission, total)] since ``since`` (ROS time in s); () without a map yet."""
@@ -151,3 +177,14 @@ class MissionWatch:
             self.recorder.add_pose(self.clock.now(), x, y)
             if truth is not None and abs(truth[0] - stamp) <= TRUTH_MAX_AGE:
                 self.recorder.add_error(math.hypot(truth[1] - x, truth[2] - y))
+
+
+def merge_coverage(*parts):
+    """[(room_id, mission, total)] of every room in ``parts`` (lists of them), each with the largest
+    of its values (a room seen on two visits to its storey), in the order first given."""
+    best = {}
+    for part in parts:
+        for room_id, mission, total in part:
+            old = best.get(room_id, (0.0, 0.0))
+            best[room_id] = (max(old[0], mission), max(old[1], total))
+    return [(room_id, mission, total) for room_id, (mission, total) in best.items()]

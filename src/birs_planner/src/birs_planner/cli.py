@@ -206,13 +206,16 @@ def _read(args, progress=None):
 
 
 def format_route(route):
-    lines = [f"{route.steps[0].name} -> {route.steps[-1].name} on storey {route.storey or '(none)'} "
+    storeys = " -> ".join(dict.fromkeys(route.storeys)) if len(route.storeys) > 1 else route.storey or "(none)"
+    lines = [f"{route.steps[0].name} -> {route.steps[-1].name} on storey {storeys} "
              f"(scan ages at {route.now})"]
     for step in route.steps:
         if step.kind == "room":
             lines.append(f"  room  {step.name:<28} W_V {step.weight:g}")
         elif step.kind == "passage":
             lines.append(f"  pass  {step.name:<28} W_E {step.weight:g}")
+        elif step.kind == "lift":
+            lines.append(f"  {step.passage_kind:<4}  {step.name + ' to ' + step.storey:<28} W_E {step.weight:g}")
         else:
             how = "pushed" if step.pushed else "pulled"
             lines.append(f"  door  {step.name + ' (' + how + ')':<28} W_E {step.weight:g}")
@@ -233,11 +236,13 @@ def plan_main(argv=None):
     p.add_argument("--from", dest="start", required=True, metavar="ROOM", help="start room")
     p.add_argument("--to", dest="goal", required=True, metavar="ROOM", help="goal room")
     p.add_argument("--now", help="date (YYYY-MM-DD or ISO date-time) for scan ages; default: wall clock")
+    p.add_argument("--site", metavar="YAML", help="a site file: lifts and hoists the model lacks (bim.site_file)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_cache_option(p)
     args = p.parse_args(argv)
     building = _read(args)
-    route = Planner(building).plan(args.start, args.goal, now=args.now)
+    transitions = with_site_lifts(find_transitions(building), read_site_file(args.site, building)) if args.site else None
+    route = Planner(building, transitions).plan(args.start, args.goal, now=args.now)
     print(json.dumps(route.to_json()) if args.json else format_route(route))
     return 0
 

@@ -7,4 +7,5 @@ odometry    wheel odometry with drift
 lidar       2-D planar scanner that sees through glass
 uwb         UWB ranging with Gaussian noise and NLOS bias
 simulation  Simulation: all of the above stepped together, deterministic given a seed
+lift        the simulated lift: a robot at a lift's spot rides it to another storey
 """

@@ -201,13 +201,18 @@ class SimConfig:
         "", "storey", "storey the robot drives on (name or GlobalId; '' = the shared storey parameter, else "
         "the one with the most rooms); its floor is the plane z = 0")
     seed: int = _param(0, "seed", "seed of every random number (same seed, same run)")
+    lift_ride_time: float = _param(
+        6.0, "lift_ride_time", "s of sim time a ride of the simulated lift (/birs/lift) takes, door to door")
+    lift_tolerance: float = _param(
+        0.5, "lift_tolerance", "m, how far from the lift's spot a robot may stand when it calls the lift")
     robot: RobotConfig = field(default_factory=RobotConfig)
     odometry: OdometryNoise = field(default_factory=OdometryNoise)
     lidar: LidarConfig = field(default_factory=LidarConfig)
     uwb: UwbConfig = field(default_factory=UwbConfig)
 
     def __post_init__(self):
-        _check_positive(self, "physics_step", "odom_rate")
+        _check_positive(self, "physics_step", "odom_rate", "lift_tolerance")
+        _check_non_negative(self, "lift_ride_time")
         for attr in ("spawn_x", "spawn_y", "spawn_yaw"):
             _require(math.isfinite(getattr(self, attr)), param_name(SimConfig, attr), "must be a finite number")
 
@@ -321,7 +326,9 @@ class Anchor:
     name: str
     x: float  #: m
     y: float  #: m
-    z: float  #: m above the floor
+    z: float  #: m above the floor of its storey
+    #: the storey it hangs on (name or GlobalId); "" = the storey the simulation starts on
+    storey: str = ""
 
     @property
     def position(self):
@@ -340,6 +347,8 @@ class Obstacle:
     yaw: float = 0.0  #: rad, box x axis from the map x axis
     height: float = 1.0  #: m, the box stands on the floor (z from 0 to height)
     material: str = "other"  #: one of OBSTACLE_MATERIALS; "glass" is invisible to the lidar
+    #: the storey it stands on (name or GlobalId); "" = the storey the simulation starts on
+    storey: str = ""
 
 
 def _read_list(path, key):
@@ -376,18 +385,25 @@ def _number(label, entry, key, default=None, positive=False):
     return number
 
 
+def _storey(label, entry):
+    value = entry.get("storey", "")
+    if value is None or isinstance(value, (bool, list, dict)):
+        raise ConfigError(f"{label}: storey must be a storey's name or GlobalId, got {value!r}")
+    return str(value).strip()
+
+
 def load_anchors(path):
-    """UWB anchors from YAML: a list (or ``anchors:``) of {id, name?, x, y, z}."""
+    """UWB anchors from YAML: a list (or ``anchors:``) of {id, name?, x, y, z, storey?}."""
     anchors = []
     for i, entry in enumerate(_read_list(path, "anchors")):
-        label = _entry_fields(path, "anchor", i, entry, ("id", "x", "y", "z"), ("name",))
+        label = _entry_fields(path, "anchor", i, entry, ("id", "x", "y", "z"), ("name", "storey"))
         anchor_id = str(entry["id"]).strip()
         if not anchor_id:
             raise ConfigError(f"{label}: id must not be empty")
         if any(a.id == anchor_id for a in anchors):
             raise ConfigError(f"{label}: duplicate anchor id {anchor_id!r}")
         anchors.append(Anchor(anchor_id, str(entry.get("name", anchor_id)), _number(label, entry, "x"),
-                              _number(label, entry, "y"), _number(label, entry, "z")))
+                              _number(label, entry, "y"), _number(label, entry, "z"), _storey(label, entry)))
     return anchors
 
 
@@ -396,7 +412,7 @@ def load_obstacles(path):
     obstacles = []
     for i, entry in enumerate(_read_list(path, "obstacles")):
         label = _entry_fields(path, "obstacle", i, entry, ("name", "x", "y", "size_x", "size_y"),
-                              ("yaw", "height", "material"))
+                              ("yaw", "height", "material", "storey"))
         material = str(entry.get("material", Obstacle.material)).strip().lower()
         if material not in OBSTACLE_MATERIALS:
             raise ConfigError(f"{label}: material must be one of {', '.join(OBSTACLE_MATERIALS)}, "
@@ -405,7 +421,7 @@ def load_obstacles(path):
             name=str(entry["name"]), x=_number(label, entry, "x"), y=_number(label, entry, "y"),
             size_x=_number(label, entry, "size_x", positive=True), size_y=_number(label, entry, "size_y", positive=True),
             yaw=_number(label, entry, "yaw", 0.0), height=_number(label, entry, "height", Obstacle.height, positive=True),
-            material=material))
+            material=material, storey=_storey(label, entry)))
     return obstacles
 
 

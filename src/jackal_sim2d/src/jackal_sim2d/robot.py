@@ -154,6 +154,11 @@ class DiffDriveRobot:
         self._clearance = self.clearance(self.pose)
         self._show()
 
+    def world_changed(self):
+        """The static world was rebuilt (another storey): measure the contact it starts in anew,
+        so a robot standing in a wall of the new storey may still back out of it."""
+        self._clearance = self.clearance(self.pose)
+
     def _place(self, pose):
         """Move the collision box to ``pose`` (queries try poses with it)."""
         pybullet.resetBasePositionAndOrientation(self.body, [pose[0], pose[1], self._z], _orientation(pose),

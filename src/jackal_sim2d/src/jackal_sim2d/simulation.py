@@ -15,8 +15,13 @@ world; each lidar sees the other robots, and a robot is stopped by another as by
 StepResult names whom it bumped into). ``step_all()`` gives every robot's StepResult; the
 single-robot calls (``step``, ``set_command``, ``teleport``...) act on the first robot unless
 given ``robot=NAME``. Without ``robots`` there is one robot, named "", at the config's spawn.
+
+Storeys: the world is one storey at a time, shared by the whole fleet (the stack has one active
+storey). ``set_storey(name)`` makes it another storey's: its building, the extra obstacles and
+UWB anchors of that storey (an obstacle's or anchor's ``storey``, "" = the start storey); the
+robots keep their poses. ``hold(robot)`` keeps a robot still (in a lift car: lift.py).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 from typing import List, Optional, Tuple
 
@@ -27,7 +32,7 @@ from .lidar import Lidar
 from .odometry import Odometry, compose, inverse
 from .robot import DiffDriveRobot
 from .uwb import UwbRanger
-from .world import MAX_ROBOTS, BuildingTriangles, build_world, lidar_mask
+from .world import MAX_ROBOTS, BuildingTriangles, StoreyTriangles, build_world, lidar_mask, switch_storey
 
 
 @dataclass
@@ -59,6 +64,21 @@ class SimulatedRobot:
     uwb: UwbRanger
     spawn: Tuple[float, float, float]
     last_command_step: int = 0
+    held: bool = False  #: kept still (riding a lift): commands are ignored
+
+
+def on_storeys(storeys, items, what):
+    """``items`` (config.Anchor or config.Obstacle) with their storey resolved to a name of
+    ``storeys`` (StoreyTriangles; "" = the start storey); ValueError naming the item otherwise."""
+    out = []
+    for item in items:
+        label = getattr(item, "id", None) or item.name
+        try:
+            name = storeys.resolve(item.storey) if item.storey else storeys.start
+        except ValueError as exc:
+            raise ValueError(f"{what} {label}: {exc}") from None
+        out.append(replace(item, storey=name))
+    return out
 
 
 def _first_robots(part):
@@ -68,10 +88,12 @@ def _first_robots(part):
 
 class Simulation:
     def __init__(self, building, config, anchors=(), obstacles=(), robots=None):
-        """``building``: the model (bim.Building), or the triangles of its storey already taken
-        with this config's storey, closed doors and lidar height (world.read_triangles).
+        """``building``: the model (bim.Building), or its triangles already taken with this
+        config's storey, closed doors and lidar height: those of every storey
+        (world.StoreyTriangles, world.read_storeys) or of the one storey (world.read_triangles).
         ``robots``: [(name, (x, y, yaw))] of a fleet (names unique); None = one robot, "", at
-        the config's spawn pose."""
+        the config's spawn pose. An anchor or obstacle on a storey the building has not is a
+        ValueError."""
         self.config = config
         robots = [("", (config.spawn_x, config.spawn_y, config.spawn_yaw))] if robots is None else list(robots)
         names = [str(name) for name, _ in robots]
@@ -81,11 +103,16 @@ class Simulation:
             raise ValueError(f"{len(names)} robots: a simulation holds at most {MAX_ROBOTS}")
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
-            if not isinstance(building, BuildingTriangles):
-                building = BuildingTriangles.of(building, config.closed_doors, storey=config.storey,
-                                                scan_height=config.lidar.height)
-            self.world = build_world(self.client, building, obstacles)
-            self.storey = building.storey
+            if isinstance(building, BuildingTriangles):
+                building = StoreyTriangles.single(building)
+            elif not isinstance(building, StoreyTriangles):
+                building = StoreyTriangles.of(building, config.closed_doors, storey=config.storey,
+                                              scan_height=config.lidar.height)
+            self.storeys = building
+            self.storey = building.start  #: the storey the world is of
+            self._anchors = on_storeys(building, anchors, "anchor")
+            self._obstacles = on_storeys(building, obstacles, "obstacle")
+            self.world = build_world(self.client, building.storeys[self.storey], self.here(self._obstacles))
             seen_at = config.lidar.height if len(robots) > 1 else None  # alone, no other lidar looks
             bodies = [DiffDriveRobot(self.world, config.robot, pose, index, seen_at)
                       for index, (_, pose) in enumerate(robots)]
@@ -106,7 +133,7 @@ class Simulation:
             self.fleet.append(SimulatedRobot(
                 name, body, Odometry(config.odometry, rng[0]),
                 Lidar(self.world, config.lidar, rng[1], lidar_mask(index, len(bodies))),
-                UwbRanger(self.world, config.uwb, anchors, rng[2]), body.pose))
+                UwbRanger(self.world, config.uwb, self.here(self._anchors), rng[2]), body.pose))
         self._by_name = {r.name: r for r in self.fleet}
         self.steps = 0
         self._periods = {"odometry": config.steps_per(config.odom_rate),
@@ -151,16 +178,55 @@ class Simulation:
         r = self.member(robot)
         return compose(r.robot.pose, inverse(r.odometry.pose))
 
+    def here(self, items):
+        """Those of ``items`` (anchors, obstacles with resolved storeys) on the world's storey."""
+        return [item for item in items if item.storey == self.storey]
+
+    @property
+    def anchors(self):
+        """The UWB anchors of the world's storey (the only ones ranged)."""
+        return self.here(self._anchors)
+
+    @property
+    def obstacles(self):
+        """The extra obstacles of the world's storey (the only ones there)."""
+        return self.here(self._obstacles)
+
     def in_collision(self, robot=None):
         """Is the robot touching or inside the world (or another robot) now (e.g. spawned on an obstacle)?"""
         return self.member(robot).robot.in_collision()
 
     # -- control -------------------------------------------------------------------------------------
     def set_command(self, linear, angular, robot=None):
-        """Command (v m/s, w rad/s), held until the next command or cmd_vel_timeout."""
+        """Command (v m/s, w rad/s), held until the next command or cmd_vel_timeout; ignored
+        while the robot is held (see hold)."""
         r = self.member(robot)
+        if r.held:
+            return
         r.robot.set_command(linear, angular)
         r.last_command_step = self.steps
+
+    def hold(self, robot=None, held=True):
+        """Keep the robot still (it brakes within its acceleration limit and ignores commands)
+        or, ``held=False``, let it go again."""
+        r = self.member(robot)
+        r.held = bool(held)
+        r.robot.set_command(0.0, 0.0)
+
+    def set_storey(self, storey):
+        """Make the world storey ``storey``'s (name or GlobalId): its building, extra obstacles and
+        UWB anchors. Every robot keeps its pose (the fleet shares the storey) and may drive out of
+        a wall it now stands in (robot.world_changed). True if the world changed, False if it was of that storey
+        already; ValueError naming the known storeys (the world kept) for an unknown one."""
+        name = self.storeys.resolve(storey)
+        if name == self.storey:
+            return False
+        switch_storey(self.world, self.storeys.storeys[name], [o for o in self._obstacles if o.storey == name])
+        self.storey = name
+        for r in self.fleet:
+            r.robot.world_changed()
+            r.uwb.set_anchors(self.anchors)
+        return True
 
     def teleport(self, pose, robot=None):
         """Kidnap the robot: put it at (x, y, yaw) standing still, without odometry noticing.

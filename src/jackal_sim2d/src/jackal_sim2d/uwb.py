@@ -38,8 +38,12 @@ class UwbRanger:
     def __init__(self, world, config, anchors, rng):
         self.world = world
         self.config = config
-        self.anchors = list(anchors)
         self.rng = rng
+        self.set_anchors(anchors)
+
+    def set_anchors(self, anchors):
+        """Range to ``anchors`` from now on (those of the storey the robot is on)."""
+        self.anchors = list(anchors)
         self._positions = np.array([a.position for a in self.anchors], dtype=np.float64).reshape(-1, 3)
 
     def tag_position(self, pose):

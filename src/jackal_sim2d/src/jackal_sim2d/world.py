@@ -18,7 +18,10 @@ Which elements become bodies:
 
 One storey at a time: only the elements of the active storey (and those of no known storey)
 become bodies, moved down by the storey's elevation so its floor is the plane z = 0 the robot
-drives on; other storeys are not there at all.
+drives on; other storeys are not there at all. The triangles of every storey are kept
+(StoreyTriangles: a few hundred kB a storey on Office_A, taken from one read of the model), and a
+change of storey (``switch_storey``) builds the new storey's bodies (about 40 ms on Office_A) the
+first time only: a storey left keeps its bodies, hidden (out of every ray's and robot's way).
 
 Collision filter groups: glass (curtain walls, windows, glass obstacles) is in GROUP_GLASS,
 everything else in GROUP_OPAQUE. The lidar's rays use ``LIDAR_MASK`` (glass is invisible to
@@ -84,6 +87,9 @@ class World:
     closed_doors: List[str] = field(default_factory=list)  #: names of the doors closed by a slab
     #: the robots' collision bodies, by robot index (robot.DiffDriveRobot adds its own)
     robot_bodies: List[int] = field(default_factory=list)
+    storey: str = ""  #: the storey the bodies are of
+    #: storey -> (bodies, closed_doors) of the storeys left, hidden (see switch_storey)
+    hidden: Dict[str, tuple] = field(default_factory=dict)
 
     @property
     def body_ids(self):
@@ -190,6 +196,61 @@ class BuildingTriangles:
         return cls(pieces, [d.name for d in doors], name)
 
 
+@dataclass
+class StoreyTriangles:
+    """The BuildingTriangles of every storey of a building, and the storey a simulation starts on.
+
+    ``storeys``: storey name -> its triangles, in the building's order (one entry "" for a
+    building without storeys); ``ids``: storey GlobalId -> name."""
+
+    storeys: Dict[str, BuildingTriangles]
+    start: str
+    ids: Dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, building, closed_doors=(), storey="", scan_height=None):
+        """Every storey's triangles of ``building``; the start is ``storey`` (name or GlobalId;
+        "" = the one with the most rooms; ValueError naming the known ones if there is none)."""
+        start = building.storey_name(storey)
+        names = [s.name for s in building.storeys] or [""]
+        return cls({name: BuildingTriangles.of(building, closed_doors, storey=name, scan_height=scan_height)
+                    for name in names}, start, {s.id: s.name for s in building.storeys})
+
+    @classmethod
+    def single(cls, triangles):
+        """Only the storey of ``triangles`` (a BuildingTriangles)."""
+        return cls({triangles.storey: triangles}, triangles.storey)
+
+    def resolve(self, storey):
+        """The name of storey ``storey`` (name or GlobalId); ValueError naming the known storeys
+        when the building has no such storey ("" is one only of a building without storeys)."""
+        storey = str(storey or "").strip()
+        if storey in self.storeys:
+            return storey
+        if storey in self.ids:
+            return self.ids[storey]
+        known = ", ".join(name for name in self.storeys if name) or "none"
+        raise ValueError(f"unknown storey {storey!r} (known: {known})" if storey
+                         else f"no storey named (known: {known})")
+
+
+def read_storeys(path, closed_doors=(), storey="", scan_height=None, cache_dir=None):
+    """``StoreyTriangles.of`` the building file ``path``, read in a child process like
+    read_triangles; errors (an unknown door or start storey too) are BuildingErrors naming the
+    file."""
+    return isolated.run(str(path), _read_storeys, closed_doors=tuple(closed_doors), storey=storey,
+                        scan_height=scan_height, cache_dir=cache_dir)
+
+
+def _read_storeys(path, progress=None, closed_doors=(), storey="", scan_height=None, cache_dir=None):
+    """read_storeys' child."""
+    try:
+        building = bim.read(path, progress=progress, cache_dir=cache_dir)
+        return StoreyTriangles.of(building, closed_doors, storey=storey, scan_height=scan_height)
+    except (ValueError, OSError) as exc:
+        raise bim.BuildingError(f"{path}: {exc}") from None
+
+
 def read_triangles(path, closed_doors=(), storey="", scan_height=None, cache_dir=None):
     """``BuildingTriangles.of`` the building file ``path``, read in a child process
     (bim.isolated): the simulator then never holds the model, whose parse would leave its heap
@@ -253,13 +314,46 @@ def static_trimesh_body(client, vertices, faces, group, mask=0xFFFF):
     return body
 
 
+def material_group(material):
+    """The collision filter group of the static bodies of ``material``."""
+    return GROUP_GLASS if material == "glass" else GROUP_OPAQUE
+
+
 def build_world(client, triangles, obstacles=()):
     """Add the static bodies of ``triangles`` (BuildingTriangles) and of the extra obstacles to
     pybullet client ``client``."""
+    world = World(client=client)
+    _add_static(world, triangles, obstacles)
+    return world
+
+
+def switch_storey(world, triangles, obstacles=()):
+    """Make ``world``'s static bodies those of ``triangles`` (BuildingTriangles of another storey)
+    and its extra obstacles, in place: the robots and sensors holding the World see the new
+    storey. The bodies of the storey left are kept, hidden: in no collision group, so no ray
+    hits them, and out of ``body_ids``, which the robots test; a storey visited before is shown
+    again as it was built (its obstacles are fixed), not rebuilt."""
+    world.hidden[world.storey] = (world.bodies, world.closed_doors)
+    _show(world, world.bodies, False)
+    if triangles.storey in world.hidden:
+        world.bodies, world.closed_doors = world.hidden.pop(triangles.storey)
+        world.storey = triangles.storey
+        _show(world, world.bodies, True)
+    else:
+        _add_static(world, triangles, obstacles)
+
+
+def _show(world, bodies, shown):
+    for material, ids in bodies.items():
+        group, mask = (material_group(material), 0xFFFF) if shown else (0, 0)
+        for body in ids:
+            pybullet.setCollisionFilterGroupMask(body, -1, group, mask, physicsClientId=world.client)
+
+
+def _add_static(world, triangles, obstacles):
     pieces = with_obstacles(triangles.pieces, obstacles)
-    world = World(client=client, closed_doors=list(triangles.closed_doors))
+    world.bodies, world.closed_doors, world.storey = {}, list(triangles.closed_doors), triangles.storey
     for material in sorted(pieces):
         vertices, faces = merge(pieces[material])
-        group = GROUP_GLASS if material == "glass" else GROUP_OPAQUE
-        world.bodies[material] = [static_trimesh_body(client, v, f, group) for v, f in chunks(vertices, faces)]
-    return world
+        world.bodies[material] = [static_trimesh_body(world.client, v, f, material_group(material))
+                                  for v, f in chunks(vertices, faces)]

@@ -1,6 +1,11 @@
 """The filter as the amcl node runs it (no ROS in here; the node holds the lock around every call):
 :class:`~semantic_amcl.amcl.Amcl` within the limits of the update budget
-(:mod:`semantic_amcl.budget`), and the map -> odom that puts the odometry on the estimate."""
+(:mod:`semantic_amcl.budget`), and the map -> odom that puts the odometry on the estimate.
+
+Storeys (issue 37): the map in use is of one storey (``map_storey``). A pose on a storey whose map
+is not in use yet (the storey switch's pose may come before its map is ready) waits for that map
+and starts the filter there; the map models of the storey left are dropped (only the active
+storey's tables in memory; the range tables of a storey seen before come back from the disk cache)."""
 from .initial_pose import restart_covariance
 from .transforms import map_to_odom
 
@@ -12,6 +17,8 @@ class Localizer:
         self.amcl, self.budget = amcl, budget
         self.map_to_odom = None  # (x, y, yaw) of the last update
         self.last_odom = None
+        self.map_storey = None  # the storey of the map in use ("" = a map of no named storey)
+        self.pending_pose = None  # (storey, mean, cov) waiting for that storey's map
 
     def update(self, odom, scan):
         """One scan at odometry pose ``odom`` -> (UpdateResult, converged); converged: this update
@@ -31,13 +38,16 @@ class Localizer:
         if self.last_odom is not None:
             self.map_to_odom = map_to_odom(self.amcl.estimate.mean, self.last_odom)
 
-    def use_map_models(self, models, initial_pose):
+    def use_map_models(self, models, initial_pose, storey=""):
         """Swap in map models built outside the lock (Amcl.build_map_models); with the first map
         and no particles yet, start the filter: ``initial_pose()`` -> (mean, cov, restart pose or
         None). Returns the message to log about the start ("" when there was none) and whether it
         is an error (then the particles are spread over the map instead)."""
         first = not self.amcl.has_map
         self.amcl.use_map_models(models)
+        self.map_storey = storey
+        if self.pending_pose is not None and self.pending_pose[0] == storey:
+            return self.storey_pose(*self.pending_pose)
         if not first or self.amcl.initialized:
             return "", False
         mean, cov, restart = initial_pose()
@@ -49,6 +59,19 @@ class Localizer:
             self.amcl.global_localization()
             return f"bad initial pose parameters ({exc}); spreading particles over the map instead", True
         return "%d particles around (%.2f, %.2f, %.2f)" % (self.amcl.particles.shape[0], *mean), False
+
+    def storey_pose(self, storey, mean, cov):
+        """The robot is at ``mean`` on ``storey`` (a lift ride, a person carried it): start the
+        filter there now if that storey's map is in use, else once it is. -> (what to log, error)."""
+        if self.map_storey != storey:
+            self.pending_pose = (storey, mean, cov)
+            return f"waiting for storey {storey}'s map to start at ({mean[0]:.2f}, {mean[1]:.2f})", False
+        self.pending_pose = None
+        try:
+            self.initialize(mean, cov)
+        except ValueError as exc:
+            return f"storey {storey}: unusable pose ({exc})", True
+        return "storey %s: %d particles around (%.2f, %.2f, %.2f)" % (storey, self.amcl.particles.shape[0], *mean), False
 
     def late_message(self, duration, waited):
         """What to say about an update that took ``duration`` s after its scan waited ``waited`` s

@@ -5,6 +5,12 @@
   replaces the previous one (birs_planner.model.equipment.replaces), which estimates wait to be
   registered and when a failed registration is retried.
 
+Storeys: the locator follows the stack's active storey (:meth:`Locating.follow_storey`, from
+/semantic_map) and collects only the ranges of that storey's anchors (AnchorTable.on_storey). A
+storey change drops the ranges collected so far (tag positions on the storey left). An estimate is
+of the storey it was located on: the markers show those of the active storey, and it is registered
+only while the stack is on its storey (the planner server puts it in a room of its active storey).
+
 The node supplies the ROS side: ``make_item(anchor_id, anchor_z, estimate)`` builds the
 birs_msgs/Equipment of an estimate, ``better(new, previous)`` -> (bool, why) compares two of them,
 ``published(item, located)`` publishes a new estimate, ``register(item)`` -> (success, room_id,
@@ -59,8 +65,9 @@ def anchor_table(anchors, anchor_heights, default_z, log):
     for name, kwargs in (("~anchors", {"anchors": anchors}), ("~anchor_heights", {"anchor_heights": anchor_heights})):
         try:
             for anchor_id, info in AnchorTable.from_params(**kwargs).anchors.items():
-                old = configured.get(anchor_id)
-                configured[anchor_id] = replace(info, name=info.name or (old.name if old else ""))
+                old = configured.get(anchor_id)  # a height of ~anchor_heights keeps the file's name and storey
+                storey = old.storey if old and info.storey is None else info.storey
+                configured[anchor_id] = replace(info, name=info.name or (old.name if old else ""), storey=storey)
         except ValueError as exc:
             log.error(f"ignoring {name}: {exc}")
     default_z = None if default_z == "" else default_z  # "": anchors not configured are ignored
@@ -91,7 +98,10 @@ class Locating:
         self.lock = lock or threading.Lock()
         self.register_lock = threading.Lock()  # one registration round at a time (timer or survey)
         self.located = {}  # anchor id -> Equipment, the latest estimate
-        self.pending = {}  # anchor id -> (Equipment, time of the next registration attempt; None = now)
+        self.located_on = {}  # anchor id -> the storey of its estimate (None: not known, the start storey)
+        self.pending = {}  # anchor id -> (Equipment, time of the next registration attempt (None = now), its storey)
+        self.storey = None  # the active storey (None: no /semantic_map said yet: the start storey)
+        self.start_storey = None  # the storey the stack started on, once known
         self.warned = set()  # one-time warnings already logged
         self.waiting = deque(maxlen=5000)  # (UwbRange, anchor id, anchor z, robot) waiting for the tag's tf
 
@@ -104,6 +114,12 @@ class Locating:
             return None
         if not (math.isfinite(measured_range) and measured_range >= 0.0):
             self.log.warn_throttle(5.0, f"anchor {anchor_id}: dropping invalid range {measured_range}")
+            return None
+        if not self.anchors.on_storey(anchor_id, self.storey, self.start_storey):
+            info = self.anchors.anchors[anchor_id]
+            self._warn_once(("storey", anchor_id, self.storey), f"anchor {anchor_id} is on storey "
+                            f"{info.storey or self.start_storey or '(the start storey)'}, the stack on "
+                            f"{self.storey or '(not known yet)'}: its ranges are ignored")
             return None
         try:
             anchor_z, configured = self.anchors.height(anchor_id)
@@ -163,6 +179,37 @@ class Locating:
         with self.lock:
             self.collector.clear()
 
+    # -- storeys -------------------------------------------------------------------------------------
+    def follow_storey(self, storey, start_storey=""):
+        """The stack is on ``storey`` (a /semantic_map's; "" = not said: nothing changes);
+        ``start_storey``: the storey it started on when known from before (a respawned locator's
+        ~start_storey), else the first storey followed is. True when the active storey changed."""
+        if not storey:
+            return False
+        with self.lock:
+            if self.start_storey is None:
+                self.start_storey = start_storey or storey
+            if storey == self.storey:
+                return False
+            left, self.storey = self.storey, storey
+            dropped = sum(self.collector.count(a) for a in self.collector.anchors()) + len(self.waiting)
+            self.collector.clear()  # tag positions of the storey left: never mixed with this one's
+            self.waiting.clear()
+            waiting = [a for a, (_, _, on) in self.pending.items() if not self._here(on)]
+        self.log.info(f"locating on storey {storey}" + (f" (was {left})" if left else "")
+                      + (f"; {dropped} range(s) of the storey left dropped" if dropped else "")
+                      + (f"; {', '.join(sorted(waiting))} registered when back on their storey" if waiting else ""))
+        return True
+
+    def _here(self, storey):
+        """Whether an estimate of ``storey`` (None: before any storey was known) is of the active one."""
+        return (self.start_storey if storey is None else storey) == (self.storey or self.start_storey)
+
+    def located_here(self):
+        """The latest estimates of the active storey's equipment."""
+        with self.lock:
+            return [item for anchor_id, item in self.located.items() if self._here(self.located_on.get(anchor_id))]
+
     def locate_heard(self, count):
         """Locate every anchor heard from up to ``count`` positions, then forget all ranges:
         (located Equipment, notes on anchors short of positions or not located)."""
@@ -191,16 +238,16 @@ class Locating:
             return None
         item = self.make_item(anchor_id, anchor_z, estimate)
         found = describe_estimate(anchor_id, estimate, item.quality)
-        previous = self.located.get(anchor_id)
+        previous = self.located.get(anchor_id) if self._here(self.located_on.get(anchor_id)) else None
         if previous is not None:
             better, why = self.better(item, previous)
             if not better:
                 self.log.info(f"located {found}; keeping the previous estimate ({why})")
                 return previous
         self.log.info(f"located {found}")
-        self.located[anchor_id] = item
-        self.pending[anchor_id] = (item, None)
-        self.published(item, self.located.values())
+        self.located[anchor_id], self.located_on[anchor_id] = item, self.storey
+        self.pending[anchor_id] = (item, None, self.storey)
+        self.published(item, [self.located[a] for a in self.located if self._here(self.located_on.get(a))])
         return item
 
     def register_pending(self):
@@ -214,7 +261,9 @@ class Locating:
     def _register_due(self):
         with self.lock:
             now = self.now()
-            due = [(anchor_id, item) for anchor_id, (item, when) in self.pending.items() if when is None or when <= now]
+            # the planner server puts an item in a room of its active storey: only those of it now
+            due = [(anchor_id, item) for anchor_id, (item, when, storey) in self.pending.items()
+                   if (when is None or when <= now) and self._here(storey)]
         for anchor_id, item in due:
             try:
                 success, room_id, message = self.register(item)
@@ -223,7 +272,7 @@ class Locating:
                                              f"retrying every {self.retry_period:g} s")
                 with self.lock:
                     if self.pending.get(anchor_id, (None,))[0] is item:
-                        self.pending[anchor_id] = (item, self.now() + self.retry_period)
+                        self.pending[anchor_id] = (item, self.now() + self.retry_period, self.pending[anchor_id][2])
                 continue
             with self.lock:
                 if self.pending.get(anchor_id, (None,))[0] is item:  # not superseded meanwhile

@@ -29,9 +29,11 @@ class MissionTopics:
         self.base_frame = fleet.prefixed_frame(robot, rospy.get_param("~base_frame", "base_link"))
         self.record_service = merger.planner_ns + "/record_mission"
         self.tf = merger.tf
-        self.core = MissionWatch(merger.core.building, merger.core.storey, merger.clock, rospy.get_time,
-                                 merger.core.room_coverage, self.deliver, LOG, robot=robot,
-                                 outcome_grace=float(rospy.get_param("~outcome_grace", 2.0)))
+        grace = float(rospy.get_param("~outcome_grace", 2.0))
+        with merger.core.lock:  # told of every storey switch after the one it starts on
+            self.core = MissionWatch(merger.core.building, merger.core.storey, merger.clock, rospy.get_time,
+                                     merger.core.room_coverage, self.deliver, LOG, robot=robot, outcome_grace=grace)
+            merger.core.storey_listeners.append(self.core.change_storey)  # a mission may ride a lift
         action = fleet.robot_topic(robot, rospy.get_param("~navigate_action", "/navigate_to_room").rstrip("/"))
         # the goals the follower started (a client that sent one and exited may be gone before
         # this node connects to it, so not <action>/goal: birs_planner.ros.action)

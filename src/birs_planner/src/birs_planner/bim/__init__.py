@@ -138,9 +138,15 @@ def rasterize_file(path, storey="", cache_dir=None, progress=None, **options):
 def _read_and_rasterize(path, progress=None, storey="", cache_dir=None, options=None):
     """rasterize_file's child."""
     from birs_planner.grid.rasterize import rasterize
+    options = dict(options or {})
+    site_file = options.pop("site_file", "")
     try:
         model = read(path, progress=progress, cache_dir=cache_dir)
         name = model.storey_name(storey)
-        return rasterize(model, storey=name, cache_dir=cache_dir, **(options or {})), name
+        if site_file:  # its hoists' cars are floor too
+            from birs_planner.bim.site_file import read_site_file, with_site_lifts
+            from birs_planner.model.transitions import find_transitions
+            options["transitions"] = with_site_lifts(find_transitions(model), read_site_file(site_file, model))
+        return rasterize(model, storey=name, cache_dir=cache_dir, **options), name
     except (ValueError, OSError) as exc:  # an unknown storey or door, an unreadable file: input, not a bug
         raise BuildingError(f"{path}: {exc}") from None

@@ -111,6 +111,23 @@ class GridMap:
         h.update("\0".join(self.class_names).encode())
         return h.hexdigest()
 
+    def position_problem(self, x, y):
+        """Why the robot cannot stand at (x, y) on this grid ("" when it can): off the map, in an
+        occupied cell, or in unknown space."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return f"({x}, {y}) is not a position"
+        col, row = self.world_to_cell(x, y)
+        if not self.inside(col, row):
+            x0, y0 = self.origin
+            return (f"({x:.2f}, {y:.2f}) is off the map ([{x0:.1f}, {x0 + self.width * self.resolution:.1f}] x "
+                    f"[{y0:.1f}, {y0 + self.height * self.resolution:.1f}] m)")
+        value = int(self.occupancy[row, col])
+        if value >= 50:
+            return f"({x:.2f}, {y:.2f}) is in an occupied cell ({self.class_names[self.classes[row, col]]})"
+        if value < 0:
+            return f"({x:.2f}, {y:.2f}) is in unknown space (outside every room)"
+        return ""
+
     def copy(self):
         return GridMap(self.occupancy.copy(), self.resolution, self.origin, self.classes.copy(),
                        list(self.class_names), self.origin_yaw)

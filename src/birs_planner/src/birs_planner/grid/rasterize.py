@@ -24,12 +24,15 @@ import numpy as np
 from birs_planner.common.atomic_file import replacing
 from birs_planner.model.elements import MATERIAL_CLASSES, on_storey
 from birs_planner.common.cache_files import prune_least_recent
+from birs_planner.model.transitions import find_transitions
 from birs_planner.grid.gridmap import FREE, OCCUPIED, UNKNOWN, GridMap
 
 CLASS_ID = {name: i for i, name in enumerate(MATERIAL_CLASSES)}
 #: Drawing order: later classes win where two elements share a cell (glass first, so a
 #: concrete wall that touches the curtain wall keeps its own cells).
 DRAW_ORDER = ("glass", "other", "drywall", "concrete", "furniture", "door")
+#: m beyond a lift's car kept free where unknown: its doorway through the shaft's wall line.
+LIFT_DOORWAY_M = 0.3
 #: Half-depth (m) of the free strip kept through every door opening, across the wall.
 DOOR_STRIP_HALF_DEPTH = 0.35
 
@@ -204,12 +207,15 @@ def _passage_strip(passage, grid, mask=None):
                   mask)
 
 
-def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=(), cache_dir=None):
+def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0, closed_doors=(), cache_dir=None,
+              transitions=None):
     """Building -> GridMap (occupancy + material classes) sliced at ``lidar_height``.
 
     ``cache_dir``: keep the expensive part (rooms, doors, element slices) on disk, keyed by the
-    geometry and the options; the strips of the door-less passages are cheap and always drawn
-    afresh, so the import (which finds the passages on the grid) and the map server share it."""
+    geometry and the options; the strips of the door-less passages and the lifts' cars are cheap
+    and always drawn afresh, so the import (which finds the passages on the grid) and the map
+    server share it. ``transitions``: the lifts whose cars are floor on every storey they serve
+    (default: the model's, model.transitions; a site file's come from the caller)."""
     opts = RasterOptions(resolution, lidar_height, storey, margin, tuple(closed_doors))
     level = building.storey(opts.storey)
     level_name = level.name if level is not None else ""
@@ -218,6 +224,12 @@ def rasterize(building, resolution=0.05, lidar_height=0.3, storey="", margin=1.0
     for p in building.passages:
         if on_storey(p.storey, level_name) and p.joins():
             _passage_strip(p, grid, strips)
+    # a shaft that is no room of this storey: the car, and its doorway through the shaft's wall
+    # line, are floor the robot rides from (only unknown cells: the shaft's walls stay)
+    for t in find_transitions(building) if transitions is None else transitions:
+        if t.kind == "lift" and t.passable and level_name in t.storeys:
+            (x, y), (hx, hy) = t.position, (t.half_size[0] + LIFT_DOORWAY_M, t.half_size[1] + LIFT_DOORWAY_M)
+            _fill_polygon(strips, [(x - hx, y - hy), (x + hx, y - hy), (x + hx, y + hy), (x - hx, y + hy)], grid)
     # what drawing them with the rooms would give: elements stay occupied, only unknown turns free
     grid.occupancy[strips & (grid.occupancy == UNKNOWN)] = FREE
     return grid

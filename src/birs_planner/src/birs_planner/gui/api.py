@@ -37,7 +37,9 @@ class Backend:
         construction_activity, equipment_ids; a door dict id, name, storey, center, width,
         back_room_id, swing_room_id, has_swing; a passage dict (door-less) id, name, kind
         ("opening", "virtual" or "open_boundary"), storey, center [x, y], normal [x, y] (across it,
-        room_a to room_b), width, room_a, room_b."""
+        room_a to room_b), width, room_a, room_b; "transitions": the lifts, stairs and ramps
+        (birs_msgs/Transition: id, name, kind "lift", "stair" or "ramp", position [x, y], storeys,
+        passable, source), drawn on each storey they serve."""
         raise NotImplementedError
 
     def now(self):
@@ -47,6 +49,10 @@ class Backend:
     def semantic_map(self):
         """The BIM grid (birs_planner.grid.gridmap.GridMap)."""
         raise NotImplementedError
+
+    def map_storey(self):
+        """The storey semantic_map()'s grid is of ("" = not said)."""
+        return ""
 
     def weights(self):
         """The planner's current Weights."""
@@ -89,7 +95,27 @@ class Backend:
         "robots" [{name, x, y, yaw, room, room_id, state, detail, goal_room, route_rooms, holding,
         navigation}] and "reservations" [{link, robot}] (the server fills [] when absent); "campaign":
         the scan campaign's progress (campaign_panel.CampaignProgress.snapshot; the server fills
-        an idle one when absent)."""
+        an idle one when absent); "active_storey" (the stack's, "" = not known), "map_storey"
+        (the grid's), "storey_change" ({storey, previous, transition, robot} of the last
+        /birs/storey, or None) and "lift_requests" (lift_requests()); the server fills "", ""
+        None and [] when absent."""
+        raise NotImplementedError
+
+    def lift_requests(self):
+        """The robots at or in a lift now (gui.storey_panel.LiftRequests.active): [{robot, lift,
+        lift_name, from_storey, to_storey, position, message, needs_confirmation, confirmed}]."""
+        return []
+
+    def confirm_lift(self, robot=""):
+        """Tell ``robot``'s waypoint follower that a person took it to the lift's other storey
+        (``<robot namespace>/confirm_lift``); returns its message, Conflict when it refuses."""
+        raise NotImplementedError
+
+    def set_storey(self, request):
+        """Switch the stack to ``request.storey`` (a gui.storey_panel.StoreyRequest: a person
+        carried the robot there, to ``request.pose`` or where it is) with /birs/set_storey;
+        returns (its message, the storey's name), RequestError with the map server's message
+        when it refuses."""
         raise NotImplementedError
 
     def export(self):

@@ -17,10 +17,11 @@ The server validates every request body strictly and answers:
 API::
 
     GET  /api/building   storeys, active_storey, rooms (with storey, scan_age_days), doors,
-                         door-less passages, equipment, map changes, now
-    GET  /api/map        the BIM grid's geometry, its overview picture (``image``, north up,
-                         at most OVERVIEW_MAX_PX a side) and, when that is downscaled, the
-                         full-resolution tiles (``tiles``: GET /api/map/tile.png?row=R&col=C)
+                         door-less passages, transitions (lifts, stairs, ramps), equipment,
+                         map changes, now
+    GET  /api/map        the BIM grid's geometry, its storey, its overview picture (``image``,
+                         north up, at most OVERVIEW_MAX_PX a side) and, when that is downscaled,
+                         the full-resolution tiles (``tiles``: GET /api/map/tile.png?row=R&col=C)
     GET  /api/weights    {"weights": {name: value}, "names": [...]}
     POST /api/weights    {"weights": {every name: number}}           -> set_weights (persisted)
     POST /api/plan       {"goal": room, "start": room or "", "robot": name or ""}
@@ -31,7 +32,17 @@ API::
     GET  /api/status     robot pose and room, navigation progress, live route, equipment, changes,
                          robots (the fleet: name, x, y, yaw, room, room_id, state, detail,
                          goal_room, route_rooms, holding, navigation) and reservations
-                         ([{link, robot}]); both [] for a lone robot
+                         ([{link, robot}]); both [] for a lone robot; active_storey (the
+                         stack's, /birs/storey), map_storey (the grid's: GET /api/map again
+                         when it changes), storey_change {storey, previous, transition, robot}
+                         or null, lift_requests [{robot, lift, lift_name, from_storey,
+                         to_storey, position, message, needs_confirmation, confirmed}]
+    POST /api/lift/confirm  {"robot": name or ""}                   -> <robot namespace>/confirm_lift:
+                         a person took the robot to the lift's other storey; 409 unless that
+                         robot's lift request asks for a confirmation (birs_planner.gui.storey_panel)
+    POST /api/storey     {"storey": name, "x": m, "y": m, "yaw": rad, "robot": name} (the spot
+                         optional) -> /birs/set_storey: a person carried the robot to that storey;
+                         400 with the map server's message when it refuses
     POST /api/export     {}                                          -> the planner's export: the BCF
                          file and the as-found IFC; answers {message, files: [{name, url}]}
     GET  /api/export/ID/NAME   one of those files, as an attachment (only files an export
@@ -69,7 +80,7 @@ from birs_planner import bim
 
 from birs_planner.planning import fleet
 
-from birs_planner.gui import campaign_panel, http_handler, web_access
+from birs_planner.gui import campaign_panel, http_handler, storey_panel, web_access
 from birs_planner.gui.api import Conflict, RequestError, bool_field, check_keys, parse_weights_body, scan_age_days, \
     text_field
 from birs_planner.gui.map_pictures import OVERVIEW_MAX_PX, MapPictures
@@ -201,8 +212,9 @@ class OperatorGuiServer:
             return self._pictures
 
     def api_map(self):
+        storey = self.backend.map_storey()  # before the grid: a newer grid is at worst fetched again
         pictures = self.pictures()
-        return pictures.meta(id(pictures.grid))
+        return {**pictures.meta(id(pictures.grid)), "storey": storey}
 
     def api_weights(self):
         return {"weights": self.backend.weights().to_dict(), "names": Weights.names()}
@@ -286,7 +298,18 @@ class OperatorGuiServer:
         status.setdefault("robots", [])
         status.setdefault("reservations", [])
         status.setdefault("campaign", campaign_panel.idle_state())
+        for key, absent in (("active_storey", ""), ("map_storey", ""), ("storey_change", None), ("lift_requests", [])):
+            status.setdefault(key, absent)
         return status
+
+    def api_lift_confirm(self, body):
+        robot = storey_panel.parse_lift_confirm_body(body)
+        storey_panel.request_to_confirm(self.backend.lift_requests(), robot)
+        return {"success": True, "message": self.backend.confirm_lift(robot), "robot": robot}
+
+    def api_storey(self, body):
+        message, storey = self.backend.set_storey(storey_panel.parse_storey_body(body, self.robot_field(body)))
+        return {"success": True, "message": message, "storey": storey}
 
     def api_campaign_preview(self, body):
         return self.backend.campaign_preview(campaign_panel.parse_campaign_body(body))
@@ -330,5 +353,6 @@ class OperatorGuiServer:
         post_routes = {"/api/weights": self.api_set_weights, "/api/plan": self.api_plan,
                        "/api/navigate": self.api_navigate, "/api/cancel": self.api_cancel,
                        "/api/export": self.api_export, "/api/campaign/preview": self.api_campaign_preview,
-                       "/api/campaign/start": self.api_campaign_start, "/api/campaign/cancel": self.api_campaign_cancel}
+                       "/api/campaign/start": self.api_campaign_start, "/api/campaign/cancel": self.api_campaign_cancel,
+                       "/api/lift/confirm": self.api_lift_confirm, "/api/storey": self.api_storey}
         return http_handler.handler_class(self, get_routes, post_routes)

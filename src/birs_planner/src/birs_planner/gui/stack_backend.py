@@ -8,7 +8,8 @@ import threading
 import time
 
 from birs_planner.planning import fleet
-from birs_planner.gui.api import Backend, BackendUnavailable, RequestError, parse_reservations
+from birs_planner.gui import storey_panel
+from birs_planner.gui.api import Backend, BackendUnavailable, Conflict, RequestError, parse_reservations
 
 #: The action server publishes its status at 5 Hz; silence for longer than this means it is gone.
 ACTION_STATUS_STALE_S = 3.0
@@ -113,10 +114,13 @@ class NavigationProgress(ActionServerWatch):
 
 
 class StackBackend(Backend):
-    """What the page is answered from the stack's last messages (the ``live_*`` fields, ``grid``,
-    the fleet's states) and the building model of the last get_building (``model``: (Building,
-    active storey), the room lookups). A subclass sets them, and provides ``building()`` (which
-    sets ``model``), ``pose(robot)`` and the service-backed methods of Backend.
+    """What the page is answered from the stack's last messages (the ``live_*`` fields, the grid
+    and its storey (``set_grid``), the fleet's states, the last /birs/storey (``set_storey_change``),
+    the robots at a lift (``lift_requests_heard``)) and the building model of the last get_building
+    (``model``: (Building, active storey); the room lookups are on the storey /birs/storey names
+    once heard). A subclass sets them, and provides ``building()`` (which sets ``model``),
+    ``pose(robot)``, ``trigger(service)``, ``call_set_storey(request)`` and the service-backed
+    methods of Backend.
 
     ``robot_names``: the fleet ([] = a lone robot); ``navigation(action, robot, lock, next_seq)``
     makes each robot's NavigationProgress; ``loginfo(fmt, *args)`` logs the goals sent;
@@ -129,6 +133,9 @@ class StackBackend(Backend):
         self.loginfo = loginfo or (lambda fmt, *args: None)
         self.model = None  # (Building, active storey) of the last get_building: the room lookups
         self.grid = None
+        self.grid_storey = ""  # the storey self.grid is of (its /semantic_map's)
+        self.storey_heard = None  # {storey, previous, transition, robot} of the last /birs/storey
+        self.lift_requests_heard = storey_panel.LiftRequests()
         self.live_route = []
         self.live_equipment = {}
         self.live_changes = []
@@ -154,6 +161,29 @@ class StackBackend(Backend):
         with self.lock:
             self.live_equipment[item["id"]] = item
 
+    def set_grid(self, grid, storey):
+        """The last /semantic_map: ``grid`` of ``storey``."""
+        with self.lock:
+            self.grid, self.grid_storey = grid, storey
+
+    def set_storey_change(self, storey, previous="", transition="", robot=""):
+        """The last /birs/storey: the stack is on ``storey`` now (the robots' rooms are looked up there)."""
+        with self.lock:
+            self.storey_heard = {"storey": storey, "previous": previous, "transition": transition, "robot": robot}
+
+    def active_storey(self):
+        """The storey the stack is on: the last /birs/storey's, else get_building's, else the
+        grid's ("" when none was heard yet)."""
+        with self.lock:
+            heard, grid_storey = self.storey_heard, self.grid_storey
+        if heard is not None:
+            return heard["storey"]
+        return self.model[1] if self.model is not None else grid_storey
+
+    def known_model(self):
+        """(Building, active storey) without fetching it (None before the first get_building)."""
+        return None if self.model is None else (self.model[0], self.active_storey())
+
     # -- looked up here -----------------------------------------------------------------------------
     def pose(self, robot=""):
         """(x, y, yaw) of ``robot`` ("" = the lone robot) or raises PoseUnknown; never waits."""
@@ -170,7 +200,7 @@ class StackBackend(Backend):
         """(Building, active storey), fetched from get_building when not yet known."""
         if self.model is None:
             self.building()
-        return self.model
+        return self.known_model()
 
     def robot_room(self, robot=""):
         """The Room ``robot`` is in (a plan's start when none is given); RequestError when its
@@ -190,9 +220,10 @@ class StackBackend(Backend):
     def room_label_at(self, x, y):
         """Label of the room at (x, y) on the active storey, "" when none or the building is not yet
         fetched (not fetched here: status is polled at 4 Hz, even with the stack down)."""
-        if self.model is None:
+        model = self.known_model()
+        if model is None:
             return ""
-        building, storey = self.model
+        building, storey = model
         hit = building.room_at(x, y, storey)
         return hit.label if hit else ""
 
@@ -208,6 +239,10 @@ class StackBackend(Backend):
         if self.grid is None:
             raise BackendUnavailable("stack not running: no /semantic_map received yet")
         return self.grid
+
+    def map_storey(self):
+        with self.lock:
+            return self.grid_storey
 
     def robots(self):
         return list(self.fleet_names)
@@ -226,8 +261,9 @@ class StackBackend(Backend):
                 state = replace(state, x=x, y=y, yaw=yaw)
             except PoseUnknown:
                 pass
-            if not state.room_id and state.has_pose and self.model is not None:
-                building, storey = self.model
+            model = self.known_model()
+            if not state.room_id and state.has_pose and model is not None:
+                building, storey = model
                 hit = building.room_at(state.x, state.y, storey)
                 state = replace(state, room_id=hit.id if hit else "")
             if state.free and self.navs[name].active():
@@ -284,6 +320,34 @@ class StackBackend(Backend):
     def campaign_cancel(self):
         return self.campaign_client().cancel()
 
+    # -- storeys and lifts ----------------------------------------------------------------------
+    def trigger(self, service):
+        """Call the std_srvs/Trigger ``service``: (success, message); BackendUnavailable when it is not up."""
+        raise NotImplementedError
+
+    def call_set_storey(self, request):
+        """Call /birs/set_storey for ``request`` (a storey_panel.StoreyRequest): its response
+        (success, message, storey); BackendUnavailable when the map server is not up."""
+        raise NotImplementedError
+
+    def lift_requests(self):
+        return self.lift_requests_heard.active()
+
+    def confirm_lift(self, robot=""):
+        success, message = self.trigger(storey_panel.confirm_lift_service(robot))
+        if not success:
+            raise Conflict(message or f"{storey_panel.robot_text(robot)}'s waypoint follower refused the confirmation")
+        self.lift_requests_heard.mark_confirmed(robot)
+        self.loginfo("operator_gui: %s", message)
+        return message
+
+    def set_storey(self, request):
+        r = self.call_set_storey(request)
+        if not r.success:
+            raise RequestError(r.message)
+        self.loginfo("operator_gui: %s: %s", request.summary(), r.message)
+        return r.message, r.storey or request.storey
+
     def status(self):
         pose, pose_error, room = None, "", ""
         if self.fleet_names:
@@ -302,10 +366,13 @@ class StackBackend(Backend):
         down = [nav.action for nav in self.navs.values() if not nav.server_up()]
         stack_message = (f"stack not running: {', '.join(down)} action server{'s' if len(down) > 1 else ''} "
                          "unavailable" if down else "")
+        with self.lock:
+            storey_change = dict(self.storey_heard) if self.storey_heard else None
         status = {"pose": pose, "pose_error": pose_error, "room": room, "navigation": self.last_nav.snapshot(),
                   "route": self.live_route, "equipment": equipment, "changes": self.live_changes, "robots": robots,
-                  "reservations": reservations,
-                  "stack": {"ok": not down, "message": stack_message}}
+                  "reservations": reservations, "active_storey": self.active_storey(),
+                  "map_storey": self.map_storey(), "storey_change": storey_change,
+                  "lift_requests": self.lift_requests(), "stack": {"ok": not down, "message": stack_message}}
         if self.campaign is not None:  # the campaign server is not part of the "stack running" light
             status["campaign"] = self.campaign.snapshot()
         return status

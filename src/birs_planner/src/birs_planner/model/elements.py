@@ -143,6 +143,10 @@ class Room:
     def contains(self, x, y):
         return point_in_polygon(x, y, self.footprint)
 
+    def distance_to(self, x, y):
+        """m from (x, y) to the footprint (0 inside)."""
+        return 0.0 if self.contains(x, y) else point_to_polyline_distance(x, y, list(self.footprint) + [self.footprint[0]])
+
 
 #: IfcDoorTypeOperationEnum values whose leaf does not swing one way (pushed both ways).
 _NO_SWING_MARKERS = ("SLIDING", "FOLDING", "REVOLVING", "ROLLINGUP", "DOUBLE_SWING", "OPENING", "SWING_FIXED")
@@ -338,6 +342,15 @@ def point_in_polygon(x, y, polygon):
                 inside = not inside
         x0, y0 = x1, y1
     return inside
+
+
+def point_to_polyline_distance(x, y, points):
+    """m from (x, y) to the nearest point of the polyline ``points``."""
+    p = np.asarray(points, dtype=float)
+    a, b = p[:-1], p[1:]
+    ab = b - a
+    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / np.maximum((ab ** 2).sum(axis=1), 1e-12), 0, 1)
+    return float(np.min(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y)))
 
 
 def polyline_length(points):

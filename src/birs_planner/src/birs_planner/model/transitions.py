@@ -11,6 +11,11 @@ other storey (with rooms) that has a lift candidate within ``SAME_LIFT_M`` of it
 containing its spot: a lift joins the same (x, y) on each storey it serves. A hoist that is not in
 the model, or a lift the model gets wrong, is declared in a site file (bim.site_file).
 
+**Landings.** A lift lands on each storey it serves in the room at its spot or, where its shaft is
+no room of that storey (Revit models the lift's space on one storey only), the nearest room
+within ``LANDING_M`` of the spot (:func:`landing_room`); the car's footprint (``half_size``) is free
+floor on the grid of every storey it serves (grid.rasterize).
+
 **Stairs** (IfcStair, IfcStairFlight) are never passable for a wheeled robot. **Ramps** (IfcRamp,
 IfcRampFlight) are when their slope (rise over run of their geometry's bounding box) is within
 ``max_ramp_slope``. Both join the storey they stand on and the next one up when their top reaches
@@ -28,6 +33,10 @@ LIFT_NAME = re.compile(r"(?<![a-z])(elev|elevators?|lifts?|aufzug|aufz[uü]ge|as
 NOT_A_LIFT = re.compile(r"(?<![a-z])(eq|equip[a-z]*|mach[a-z]*|motor|control|lobby|vestibule|pit)(?![a-z])",
                         re.IGNORECASE)
 SAME_LIFT_M = 2.0
+#: m from the lift's spot to the room it opens on, where its shaft is no room of a storey
+LANDING_M = 2.0
+#: half the side of a car (m) when nothing gives its size (a site file's hoist)
+DEFAULT_CAR_HALF_SIZE = 0.8
 LEVEL_TOLERANCE_M = 0.5
 STAIR_CLASSES = ("IfcStair", "IfcStairFlight")
 RAMP_CLASSES = ("IfcRamp", "IfcRampFlight")
@@ -46,9 +55,22 @@ class Transition:
     source: str = ""  #: what it was found from ("IfcTransportElement", "space 124 ELEV", "site file", ...)
     passable: bool = True  #: can the robot use it (a stair never; a ramp within the slope limit)
     slope: Optional[float] = None  #: ramps: rise over run
+    half_size: Tuple[float, float] = (DEFAULT_CAR_HALF_SIZE, DEFAULT_CAR_HALF_SIZE)  #: lifts: the car's half extents (m)
 
     def joins(self, a, b):
         return a != b and a in self.storeys and b in self.storeys
+
+
+def landing_room(building, transition, storey):
+    """The room of ``storey`` the transition opens on: the one at its spot, else the nearest one
+    whose footprint is within LANDING_M of it (None when there is none)."""
+    x, y = transition.position
+    room = building.room_at(x, y, storey)
+    if room is not None:
+        return room
+    near = [(r.distance_to(x, y), r.id, r) for r in building.rooms_on(storey)]
+    near = [n for n in near if n[0] <= LANDING_M]
+    return min(near)[2] if near else None
 
 
 def is_lift_name(text):
@@ -70,7 +92,7 @@ def _storeys_in_order(building):
 
 
 def _lifts(building):
-    candidates = []  # (storey, x, y, name, source)
+    candidates = []  # (storey, x, y, name, source, half size)
     levels = sorted(building.storeys, key=lambda s: s.elevation)
     for e in building.elements:
         if e.mesh is None or not (e.category == "lift" or is_lift_name(e.name)):
@@ -79,16 +101,20 @@ def _lifts(building):
         # a car or machine modelled over its travel serves every storey it spans
         spanned = [s.name for s in levels if z0 - LEVEL_TOLERANCE_M <= s.elevation <= z1 - LEVEL_TOLERANCE_M]
         for storey in dict.fromkeys([e.storey] + spanned):
-            candidates.append((storey, (x0 + x1) / 2, (y0 + y1) / 2, e.name or e.id, f"{e.ifc_class} {e.name}"))
+            candidates.append((storey, (x0 + x1) / 2, (y0 + y1) / 2, e.name or e.id, f"{e.ifc_class} {e.name}",
+                               ((x1 - x0) / 2, (y1 - y0) / 2)))
     for r in building.rooms:
         if is_lift_name(r.name) or is_lift_name(r.long_name):
-            candidates.append((r.storey, r.center[0], r.center[1], r.label, f"space {r.name} {r.long_name}".strip()))
+            xs, ys = [p[0] for p in r.footprint], [p[1] for p in r.footprint]
+            candidates.append((r.storey, r.center[0], r.center[1], r.label, f"space {r.name} {r.long_name}".strip(),
+                               ((max(xs) - min(xs)) / 2, (max(ys) - min(ys)) / 2)))
     lifts = []
-    for storey, x, y, name, source in candidates:
+    for storey, x, y, name, source, half in candidates:
         same = next((t for t in lifts if math.hypot(t.position[0] - x, t.position[1] - y) < SAME_LIFT_M), None)
         if same is None:
             lifts.append(Transition(id=f"lift{len(lifts) + 1}", name=name, kind="lift", position=(x, y),
-                                    storeys=[storey] if storey else [], source=source))
+                                    storeys=[storey] if storey else [], source=source,
+                                    half_size=(min(half[0], SAME_LIFT_M), min(half[1], SAME_LIFT_M))))
         elif storey and storey not in same.storeys:
             same.storeys.append(storey)
     order = _storeys_in_order(building)
@@ -101,7 +127,7 @@ def _lifts(building):
         t.storeys = sorted((s for s in t.storeys if s in with_rooms), key=lambda s: order.index(s) if s in order else len(order))
     return [t for t in lifts if len(t.storeys) >= 2] + [
         Transition(t.id, t.name, t.kind, t.position, t.storeys, t.source + " (serves one storey only: ignored)",
-                   passable=False) for t in lifts if len(t.storeys) < 2]
+                   passable=False, half_size=t.half_size) for t in lifts if len(t.storeys) < 2]
 
 
 def _climbs(building, max_ramp_slope):

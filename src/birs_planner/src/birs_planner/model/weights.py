@@ -5,6 +5,7 @@ Door weight  W_E = door_push | door_pull, by direction of travel; a door-less pa
 (unfilled opening, virtual boundary, open boundary) weighs w_opening either way.
 Fleet: a narrow door or passage (birs_planner.planning.fleet) that another robot's active route crosses
 weighs w_busy more, the cost of waiting for it; a detour that weighs less is taken instead.
+Storeys: a lift ride (or a passable ramp) between two storeys weighs w_lift (issue 37).
 
 Field names match ``birs_msgs/Weights`` one to one, so conversion is by name.
 """
@@ -34,6 +35,9 @@ class Weights:
     door_pull: float = 6.0  #: W_E, pulled door
     w_opening: float = 2.0  #: W_E, door-less passage (opening, virtual or open boundary), like a pushed door
     w_busy: float = 8.0  #: added to W_E of a narrow door or passage another robot's route crosses (fleet)
+    #: W_E of a lift ride (or a passable ramp) between two storeys: the call, the wait and the ride,
+    #: dearer than a few doors so a route changes storey only when it must
+    w_lift: float = 20.0
 
     def __post_init__(self):
         for f in fields(self):

@@ -66,13 +66,15 @@ class LocalizationGate:
         self.travelled_since_update = 0.0  # m driven since its last update (counted once it reports)
         self.reports = False
         self.last_request = 0.0
+        self.updated_at = None  # the stamp (s) of the scan of its latest update
 
     def on_status(self, msg):
-        """The localizer's LocalizationStatus-like ``msg`` (updated, position_std)."""
+        """The localizer's LocalizationStatus-like ``msg`` (updated, position_std, header.stamp)."""
         if msg.updated:
-            self.updated(msg.position_std)
+            self.updated(msg.position_std, msg.header.stamp.to_sec() if hasattr(msg, "header") else None)
 
-    def updated(self, position_std):
+    def updated(self, position_std, stamp=None):
+        self.updated_at = stamp
         self.std = float(position_std)
         self.travelled_since_update = 0.0
         self.reports = True

@@ -1,7 +1,9 @@
 """The legs of a semantic route (navigate_to_room): the route's steps (doors, passages, rooms;
 birs_msgs/SemanticStep-like: id, name, kind, ROOM, position.x/y) become drive_to goals, with the
 tolerance of each leg, the distance left after it, the rooms crossed on the way and the narrow
-passage to give back once far enough past it.
+passage to give back once far enough past it. A lift step (kind LIFT, issue 37) is a leg to the
+lift's spot, then the ride (``RouteHooks.ride_lift``): the legs after it are on the storey it
+arrives on.
 
 No ROS: :meth:`RouteLegs.drive` drives each leg (drive.Driver) through the hooks the waypoint
 follower gives it (:class:`RouteHooks`), which turns what this says into its messages.
@@ -17,18 +19,20 @@ from birs_planner.planning.campaign_run import BLOCKED, HAZARD, RESTARTED, UNREA
 
 class Rooms:
     """The rooms of the active storey, from the building model fetched on first use
-    (``fetch()``: (Building, active storey), e.g. from /birs/get_building)."""
+    (``fetch()``: (Building, active storey), e.g. from /birs/get_building); ``storey`` (set when
+    the stack changes storey) wins over the one fetched."""
 
     def __init__(self, fetch):
         self.fetch = fetch
         self.building_and_storey = None
+        self.storey = None
 
     def room_at(self, x, y):
         """(id, label) of the room of the active storey the point is in, else (None, "")."""
         if self.building_and_storey is None:
             self.building_and_storey = self.fetch()
         building, storey = self.building_and_storey
-        room = building.room_at(x, y, storey)
+        room = building.room_at(x, y, self.storey or storey)
         return (room.id, room.label) if room is not None else (None, "")
 
     def room_id_at(self, x, y):
@@ -42,6 +46,14 @@ HAZARD_REFUSAL = "the route crosses high-hazard room(s) "
 BLOCKED_LEG = "waypoint "
 #: The route could not be asked for: the planner server is down or restarting.
 PLANNER_UNAVAILABLE = "planner server unavailable: "
+#: A lift ride that failed (no car, the robot not in it, the storey switch refused).
+LIFT_FAILED = "lift "
+#: birs_msgs/SemanticStep.LIFT, for steps that do not carry the constant
+LIFT_KIND = 3
+
+
+def is_lift(step):
+    return step.kind == getattr(step, "LIFT", LIFT_KIND)
 
 
 def route_refusal(route, confirm_hazard):
@@ -135,6 +147,9 @@ class RouteHooks:
     feedback: Callable  #: feedback(legs, leg, m left to the route's end), while driving
     pose_errors: Any = ()  #: no robot pose (tf)
     service_errors: Any = ()  #: the planner server unreachable
+    #: ride_lift(step, from_storey, cancelled) -> "" once out on step.storey, else why not (raises
+    #: drive.Cancelled when cancelled); None: no lifts (a route with one aborts)
+    ride_lift: Callable = None
 
 
 @dataclass
@@ -165,6 +180,8 @@ class RouteLegs:
         for k, step in enumerate(self.targets):
             last = k == len(self.targets) - 1
             tolerance = self.params.xy_goal_tolerance * 3 if last else self.params.waypoint_tolerance
+            if is_lift(step):  # into the car, not near it
+                tolerance = self.params.xy_goal_tolerance
             rest = [(s.position.x, s.position.y) for s in self.targets[k:]]
             tail = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(rest, rest[1:]))
             yield Leg(k, step, tolerance, tail)
@@ -189,8 +206,15 @@ class RouteLegs:
             return new_room, link
         return new_room, None
 
+    def storey_before(self, step):
+        """The storey the route is on when it reaches ``step`` (a lift: the one it leaves)."""
+        k = self.steps.index(step)
+        return next((s.storey for s in reversed(self.steps[:k]) if getattr(s, "storey", "")), "")
+
     def leg_done(self, step):
         """``step`` reached; returns its room id when it is a room not crossed before, else None."""
+        if is_lift(step):
+            return None
         if step.kind != step.ROOM:
             self.passed_link = step
             return None
@@ -216,10 +240,15 @@ class RouteLegs:
                     hooks.passages.release()
                 hooks.feedback(self, leg, remaining + leg.tail)
             try:
-                gate = hooks.passages.gate(step, self.waited) if step.kind != step.ROOM else None
+                gate = hooks.passages.gate(step, self.waited) if step.kind != step.ROOM and not is_lift(step) else None
                 self.distance += driver.drive_to(hooks.room_goal(step), None, leg.tolerance, cancelled, feedback,
                                                  gate)
                 self.waited_s = self.waited["s"]
+                if is_lift(step):
+                    why = (hooks.ride_lift(step, self.storey_before(step), cancelled) if hooks.ride_lift
+                           else "this follower has no lift interface")
+                    if why:
+                        return "aborted", f"{LIFT_FAILED}{step.name} to {step.storey}: {why}"
             except Cancelled:
                 return "preempted", "preempted"
             except PathError as exc:

@@ -27,6 +27,7 @@ class Planners:
         self.landmarks = landmarks
         self.lock = threading.Lock()
         self.semantic = None  # GridMap from /semantic_map
+        self.storey = None  # ... of this storey
         self.astar = None  # plans on the merged map once there is one
         self.bim_astar = None  # plans on the BIM map alone
 
@@ -60,7 +61,9 @@ class Planners:
         except ValueError as exc:
             self.log.error("waypoint_follower: bad /semantic_map: %s", exc)
             return
-        self.log.info("waypoint_follower: costmap %d x %d ready", grid.width, grid.height)
+        self.storey = getattr(msg, "storey", "")
+        self.log.info("waypoint_follower: costmap %d x %d ready%s", grid.width, grid.height,
+                      f" (storey {self.storey})" if self.storey else "")
         release_free_heap()  # the costmap's temporaries
         if self.landmarks:
             threading.Thread(target=self.add_landmarks, args=(planner,), daemon=True).start()

@@ -1,7 +1,9 @@
 """The building as a directed hypergraph: rooms are nodes, each passage a hyperedge each way.
 
 Passages are the doors and the door-less passages (:mod:`birs_planner.bim.passages`: unfilled
-openings, virtual boundaries, open boundaries); every one joins two rooms of one storey.
+openings, virtual boundaries, open boundaries); every one joins two rooms of one storey. Storeys
+are joined by the lifts (and passable ramps) of :mod:`birs_planner.model.transitions`: a lift is a
+hyperedge between the rooms at its spot on each storey it serves, one directed edge per pair.
 
 Weights follow the paper (section 3), with every value a :class:`~birs_planner.model.weights.Weights`
 parameter:
@@ -10,7 +12,8 @@ parameter:
   class, scan age class, hazard level;
 * hyperedge ``W_E`` — ``door_push`` when the door is pushed in that direction of travel (it
   swings into the room being entered) or has no swing, ``door_pull`` otherwise; ``w_opening``
-  for a door-less passage, either way.
+  for a door-less passage, either way; ``w_lift`` for a lift ride (or a passable ramp) between
+  two storeys.
 
 Weights are computed for all rooms at once from arrays (:func:`node_weights`), so a
 100 000-room building is re-weighted in milliseconds; :meth:`Hypergraph.to_networkx` gives the
@@ -22,6 +25,7 @@ import math
 import numpy as np
 
 from birs_planner.bim import OUTSIDE, now_utc, parse_time
+from birs_planner.model.transitions import find_transitions, landing_room
 
 HAZARD_CODES = {"none": 0, "low": 1, "high": 2}
 SECONDS_PER_DAY = 86400.0
@@ -91,7 +95,9 @@ def door_weight(door, entering_room_id, weights):
 
 
 #: Edge classes: how a hyperedge is weighed.
-PULLED, PUSHED, OPENING = 0, 1, 2
+PULLED, PUSHED, OPENING, LIFT = 0, 1, 2, 3
+#: ``storey`` of an edge between two storeys (a lift ride).
+BETWEEN_STOREYS = -2
 
 
 class Hypergraph:
@@ -100,14 +106,20 @@ class Hypergraph:
     Node ``i`` is ``building.rooms[i]``; the last node is :data:`OUTSIDE` (weight 0). Edge ``k``
     goes ``tail[k] -> head[k]`` through ``links[link_index[k]]`` (``building.links()``: the
     doors, then the door-less passages); ``edge_class[k]`` is PUSHED or PULLED for a door in that
-    direction, OPENING for a door-less passage. ``storey[k]`` is the storey code
-    (``storeys.index``) of the edge's room(s): a route only takes edges of one storey.
+    direction, OPENING for a door-less passage, LIFT for a ride between two storeys through
+    ``transitions[transition_index[k]]`` (``link_index`` is -1 there, ``transition_index`` -1
+    elsewhere). ``storey[k]`` is the storey code (``storeys.index``) of the edge's room(s),
+    BETWEEN_STOREYS for a lift.
+
+    ``transitions``: the building's lifts, stairs and ramps (default: found in the model,
+    model.transitions; the planner server adds a site file's); only the passable ones join storeys.
     """
 
-    def __init__(self, building):
+    def __init__(self, building, transitions=None):
         self.building = building
         self.rooms = list(building.rooms)
         self.links = building.links()
+        self.transitions = list(find_transitions(building) if transitions is None else transitions)
         self.index = {r.id: i for i, r in enumerate(self.rooms)}
         self.outside = len(self.rooms)
         self.index[OUTSIDE] = self.outside
@@ -115,7 +127,7 @@ class Hypergraph:
         self.storeys = sorted({r.storey for r in self.rooms})
         code = {name: i for i, name in enumerate(self.storeys)}
         self.room_storey = np.array([code[r.storey] for r in self.rooms] + [-1], dtype=np.int64)
-        tails, heads, links, classes, storeys = [], [], [], [], []
+        tails, heads, links, classes, storeys, rides = [], [], [], [], [], []
         for k, link in enumerate(self.links):
             if not link.joins():
                 continue
@@ -130,14 +142,25 @@ class Hypergraph:
                 tails.append(self.index[u])
                 heads.append(self.index[v])
                 links.append(k)
+                rides.append(-1)
                 storeys.append(level)
                 if link.kind == "door":
                     classes.append(PUSHED if link.is_pushed_entering(v) else PULLED)
                 else:
                     classes.append(OPENING)
+        for k, (u, v) in self._ride_pairs():
+            tails.append(u)
+            heads.append(v)
+            links.append(-1)
+            rides.append(k)
+            storeys.append(BETWEEN_STOREYS)
+            classes.append(LIFT)
         self.tail = np.asarray(tails, dtype=np.int64)
         self.head = np.asarray(heads, dtype=np.int64)
         self.link_index = np.asarray(links, dtype=np.int64)
+        self.transition_index = np.asarray(rides, dtype=np.int64)
+        # one order over doors, passages and transitions, for deterministic tie breaking
+        self.via_rank = np.where(self.link_index >= 0, self.link_index, len(self.links) + self.transition_index)
         self.edge_class = np.asarray(classes, dtype=np.int64)
         self.storey = np.asarray(storeys, dtype=np.int64)
         self.pushed = self.edge_class == PUSHED
@@ -157,6 +180,22 @@ class Hypergraph:
         order = sorted(range(self.n), key=lambda i: self.node_id(i))
         self.id_rank = np.empty(self.n, dtype=np.int64)
         self.id_rank[order] = np.arange(self.n)
+
+    def _ride_pairs(self):
+        """(transition index, (room node on one storey, room node on another)) for each ordered pair
+        of storeys a passable lift or ramp serves, between the rooms it opens on (its landings)."""
+        for k, t in enumerate(self.transitions):
+            if not t.passable or t.kind == "stair":
+                continue
+            at = {}
+            for storey in t.storeys:
+                room = landing_room(self.building, t, storey)
+                if room is not None and room.id in self.index:
+                    at[storey] = self.index[room.id]
+            for a in at:
+                for b in at:
+                    if a != b:
+                        yield k, (at[a], at[b])
 
     def find_room(self, key):
         """Room by exact key in O(1); anything else (case, ambiguity, errors) via Building.room."""
@@ -191,7 +230,7 @@ class Hypergraph:
         return full, blind
 
     def edge_weights(self, weights):
-        per_class = np.array([weights.door_pull, weights.door_push, weights.w_opening])
+        per_class = np.array([weights.door_pull, weights.door_push, weights.w_opening, weights.w_lift])
         return per_class[self.edge_class]
 
     def edges_of_links(self, link_ids):
@@ -199,8 +238,13 @@ class Hypergraph:
         wanted = set(link_ids)
         if not wanted:
             return np.zeros(self.tail.size, dtype=bool)
-        hit = np.array([link.id in wanted for link in self.links], dtype=bool)
+        hit = np.array([link.id in wanted for link in self.links] + [False], dtype=bool)  # [-1]: a lift
         return hit[self.link_index] if self.link_index.size else np.zeros(0, dtype=bool)
+
+    def edge_via(self, k):
+        """The door, passage or transition edge ``k`` goes through."""
+        link = int(self.link_index[k])
+        return self.links[link] if link >= 0 else self.transitions[int(self.transition_index[k])]
 
     def to_networkx(self, weights, now):
         """The hypergraph as a networkx.MultiDiGraph (node attr ``weight``; edge attrs ``link`` (the
@@ -212,7 +256,7 @@ class Hypergraph:
             g.add_node(self.node_id(i), weight=float(wv[i]))
         we = self.edge_weights(weights)
         for k in range(len(self.tail)):
-            link = self.links[self.link_index[k]]
-            g.add_edge(self.node_id(self.tail[k]), self.node_id(self.head[k]), key=link.id, link=link.id,
-                       kind=link.kind, weight=float(we[k]), pushed=bool(self.pushed[k]))
+            via = self.edge_via(k)
+            g.add_edge(self.node_id(self.tail[k]), self.node_id(self.head[k]), key=via.id, link=via.id,
+                       kind=via.kind, weight=float(we[k]), pushed=bool(self.pushed[k]))
         return g

@@ -11,9 +11,10 @@ over the tight edges, smallest id sequence by a greedy walk over the edges that 
 
 "outside" (the far side of exterior doors) is only used when no indoor route exists.
 
-One storey at a time: a route only takes passages of the start room's storey (so it never
-leaves it, not even through "outside"), and start and goal on different storeys is a
-PlanningError naming both storeys.
+Storeys: a route changes storey only by a lift (or a passable ramp) of the hypergraph, which
+weighs ``w_lift``, and says so ("lift ASCENSEUR A1 from Niveau 0 to Niveau 1"); "outside" is only
+ever entered and left on the start room's storey (an exterior door of another storey is no
+staircase). Start and goal on storeys no transition joins is a PlanningError naming both.
 
 Hazards: a route crossing a high-hazard room comes back with ``warning`` (the supervisor must
 confirm). When the same search with ``w_h = 0`` would cross high-hazard rooms that the chosen
@@ -30,7 +31,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from birs_planner.bim import OUTSIDE, format_time
-from birs_planner.planning.hypergraph import Hypergraph, resolve_now
+from birs_planner.planning.hypergraph import LIFT, Hypergraph, resolve_now
 
 
 class PlanningError(Exception):
@@ -39,13 +40,15 @@ class PlanningError(Exception):
 
 @dataclass
 class Step:
-    kind: str  #: "room", "door" or "passage" (a door-less one)
+    kind: str  #: "room", "door", "passage" (a door-less one) or "lift" (a ride, or a passable ramp)
     id: str
     name: str
     position: Tuple[float, float]
     weight: float
     pushed: Optional[bool] = None  #: doors only
-    passage_kind: str = ""  #: passages only: "opening", "virtual" or "open_boundary"
+    passage_kind: str = ""  #: passages: "opening", "virtual" or "open_boundary"; lifts: "lift" or "ramp"
+    storey: str = ""  #: the step's storey; a lift: the storey it arrives on
+    from_storey: str = ""  #: lifts only: the storey it leaves
 
 
 @dataclass
@@ -60,7 +63,7 @@ class Route:
     via_outside: bool = False
     message: str = ""
     now: str = ""
-    storey: str = ""  #: the storey the route stays on
+    storey: str = ""  #: the storey the route starts on
     busy_links: List[str] = field(default_factory=list)  #: narrow links crossed that other robots use (ids)
     avoided_busy: List[str] = field(default_factory=list)  #: narrow links in use that the route goes around (ids)
 
@@ -78,15 +81,31 @@ class Route:
         return [s.id for s in self.steps if s.kind == "passage"]
 
     @property
+    def lift_steps(self):
+        return [s for s in self.steps if s.kind == "lift"]
+
+    @property
+    def storeys(self):
+        """Every storey the route is on, in order."""
+        out = [self.storey]
+        for s in self.lift_steps:
+            out.append(s.storey)
+        return out
+
+    @property
     def waypoints(self):
         return [s.position for s in self.steps if s.id != OUTSIDE]
 
     def to_json(self):
         return {
-            "semantic_path": [dict({"kind": s.kind, "id": s.id, "name": s.name, "weight": s.weight},
-                                   **({"passage_kind": s.passage_kind} if s.kind == "passage" else {}))
+            "semantic_path": [dict({"kind": s.kind, "id": s.id, "name": s.name, "weight": s.weight,
+                                    "storey": s.storey},
+                                   **({"passage_kind": s.passage_kind} if s.kind == "passage" else {}),
+                                   **({"from_storey": s.from_storey, "transition_kind": s.passage_kind}
+                                      if s.kind == "lift" else {}))
                               for s in self.steps],
             "storey": self.storey,
+            "storeys": self.storeys,
             "waypoints": [[float(x), float(y)] for x, y in self.waypoints],
             "total_weight": self.total_weight,
             "warning": self.warning,
@@ -98,6 +117,11 @@ class Route:
         }
 
 
+def describe_ride(step):
+    """"lift ASCENSEUR A1 from Niveau 0 to Niveau 1" of a lift step."""
+    return f"{step.passage_kind or 'lift'} {step.name} from {step.from_storey or '(none)'} to {step.storey or '(none)'}"
+
+
 def _describe(rooms):
     return ", ".join(f"{r.label}" + (f" ({r.construction_activity})" if r.construction_activity else "")
                      for r in rooms)
@@ -105,11 +129,16 @@ def _describe(rooms):
 
 class Planner:
     """Plans on one building. Rebuild (``Planner(building)``) after adding or removing doors or
-    walls; site knowledge (scan dates, hazards, weights) is read afresh on every plan."""
+    walls; site knowledge (scan dates, hazards, weights) is read afresh on every plan.
+    ``transitions``: lifts, stairs and ramps (default: the model's, see Hypergraph)."""
 
-    def __init__(self, building):
+    def __init__(self, building, transitions=None):
         self.building = building
-        self.graph = Hypergraph(building)
+        self.graph = Hypergraph(building, transitions)
+
+    @property
+    def transitions(self):
+        return self.graph.transitions
 
     # -- public API ------------------------------------------------------------------------
     def plan(self, start, goal, weights=None, now=None, busy=()):
@@ -121,11 +150,6 @@ class Planner:
             s_room, g_room = g.find_room(start), g.find_room(goal)
         except KeyError as exc:
             raise PlanningError(exc.args[0]) from None
-        if s_room.storey != g_room.storey:
-            raise PlanningError(
-                f"{s_room.label} is on storey {s_room.storey or '(none)'} and {g_room.label} on storey "
-                f"{g_room.storey or '(none)'}: BIRS plans on one storey at a time (a ground robot does not "
-                "take stairs)")
         s, t = g.index[s_room.id], g.index[g_room.id]
         g.refresh_site_knowledge()
         wv, wv_blind = g.node_weights_with_and_without_hazards(weights, now)
@@ -134,8 +158,7 @@ class Planner:
         we = we_free + weights.w_busy * busy_edges if busy_edges.any() else we_free
         edges, via_outside = self._search(s, t, wv, we)
         if edges is None:
-            raise PlanningError(f"no route from {s_room.label} to {g_room.label} on storey "
-                                f"{s_room.storey or '(none)'}: no chain of doors or passages joins them")
+            raise PlanningError(self._no_route(s_room, g_room))
         route = self._route(s_room, g_room, s, edges, wv, we, via_outside)
         route.now = format_time(now)
         route.storey = s_room.storey
@@ -158,11 +181,12 @@ class Planner:
             if weights.w_busy > 0:
                 blind_edges, _ = self._search(s, t, wv, we_free)
                 crossed = set(route.busy_links)
-                blind_links = [g.links[g.link_index[k]].id for k in blind_edges]
+                blind_links = [g.edge_via(k).id for k in blind_edges]
                 route.avoided_busy = [i for i in blind_links if i in busy_ids and i not in crossed]
         passages = f", {len(route.passage_ids)} door-less passages" if route.passage_ids else ""
+        rides = "".join(f", {describe_ride(step)}" for step in route.lift_steps)
         summary = (f"{s_room.label} -> {g_room.label}: {len(route.room_ids)} rooms, "
-                   f"{len(route.door_ids)} doors{passages}, weight {route.total_weight:g}")
+                   f"{len(route.door_ids)} doors{passages}{rides}, weight {route.total_weight:g}")
         if route.warning:
             route.message = (f"WARNING: no safe route; the best route crosses high-hazard room(s) "
                              f"{_describe(high)}: the supervisor must confirm before the robot moves. "
@@ -179,19 +203,34 @@ class Planner:
             route.message += f" (waits for {', '.join(b.link_names(route.busy_links))}, in use by another robot)"
         return route
 
+    def _no_route(self, s_room, g_room):
+        if s_room.storey == g_room.storey:
+            return (f"no route from {s_room.label} to {g_room.label} on storey {s_room.storey or '(none)'}: no chain "
+                    "of doors or passages joins them")
+        joining = [t for t in self.graph.transitions if t.passable and t.joins(s_room.storey, g_room.storey)]
+        why = ("no chain of doors, passages and lifts joins them" if joining else
+               "no lift or passable ramp joins those storeys (a ground robot does not take stairs; a hoist the "
+               "model lacks goes into a site file)")
+        return (f"no route from {s_room.label} on storey {s_room.storey or '(none)'} to {g_room.label} on storey "
+                f"{g_room.storey or '(none)'}: {why}")
+
+    def _allowed(self, s):
+        """(indoor edges of every storey and the rides between them, the same with the outside on
+        s's storey): the outside is tried only where no indoor route exists."""
+        g = self.graph
+        indoor = (g.tail != g.outside) & (g.head != g.outside)
+        return indoor, indoor | (g.storey == g.room_storey[s])
+
     # -- search ------------------------------------------------------------------------------
     def _search(self, s, t, wv, we):
-        """Edge indices of the best route s -> t on s's storey, trying indoor-only first;
-        (None, False) if none."""
-        g = self.graph
+        """Edge indices of the best route s -> t, trying indoor-only first; (None, False) if none."""
         if s == t:
             return [], False
-        level = g.storey == g.room_storey[s]
-        indoor = level & (g.tail != g.outside) & (g.head != g.outside)
+        indoor, with_outside = self._allowed(s)
         edges = self._best_edges(s, t, wv, we, indoor)
         if edges is not None:
             return edges, False
-        edges = self._best_edges(s, t, wv, we, level)
+        edges = self._best_edges(s, t, wv, we, with_outside)
         return edges, edges is not None
 
     def room_weights(self, room_ids, weights=None, now=None):
@@ -206,13 +245,13 @@ class Planner:
         except KeyError as exc:
             raise PlanningError(exc.args[0]) from None
         if len({int(g.room_storey[i]) for i in nodes}) > 1:
-            raise PlanningError("the rooms are on several storeys: BIRS plans on one storey at a time")
+            raise PlanningError("the rooms are on several storeys: a campaign covers one storey")
         if not nodes:
             return np.zeros((0, 0))
         g.refresh_site_knowledge()
         wv = g.node_weights(weights, resolve_now(now))
         we = g.edge_weights(weights)
-        level = g.storey == g.room_storey[nodes[0]]
+        level = g.storey == g.room_storey[nodes[0]]  # a campaign's tour stays on its storey
         indoor = level & (g.tail != g.outside) & (g.head != g.outside)
         out = np.full((len(nodes), len(nodes)), np.inf)
         for allowed in (indoor, level):  # through the outside only where no indoor route exists
@@ -235,7 +274,7 @@ class Planner:
         tail, head = g.tail[idx], g.head[idx]
         if g.has_parallel_links:
             # parallel links between the same rooms: keep the cheapest (then smallest link index)
-            order = np.lexsort((g.link_index[idx], cost, head, tail))
+            order = np.lexsort((g.via_rank[idx], cost, head, tail))
             keep = np.ones(order.size, dtype=bool)
             keep[1:] = (tail[order][1:] != tail[order][:-1]) | (head[order][1:] != head[order][:-1])
             sel = order[keep]
@@ -269,7 +308,7 @@ class Planner:
         # greedy walk: the smallest next room id keeps the id sequence lexicographically smallest
         keep = can_reach[th]
         ti, th, tidx = ti[keep], th[keep], tidx[keep]
-        order = np.lexsort((g.link_index[tidx], g.id_rank[th], ti))
+        order = np.lexsort((g.via_rank[tidx], g.id_rank[th], ti))
         ti, th, tidx = ti[order], th[order], tidx[order]
         path, u = [], s
         while u != t:
@@ -280,21 +319,28 @@ class Planner:
 
     def _route(self, s_room, g_room, s, edges, wv, we, via_outside):
         g = self.graph
-        steps = [Step("room", s_room.id, s_room.label, tuple(s_room.center), float(wv[s]))]
+        steps = [Step("room", s_room.id, s_room.label, tuple(s_room.center), float(wv[s]), storey=s_room.storey)]
         total = float(wv[s])
+        storey = s_room.storey
         for k in edges:
-            link = g.links[g.link_index[k]]
+            via = g.edge_via(k)
             v = g.head[k]
-            position = (link.center[0], link.center[1])
-            if link.kind == "door":
-                steps.append(Step("door", link.id, link.name, position, float(we[k]), pushed=bool(g.pushed[k])))
+            if g.edge_class[k] == LIFT:
+                arrive = g.rooms[v].storey
+                steps.append(Step("lift", via.id, via.name, tuple(via.position), float(we[k]), storey=arrive,
+                                  from_storey=storey, passage_kind=via.kind))
+                storey = arrive
+            elif via.kind == "door":
+                steps.append(Step("door", via.id, via.name, (via.center[0], via.center[1]), float(we[k]),
+                                  pushed=bool(g.pushed[k]), storey=storey))
             else:
-                steps.append(Step("passage", link.id, link.name, position, float(we[k]), passage_kind=link.kind))
+                steps.append(Step("passage", via.id, via.name, (via.center[0], via.center[1]), float(we[k]),
+                                  passage_kind=via.kind, storey=storey))
             if v == g.outside:
-                steps.append(Step("room", OUTSIDE, OUTSIDE, position, 0.0))
+                steps.append(Step("room", OUTSIDE, OUTSIDE, steps[-1].position, 0.0, storey=storey))
             else:
                 room = g.rooms[v]
-                steps.append(Step("room", room.id, room.label, tuple(room.center), float(wv[v])))
+                steps.append(Step("room", room.id, room.label, tuple(room.center), float(wv[v]), storey=room.storey))
             total += float(we[k]) + float(wv[v])
         return Route(start=s_room.id, goal=g_room.id, steps=steps, total_weight=total, via_outside=via_outside)
 

@@ -15,6 +15,8 @@ from birs_planner import bim
 from birs_planner.model.building import OLD_DATABASE
 
 from birs_planner.model import equipment
+from birs_planner.model.transitions import find_transitions
+from birs_planner.bim.site_file import read_site_file, with_site_lifts
 from birs_planner.planning.planner import Planner, mark_visited
 from birs_planner.planning.clock import DateClock
 from birs_planner.planning.fleet import check_robot_name
@@ -66,24 +68,27 @@ def _raise_coverage(rooms, measured):
 
 class BuildingStore:
     """``storey`` is the active storey (a name or GlobalId; "" = the one with the most rooms):
-    the room of registered equipment is looked up on it. ``clock`` (a clock.DateClock) dates
-    what is written and is the "now" of scan ages; default: ``now`` fixed, else the wall clock."""
+    the room of registered equipment is looked up on it; set_storey changes it. ``clock`` (a
+    clock.DateClock) dates what is written and is the "now" of scan ages; default: ``now``
+    fixed, else the wall clock. ``transitions``: the lifts, stairs and ramps routes may take
+    (default: the model's; model.transitions, bim.site_file)."""
 
-    def __init__(self, building, database_path, now=None, storey="", clock=None):
+    def __init__(self, building, database_path, now=None, storey="", clock=None, transitions=None):
         self.building = building
         self.database_path = os.path.abspath(database_path)
         self.clock = clock or (DateClock.fixed(now) if now else DateClock.wall())
         self.storey = building.storey_name(storey)  # ValueError naming the known storeys
-        self.planner = Planner(building)
+        self.planner = Planner(building, transitions)
         self.lock = threading.RLock()
         self.notes = list(building.warnings)  #: for the log: how the database was opened
 
     @classmethod
     def open(cls, building_path, database_path=None, reset=False, now=None, progress=None, storey="",
-             cache_dir=None, clock=None):
+             cache_dir=None, clock=None, site_file=""):
         """Load the database when it exists (it holds what the robot learned), else import the
         building and create the database. ``reset`` re-imports and overwrites it. ``cache_dir``:
-        the model cache for an IFC (see ``bim.read``).
+        the model cache for an IFC (see ``bim.read``). ``site_file``: lifts and hoists the model
+        lacks (bim.site_file).
 
         A database written before BIRS stored door-less passages gets them from the IFC it was
         imported from (when ``building_path`` is that IFC), keeping what the robot learned."""
@@ -106,9 +111,23 @@ class BuildingStore:
         else:
             building = bim.read(building_path, progress=progress, cache_dir=cache_dir)
             bim.save(building, database_path)
-        store = cls(building, database_path, now=now, storey=storey, clock=clock)
+        transitions = None
+        if site_file:  # SiteFileError (a ValueError) naming the file and the entry
+            transitions = with_site_lifts(find_transitions(building), read_site_file(site_file, building))
+        store = cls(building, database_path, now=now, storey=storey, clock=clock, transitions=transitions)
         store.notes += notes
         return store
+
+    @property
+    def transitions(self):
+        return self.planner.transitions
+
+    def set_storey(self, storey):
+        """Make ``storey`` (name or GlobalId) the active one; its name. ValueError naming the known
+        storeys for an unknown one, and nothing changes."""
+        with self.lock:
+            self.storey = self.building.storey_name(storey)
+            return self.storey
 
     def now(self, when=None):
         """``when`` (ISO text or datetime) if given, else the clock's date now."""
@@ -197,9 +216,9 @@ class BuildingStore:
             self._commit(undo)
             return found
 
-    def register_equipment(self, item):
-        """Add or update (same id) an equipment item; its room is the one of the active storey
-        containing it. An item already stored is replaced only by a better estimate (see
+    def register_equipment(self, item, storey=""):
+        """Add or update (same id) an equipment item; its room is the one of ``storey`` (where it
+        was located; "" = the active storey) containing it. An item already stored is replaced only by a better estimate (see
         birs_planner.model.equipment.replaces). Returns (the item's room, replaced, why)."""
         with self.lock:
             b = self.building
@@ -207,7 +226,7 @@ class BuildingStore:
             replace_it, why = equipment.replaces(item, stored)
             if not replace_it:
                 return next((r for r in b.rooms if r.id == stored.room_id), None), False, why
-            room = b.room_at(item.position[0], item.position[1], self.storey)
+            room = b.room_at(item.position[0], item.position[1], b.storey_name(storey) if storey else self.storey)
             item.room_id = room.id if room is not None else ""
             old_equipment = list(b.equipment)
             old_rooms = [(r, list(r.equipment_ids)) for r in b.rooms if item.id in r.equipment_ids]

@@ -20,13 +20,14 @@ from birs_msgs.msg import RoomVisit as RoomVisitMsg
 from birs_msgs.msg import Passage as PassageMsg
 from birs_msgs.msg import RobotStatus
 from birs_msgs.msg import Room as RoomMsg
-from birs_msgs.msg import SemanticMap, SemanticStep
+from birs_msgs.msg import SemanticMap, SemanticStep, Transition
 from birs_msgs.msg import Weights as WeightsMsg
 
 from birs_planner import bim
 
 from birs_planner.planning import fleet
 from birs_planner.grid.gridmap import GridMap
+from birs_planner.model import transitions
 from birs_planner.model.weights import Weights
 
 
@@ -96,8 +97,8 @@ def gridmap_to_occupancy_grid(grid, frame_id="map", stamp=None, msg_type=Occupan
     return msg
 
 
-def gridmap_to_semantic_map(grid, frame_id="map", stamp=None, msg_type=SemanticMap):
-    msg = msg_type()
+def gridmap_to_semantic_map(grid, frame_id="map", stamp=None, msg_type=SemanticMap, storey=""):
+    msg = msg_type(storey=storey)
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
@@ -183,6 +184,16 @@ def passage_to_msg(passage):
         center=Point(passage.center[0], passage.center[1], 0.0),
         normal=Vector3(passage.normal[0], passage.normal[1], 0.0), width=passage.width,
         room_a_id=passage.room_a, room_b_id=passage.room_b)
+
+
+def transition_to_msg(t):
+    return Transition(id=t.id, name=t.name, kind=t.kind, position=Point(t.position[0], t.position[1], 0.0),
+                      storeys=list(t.storeys), passable=bool(t.passable), source=t.source)
+
+
+def transition_from_msg(m):
+    return transitions.Transition(id=m.id, name=m.name, kind=m.kind, position=(m.position.x, m.position.y),
+                                  storeys=list(m.storeys), passable=m.passable, source=m.source)
 
 
 def building_from_get_building(response):
@@ -289,12 +300,13 @@ def weights_from_msg(msg):
 
 def route_to_msgs(route, frame_id="map", stamp=None):
     """(SemanticStep list, nav_msgs/Path of waypoints) of a planner Route."""
-    kinds = {"room": SemanticStep.ROOM, "door": SemanticStep.DOOR, "passage": SemanticStep.PASSAGE}
+    kinds = {"room": SemanticStep.ROOM, "door": SemanticStep.DOOR, "passage": SemanticStep.PASSAGE,
+             "lift": SemanticStep.LIFT}
     steps = []
     for s in route.steps:
         steps.append(SemanticStep(kind=kinds[s.kind], id=s.id, name=s.name,
                                   position=Point(s.position[0], s.position[1], 0.0), weight=s.weight,
-                                  pushed=bool(s.pushed), passage_kind=s.passage_kind))
+                                  pushed=bool(s.pushed), passage_kind=s.passage_kind, storey=s.storey))
     path = Path()
     path.header.frame_id = frame_id
     if stamp is not None:

@@ -1,0 +1,1 @@
+"""The amcl node's ROS wiring that is too long for the node file."""
