@@ -90,7 +90,7 @@ def planner_latency(store, count, requests=200, seed=0):
     """Median seconds of one fleet plan request (busy links of the other robots' routes, then the
     plan with w_busy), with ``count`` robots driving routes between random rooms."""
     rng = random.Random(seed)
-    rooms = [r.id for r in store.building.rooms]  # the sample has one storey
+    rooms = [r.id for r in store.building.rooms_on(store.storey)]  # a fleet drives on the active storey
     f = fleet.Fleet(store.building)
     for k in range(count):
         a, b = rng.sample(rooms, 2)

@@ -7,14 +7,17 @@ navigate_to_room action server, the merger and locator services, and the robot l
 semantic AMCL (tf map -> base_link). Each start is a fresh ``roslaunch launch/birs.launch`` on
 its own master; cold uses an empty ROS_HOME, warm the same ROS_HOME again.
 
-Targets (issue 15): cold <= 1.3 x one birs_import; warm <= 3 s. For scale, the same run also
+Targets (issue 15): cold <= 1.3 x one birs_import; warm <= 3 s. Memory (issue 37): one more warm
+start holds still, then is switched (/birs/set_storey, the robot carried) to every other storey
+with rooms and back: the stack's RSS with every storey visited against its RSS on one storey
+(target <= 1.2x; only the active storey's tables and costmap stay in memory). For scale, the same run also
 starts the stack warm on the bundled sample building, whose import is trivial: that is the
 cost of starting ROS and the nodes themselves (roslaunch, the master, eight Python processes)
 on this machine, which no caching can remove. "Building cost" = cold start minus that floor.
 Each start also lists the CPU seconds every node had used by "ready": eight Python nodes
 importing rospy, numpy and scipy at once on two cores are most of the floor.
 
-    bash tools/with_ros.sh python3 bench/startup.py [--building FILE] [--x X --y Y] [--repeat N]
+    bash tools/with_ros.sh python3 bench/startup.py [--building FILE] [--x X --y Y] [--repeat N] [--memory-only]
 """
 import argparse
 import os
@@ -106,12 +109,34 @@ def probe(args):
             time.sleep(args.hold)
             print(f"rss_steady {format_mib(rss.latest)}", flush=True)
             print(f"rss_hold_peak {format_mib(rss.peak)}", flush=True)
+        if args.storeys:
+            print(f"rss_storeys {format_mib(visit_storeys(rospy, rss, args.hold))}", flush=True)
         if args.gui:
             print("first_paint " + first_paint(rospy), flush=True)
         print(f"ready {ready:.3f}", flush=True)
     finally:
         rss.stop()
         stop_stack(launch)
+
+
+def visit_storeys(rospy, rss, hold):
+    """Switch the stack to each other storey with rooms (the robot carried to a free room centre)
+    and back to the first, ``hold`` s on each; the RSS of each node at the end."""
+    from birs_msgs.srv import GetBuilding, SetStorey
+    from birs_planner.ros import convert as rc
+    building, first = rc.building_from_get_building(rospy.ServiceProxy("/birs/get_building", GetBuilding)())
+    set_storey = rospy.ServiceProxy("/birs/set_storey", SetStorey)
+    order = [s.name for s in building.storeys if s.name != first and building.rooms_on(s.name)] + [first]
+    for storey in order:
+        for room in sorted(building.rooms_on(storey), key=lambda r: -r.area_m2):  # the first free centre
+            pose = rc.pose_with_covariance_stamped("map", rospy.Time.now(), (*room.center, 0.0), [0.0] * 36)
+            r = set_storey(storey=storey, has_pose=True, pose=pose)
+            if r.success:
+                break
+        else:
+            raise SystemExit(f"set_storey {storey}: {r.message}")
+        time.sleep(hold)
+    return rss.latest
 
 
 def first_paint(rospy, timeout=60.0):
@@ -227,21 +252,22 @@ def timed(cmd, env=None):
     return time.monotonic() - t0, r.stdout
 
 
-def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0, gui=False):
+def probe_run(building, x, y, ros_home, timeout=120.0, hold=0.0, gui=False, storeys=False):
     """One stack start in a probe process: {"ready": s, "parts": text, "cpu": text,
     "rss_start": {node: peak MiB until ready}, and with ``hold`` s more "rss_steady" (MiB at the
     end) and "rss_hold_peak"; with ``gui`` the operator GUI too, and "first_paint": (s, bytes,
-    rooms drawn) of its page}."""
+    rooms drawn) of its page}; with ``storeys`` "rss_storeys": MiB after every storey was visited."""
     env = dict(os.environ, ROS_HOME=ros_home)
     _, out = timed([sys.executable, os.path.abspath(__file__), "--probe", "--building", building, "--x", str(x),
-                    "--y", str(y), "--timeout", str(timeout), "--hold", str(hold)] + (["--gui"] if gui else []), env)
+                    "--y", str(y), "--timeout", str(timeout), "--hold", str(hold)] + (["--gui"] if gui else [])
+                   + (["--storeys"] if storeys else []), env)
     lines = {line.split(" ", 1)[0]: line.split(" ", 1)[1] if " " in line else "" for line in out.splitlines()}
 
     def mib(text):
         return {k: float(v) for k, v in (item.split("=") for item in text.split())}
     result = {"ready": float(lines["ready"]), "parts": lines["parts"], "cpu": lines["cpu"],
               "rss_start": mib(lines.get("rss_start", ""))}
-    for key in ("rss_steady", "rss_hold_peak"):
+    for key in ("rss_steady", "rss_hold_peak", "rss_storeys"):
         if key in lines:
             result[key] = mib(lines[key])
     if "first_paint" in lines:
@@ -283,6 +309,8 @@ def main():
     p.add_argument("--hold", type=float, default=0.0, help=argparse.SUPPRESS)  # probe: s to stay up after ready
     p.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)  # probe: operator GUI first paint
+    p.add_argument("--storeys", action="store_true", help=argparse.SUPPRESS)  # probe: visit every storey
+    p.add_argument("--memory-only", action="store_true", help="only the memory with every storey visited")
     args = p.parse_args()
     args.building = os.path.abspath(args.building)  # the nodes run in ROS_HOME
     if not os.path.exists(args.building):
@@ -291,6 +319,9 @@ def main():
         return 2
     if args.probe:
         probe(args)
+        return 0
+    if args.memory_only:
+        memory(args)
         return 0
     name = os.path.basename(args.building)
     plain, products = timed([sys.executable, "-c", GEOMETRY_ITERATION, args.building])
@@ -328,7 +359,23 @@ def main():
     print(f"median of {args.repeat}: birs_import {med(imports):.2f} s; cold start {med(colds):.2f} s, "
           f"{med(ratios):.2f}x its run's birs_import (target <= 1.3x), building cost {med(costs):.2f}x; "
           f"warm start {med(warms):.2f} s (target <= 3 s; floor {floor:.2f} s)")
+    memory(args)
     return 0
+
+
+def memory(args, hold=10.0):
+    """Issue 37: the stack's RSS on one storey, then with every storey visited, in one warm start."""
+    ros_home = tempfile.mkdtemp(prefix="birs_startup_storeys_")
+    try:
+        probe_run(args.building, args.x, args.y, ros_home, args.timeout)  # fills the caches
+        r = probe_run(args.building, args.x, args.y, ros_home, args.timeout, hold=hold, storeys=True)
+    finally:
+        shutil.rmtree(ros_home, ignore_errors=True)
+    one, every = sum(r["rss_steady"].values()), sum(r["rss_storeys"].values())
+    print(f"memory: the stack holds {one:.0f} MiB on one storey, {every:.0f} MiB once every storey was visited "
+          f"= {every / one:.2f}x (target <= 1.2x)")
+    for node in sorted(r["rss_steady"]):
+        print(f"   {node}: {r['rss_steady'][node]:.0f} -> {r['rss_storeys'].get(node, 0.0):.0f} MiB")
 
 
 if __name__ == "__main__":

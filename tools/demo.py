@@ -12,6 +12,8 @@ Phases (one progress line each):
   6b. a scan campaign (birs_msgs/ScanCampaign): every room last scanned more than 30 days before
      the scenario's date or seen less than 80 % (the coverage stored from the drives so far), each
      from planned viewpoints until the merger measures 80 % of its floor;
+  6c. to PLATEAU NORD on Niveau 1 through the lift ASCENSEUR A1 (issue 37): the stack switches
+     storey on the way (map, AMCL, merger, locator, simulator) and rviz shows Niveau 1;
   7. reload the database, write out/demo/report.md + report.json + plot.png (+ rviz screenshots:
      the overview and a view following the robot, side by side), the findings for the BIM team
      (findings.bcfzip, as_found.ifc: birs_planner.reporting.export) and the mission report
@@ -30,6 +32,7 @@ import time
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "src/birs_planner/data/sample_floor.ifc")
+UPPER_ROOM = "PLATEAU NORD"  # on Niveau 1, above the east wing
 from scenario import NOW, SCENARIO_DIR, launch_stack, stop_stack, wait_for_launch  # noqa: E402  (tools/ is not a package)
 
 
@@ -99,7 +102,7 @@ def run(args, database, launch):
               "equipment": [], "screenshots": shots}
     samples = []
 
-    def drive(phase, start, goal):
+    def drive(phase, start, goal, keep_samples=True):
         route = stack.plan(start, goal)
         if not route.success:
             raise SystemExit(f"demo: planning {start} -> {goal} failed: {route.message}")
@@ -127,7 +130,8 @@ def run(args, database, launch):
                      wall_time_s=round(time.time() - t0, 1), rooms_crossed=list(result.rooms_crossed),
                      samples=(len(samples), len(samples) + len(drive_samples)),
                      localization=stack.localization_stats(drive_samples))
-        samples.extend(drive_samples)
+        if keep_samples:  # the plot and the localization figures are of Niveau 0
+            samples.extend(drive_samples)
         progress(phase, f"arrived in {goal}: {result.distance_m:.1f} m in {result.duration_s:.0f} s (sim time), "
                         f"AMCL mean error {entry['localization'].get('mean_error_m')} m")
         report["routes"].append(entry)
@@ -170,6 +174,11 @@ def run(args, database, launch):
     report["campaign"] = scan_campaign(stack)
     shot("campaign")  # the campaign's viewpoints, coloured by each room's outcome
 
+    progress(6, f"to {UPPER_ROOM} on Niveau 1 through the lift")
+    upper = drive(6, START_ROOM, UPPER_ROOM, keep_samples=False)
+    report["upper_storey"] = upper
+    shot("niveau_1")  # the stack on Niveau 1: its map, the robot at the goal
+
     progress(7, "checking the database and writing the report")
     building = bim.read(database)
     names = {r.id: r.label for r in building.rooms}
@@ -180,13 +189,14 @@ def run(args, database, launch):
     for c in report["changes"]:
         c["room"] = names.get(c["room_id"], "")
     items, problems = check_database(database, initial, anchors, stack.span(),
-                                     {e["id"]: e["estimate"] for e in report["equipment"]})
+                                     {e["id"]: e["estimate"] for e in report["equipment"]},
+                                     crossed=upper["rooms_crossed"])
     report["database"] = {"equipment": items, "problems": problems}
     for text in problems:
         progress(7, f"database check: {text}")
     if not problems:
         progress(7, "database check: every item within 0.3 m in its room, every date in the scenario, "
-                    "no other storey touched")
+                    "on Niveau 1 only the rooms driven through touched")
     report["changes_in_database"] = len(building.changes)
     report["localization"] = dict(stack.localization_stats(samples), source=args.localization)
     report["return_differs"] = outbound["rooms"][1:-1] != back["rooms"][1:-1][::-1]

@@ -272,19 +272,20 @@ def scenario_clock():
     return ros_date_clock(rospy.get_param, rospy.get_time, rospy.search_param)
 
 
-def check_database(path, before, anchors, span, surveyed=None, storey=None):
+def check_database(path, before, anchors, span, surveyed=None, storey=None, crossed=()):
     """Re-read the database file at ``path`` after the scenario and compare it with the truth.
 
     ``before`` is the Building read at the scenario's start, ``anchors`` the true equipment
     ({id: {x, y, name}}), ``span`` the (start, end) dates of the scenario by the stack's clock,
     ``surveyed`` {id: (x, y)} the survey's estimates, ``storey`` the active one (default: the
-    building's). Returns (items, problems): one dict per
+    building's), ``crossed`` the rooms of other storeys a drive went through (they may change).
+    Returns (items, problems): one dict per
     anchor (the database's position, error, quality, room, whether it is the survey's estimate)
     and a list of sentences, empty when everything is right:
 
     * each item registered within EQUIPMENT_TOLERANCE_M of the truth, in the room the truth is in;
     * every date written during the scenario inside ``span``;
-    * no room of another storey than the active one touched.
+    * no room of another storey than the active one touched, but those in ``crossed``.
     """
     from birs_planner import bim
     from birs_planner.model import equipment
@@ -316,7 +317,7 @@ def check_database(path, before, anchors, span, surveyed=None, storey=None):
             problems.append(f"{aid}: registered in {room.label if room else 'no room'}, it is in "
                             f"{expected.label if expected else 'no room'}")
     problems += _dates_outside(before, after, span)
-    problems += _other_storeys_touched(before, after, storey)
+    problems += _other_storeys_touched(before, after, storey, set(crossed))
     return items, problems
 
 
@@ -338,9 +339,9 @@ def _dates_outside(before, after, span):
             f"{bim.format_time(span[1])})" for what, when in written if not start <= when <= end]
 
 
-def _other_storeys_touched(before, after, storey):
+def _other_storeys_touched(before, after, storey, crossed=frozenset()):
     def state(r):
         return (r.last_scan, r.hazard_level, r.construction_activity, sorted(r.equipment_ids))
     old = {r.id: state(r) for r in before.rooms}
     return [f"room {r.label} of storey {r.storey} (not the active {storey}) was changed"
-            for r in after.rooms if r.storey != storey and state(r) != old.get(r.id)]
+            for r in after.rooms if r.storey != storey and r.id not in crossed and state(r) != old.get(r.id)]

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""rostest (office_a.test): semantic navigation on a real IFC building, one storey at a time."""
+"""rostest (office_a.test): semantic navigation on a real IFC building, on Level 1, then to Level 2
+through its lift (issue 37) and carried back."""
 import os
 import sys
 import unittest
@@ -38,20 +39,21 @@ class OfficeALevel1(unittest.TestCase):
         response = rospy.ServiceProxy("/birs/get_building", GetBuilding)()
         cls.building, cls.storey = rc.building_from_get_building(response)
 
-    def truth_room(self):
+    def truth_room(self, storey=None):
         truth = rospy.wait_for_message("/ground_truth/pose", PoseStamped, timeout=10)
         x, y, _ = rc.pose_to_xyyaw(truth.pose)
-        room = self.building.room_at(x, y, self.storey)
+        room = self.building.room_at(x, y, storey or self.storey)
         return (room.name if room is not None else None), (x, y)
 
-    def drive(self, goal):
+    def drive(self, goal, storey=None):
         state, result, samples = self.stack.drive(goal, 300)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message if result else "no result")
-        name, (x, y) = self.truth_room()
+        name, (x, y) = self.truth_room(storey)
         self.assertEqual(name, goal, f"robot at ({x:.2f}, {y:.2f}) is in {name}, not {goal}")
         stats = self.stack.localization_stats(samples)
         rospy.loginfo("office_a: to %s: %s; rooms crossed %s", goal, stats, result.rooms_crossed)
         self.assertLess(stats["mean_error_m"], 0.3, f"AMCL lost the robot: {stats}")
+        self.samples = samples
         return result
 
     def test_1_active_storey_is_level_1_and_the_robot_is_in_corridor_121(self):
@@ -67,11 +69,13 @@ class OfficeALevel1(unittest.TestCase):
         self.assertIn(route.semantic_path[0].PASSAGE, kinds)
         self.assertNotIn(bim.OUTSIDE, [s.id for s in route.semantic_path])
 
-    def test_3_cross_storey_plan_fails_naming_both_storeys(self):
+    def test_3_a_plan_to_level_2_rides_the_revit_lift(self):
         route = self.stack.plan("121", "203")
-        self.assertFalse(route.success)
-        self.assertIn("Level 1", route.message)
-        self.assertIn("Level 2", route.message)
+        self.assertTrue(route.success, route.message)
+        self.assertEqual(list(route.storeys), ["Level 1", "Level 2"])
+        self.assertIn("from Level 1 to Level 2", route.message)
+        lift = next(s for s in route.semantic_path if s.kind == s.LIFT)
+        self.assertIn("M_Elevator-Hydraulic", lift.name)
 
     def test_4_drive_into_entry_then_back_behind_a_door(self):
         there = self.drive("101")
@@ -116,6 +120,7 @@ class OfficeALevel1(unittest.TestCase):
         for name, budget in NEW_NODE_RSS_MIB.items():
             self.assertIn("/" + name, rss)
             self.assertLessEqual(rss["/" + name], budget, f"{name}: {rss['/' + name]:.0f} MiB")
+        type(self).one_storey_rss = rss
 
     def test_6_goals_from_new_client_processes_all_arrive_and_are_recorded(self):
         """Ten goals in a row between corridor 121 and the room behind its door, each from a new
@@ -134,6 +139,52 @@ class OfficeALevel1(unittest.TestCase):
             stored = bim.read(self.database)
         recorded = [(m.kind, m.goal, m.outcome) for m in stored.missions[before:]]
         self.assertEqual(recorded, [("navigate", room, "succeeded") for room in rooms])
+
+    def test_7_to_level_2_through_the_lift_then_carried_back(self):
+        """Issue 37: a drive from Level 1 to 203 OPEN OFFICE on Level 2 in the simulated lift, then
+        /birs/set_storey with a pose (a person carried the robot back to corridor 121): the
+        localization tracks within 5 s of each switch; the database marks rooms on their storeys."""
+        import time
+        from birs_msgs.msg import StoreyChange
+        from birs_msgs.srv import SetStorey
+        changes = []
+        rospy.Subscriber("/birs/storey", StoreyChange, changes.append, queue_size=5)
+        result = self.drive("203", storey="Level 2")
+        ride = next(m for m in changes if m.transition)
+        self.assert_tracking(self.samples, ride.header.stamp.to_sec(), "Level 1 -> Level 2 by lift")
+        stored = bim.read(self.database)
+        on = {r.id: r.storey for r in stored.rooms}
+        self.assertEqual({on[r] for r in result.rooms_crossed}, {"Level 1", "Level 2"})
+        self.assertIsNotNone(stored.room("203").last_scan)
+        # carried back to corridor 121 (the spot the stack started at)
+        self.stack.recording = True
+        first = len(changes)
+        pose = rc.pose_with_covariance_stamped("map", rospy.Time.now(), (24.37, -13.46, -1.5708), [0.0] * 36)
+        r = rospy.ServiceProxy("/birs/set_storey", SetStorey)(storey="Level 1", has_pose=True, pose=pose)
+        self.assertTrue(r.success, r.message)
+        deadline = time.monotonic() + 10
+        while len(changes) == first and time.monotonic() < deadline:
+            time.sleep(0.1)
+        switched = changes[-1].header.stamp.to_sec()
+        start = len(self.stack.samples)
+        time.sleep(8.0)
+        self.stack.recording = False
+        self.assert_tracking(self.stack.samples[start:], switched, "carried back to Level 1")
+        self.assertEqual(self.truth_room("Level 1")[0], "121")
+
+    def assert_tracking(self, samples, switched, label):
+        after = [s for s in samples if s[0] >= switched + 5.0]
+        self.assertTrue(after, f"{label}: no sample 5 s after the switch")
+        stats = self.stack.localization_stats(after)
+        rospy.loginfo("office_a: %s: from 5 s after the switch %s", label, stats)
+        self.assertLess(stats["max_error_m"], 0.3, f"{label}: {stats}")
+
+    def test_8_with_every_storey_visited_the_stack_holds_at_most_1_2_times_its_one_storey_memory(self):
+        rss = node_rss_mib(rospy.get_name())
+        before = type(self).one_storey_rss
+        rospy.loginfo("office_a: RSS (MiB) after both storeys %s, total %.0f (one storey: %.0f)",
+                      {k: round(v) for k, v in rss.items()}, sum(rss.values()), sum(before.values()))
+        self.assertLessEqual(sum(rss.values()), 1.2 * sum(before.values()), {"now": rss, "one storey": before})
 
 
 if __name__ == "__main__":
