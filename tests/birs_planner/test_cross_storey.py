@@ -126,3 +126,54 @@ def test_a_site_file_hoist_gives_the_route_and_the_store_keeps_it(tmp_path):
     route = store.plan("A", "D")
     assert [s.id for s in route.steps] == ["A", "d0", "C", "site:hoist", "D"]
     assert store.transitions[0].id == "site:hoist"
+
+
+def test_where_a_shaft_is_no_room_the_lift_lands_on_the_nearest_room_within_2_m():
+    from birs_planner.model.transitions import landing_room
+    b = two_storeys()
+    beside = Transition(id="lift3", name="L3", kind="lift", position=(9.0, 1.0), storeys=["L0", "L1"])
+    assert landing_room(b, beside, "L0").id == "C" and landing_room(b, beside, "L1").id == "D"
+    far = Transition(id="lift4", name="L4", kind="lift", position=(11.0, 1.0), storeys=["L0", "L1"])
+    assert landing_room(b, far, "L0") is None
+    route = Planner(b, [beside]).plan("A", "B", now="2026-12-01")
+    assert [s.id for s in route.steps] == ["A", "d0", "C", "lift3", "D", "d1", "B"]
+
+
+def test_the_car_is_floor_on_every_storey_it_serves_and_walls_stay():
+    """A shaft beside room C (x > 8) that is no room: the car and its doorway become free floor."""
+    from birs_planner.grid.rasterize import rasterize
+    b = two_storeys()
+    shaft = Transition(id="lift3", name="L3", kind="lift", position=(8.6, 1.0), storeys=["L0", "L1"],
+                       half_size=(0.3, 0.3))
+    for storey in ("L0", "L1"):
+        without = rasterize(b, storey=storey, transitions=[])
+        grid = rasterize(b, storey=storey, transitions=[shaft])
+        assert without.position_problem(8.6, 1.0).endswith("unknown space (outside every room)")
+        assert grid.position_problem(8.6, 1.0) == "" and grid.position_problem(8.1, 1.0) == ""
+        assert grid.position_problem(8.6, 2.5) != ""  # beyond the car and its doorway: still unknown
+        assert (grid.occupancy[without.occupancy == 100] == 100).all(), "a car never opens a wall"
+
+
+def test_position_problem_says_why_the_robot_cannot_stand_there():
+    import numpy as np
+    from birs_planner.grid.gridmap import GridMap
+    occupancy = np.zeros((20, 20), dtype=np.int8)
+    occupancy[:, 10] = 100
+    occupancy[:, 15:] = -1
+    grid = GridMap(occupancy, 0.1, (0.0, 0.0))
+    assert grid.position_problem(0.5, 0.5) == ""
+    assert "off the map ([0.0, 2.0] x [0.0, 2.0] m)" in grid.position_problem(5.0, 0.5)
+    assert "occupied cell (free)" in grid.position_problem(1.05, 0.5)
+    assert "unknown space" in grid.position_problem(1.75, 0.5)
+    assert "not a position" in grid.position_problem(float("nan"), 0.5)
+
+
+def test_rviz_markers_of_one_storey_clear_those_of_the_storey_before():
+    from visualization_msgs.msg import Marker
+    from birs_planner.reporting.markers import building_markers, campaign_markers
+    b = two_storeys()
+    upper = building_markers(b, storey="L1").markers
+    assert upper[0].action == Marker.DELETEALL
+    assert sorted(m.text for m in upper if m.ns == "room_names") == ["B", "D"]
+    only_clear = campaign_markers(None, b).markers
+    assert [m.action for m in only_clear] == [Marker.DELETEALL]

@@ -127,7 +127,10 @@ def test_the_active_storey_follows_birs_storey_and_the_robots_room_with_it():
     assert stack.active_storey() == "L0" and stack.map_storey() == "L0", "before get_building: the grid's storey"
     stack.building()  # the planner says L0
     assert stack.status()["room"] == "West office" and stack.robot_room().id == "w-id"
+    stack.set_storey_change("L0")  # the latched one at start-up
+    stack.live_route = [[1.0, 1.0], [5.0, 1.0]]
     stack.set_storey_change("L1", previous="L0", transition="lift-a1")
+    assert stack.status()["route"] == [], "the route drawn was of the storey left"
     stack.set_grid("L1 grid", "L1")
     status = stack.status()
     assert (status["active_storey"], status["map_storey"]) == ("L1", "L1")

@@ -43,7 +43,8 @@ function drawTransitions() {
     const g = svg("g", { class: classes.join(" "), "data-transition-id": t.id }, layer);
     const [x, y] = t.position;
     svg("rect", { x: X(x) - 0.6, y: Y(y) - 0.6, width: 1.2, height: 1.2, class: "transition-mark" }, g);
-    svg("text", { x: X(x) + 0.8, y: Y(y) + 0.25, class: "transition-label" }, g).textContent = t.name || t.id;
+    // above the square, centred: a lift often stands by an outer wall, where a label to its right is cut off
+    svg("text", { x: X(x), y: Y(y) - 0.85, class: "transition-label" }, g).textContent = t.name || t.id;
     svg("title", {}, g).textContent = transitionText(t);
   }
 }

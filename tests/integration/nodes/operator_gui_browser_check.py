@@ -166,11 +166,11 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertTrue(self.driver.find_elements(By.ID, "robot-marker"))
         self.assertEqual(self.text("stack-state"), "stack running")
         building = self.api("GET", "/api/building")[1]
-        self.assertEqual((building["storeys"], building["active_storey"]), (["Niveau 0"], "Niveau 0"))
-        self.assertEqual({r["storey"] for r in building["rooms"]}, {"Niveau 0"})
+        self.assertEqual((building["storeys"], building["active_storey"]), (["Niveau 0", "Niveau 1"], "Niveau 0"))
+        self.assertEqual({r["storey"] for r in building["rooms"]}, {"Niveau 0", "Niveau 1"})
         self.assertEqual(building["passages"], [], "the sample's rooms are joined by doors only")
         storey = Select(self.el("storey"))
-        self.assertEqual([o.get_attribute("value") for o in storey.options], ["Niveau 0"])
+        self.assertEqual([o.get_attribute("value") for o in storey.options], ["Niveau 0", "Niveau 1"])
         self.assertEqual(storey.first_selected_option.get_attribute("value"), "Niveau 0")
         self.assertFalse(self.el("storey-note").is_displayed(), "the robot's storey: the grid shows")
         self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#links-layer .door-mark")),
@@ -503,7 +503,7 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertEqual({r["label"]: r["outcome"] for r in plan["skipped"]}.get("CORRIDOR SUD 1"), "skipped: hazard")
         self.assertIn("CORRIDOR SUD 1: skipped: hazard", self.text("campaign-skipped"))
         old = {r["id"] for r in self.api("GET", "/api/building")[1]["rooms"]
-               if r["scan_age_days"] is None or r["scan_age_days"] > 30}
+               if r["storey"] == "Niveau 0" and (r["scan_age_days"] is None or r["scan_age_days"] > 30)}
         self.assertLessEqual(old, {r["id"] for r in plan["rooms"] + plan["skipped"]}, "every room older than 30 days")
         listed = self.driver.find_elements(By.CSS_SELECTOR, "#campaign-rooms li")
         self.assertEqual([li.text.split(":")[0] for li in listed], [f"{r['order']}. {r['label']}" for r in plan["rooms"]])

@@ -167,8 +167,11 @@ class StackBackend(Backend):
             self.grid, self.grid_storey = grid, storey
 
     def set_storey_change(self, storey, previous="", transition="", robot=""):
-        """The last /birs/storey: the stack is on ``storey`` now (the robots' rooms are looked up there)."""
+        """The last /birs/storey: the stack is on ``storey`` now (the robots' rooms are looked up there;
+        the live route drawn was of the storey left)."""
         with self.lock:
+            if self.storey_heard is not None and self.storey_heard["storey"] != storey:
+                self.live_route = []
             self.storey_heard = {"storey": storey, "previous": previous, "transition": transition, "robot": robot}
 
     def active_storey(self):

@@ -35,6 +35,9 @@ def building_markers(building, frame_id="map", stamp=None, now=None, storey=None
     now = now or bim.now_utc()
     storey = building.storey_name() if storey is None else storey
     out = MarkerArray()
+    clear = Marker(ns="rooms", action=Marker.DELETEALL)  # another storey's markers go
+    clear.header.frame_id = frame_id
+    out.markers.append(clear)
     for i, room in enumerate(building.rooms_on(storey)):
         outline = _marker("rooms", i, Marker.LINE_STRIP, frame_id, stamp,
                           scan_age_colour(scan_age_days(room.last_scan, now), building.weights), (0.08, 0, 0))
@@ -85,11 +88,14 @@ CAMPAIGN_ENDED_BADLY = (0.9, 0.15, 0.15, 1.0)
 
 def campaign_markers(campaign, building, frame_id="map", stamp=None):
     """A scan campaign (model.campaign.Campaign) for rviz: each room's viewpoints (spheres in the
-    colour of the room's outcome) joined in visiting order, and the room's number in the tour."""
+    colour of the room's outcome) joined in visiting order, and the room's number in the tour.
+    ``campaign`` None: only the clearing (the stack is on another storey than the campaign's)."""
     out = MarkerArray()
     clear = Marker(ns="campaign_viewpoints", action=Marker.DELETEALL)
     clear.header.frame_id = frame_id
     out.markers.append(clear)
+    if campaign is None:
+        return out
     rooms = {r.id: r for r in building.rooms}
     for i, turn in enumerate(campaign.rooms):
         colour = CAMPAIGN_COLOURS.get(turn.outcome, CAMPAIGN_ENDED_BADLY)
