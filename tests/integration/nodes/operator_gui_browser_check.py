@@ -174,7 +174,7 @@ class OperatorGuiBrowser(unittest.TestCase):
         self.assertEqual(storey.first_selected_option.get_attribute("value"), "Niveau 0")
         self.assertFalse(self.el("storey-note").is_displayed(), "the robot's storey: the grid shows")
         self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#links-layer .door-mark")),
-                         len(building["doors"]))
+                         len([d for d in building["doors"] if d["storey"] == "Niveau 0"]), "the storey's doors")
         self.assertEqual(self.el("weight-w_opening").get_attribute("value"), "2")
         self.shot("01_page.png")
 
