@@ -5,25 +5,9 @@ import pytest
 
 from birs_planner import bim
 from bim_map_merge import mission_watch as mw
+from merge_log import Log
 
 T0 = dt.datetime(2026, 12, 1, 9, 0, 0, tzinfo=dt.timezone.utc)
-
-
-class Log:
-    def __init__(self):
-        self.lines = []
-
-    def _add(self, level, fmt, *args):
-        self.lines.append((level, fmt % args))
-
-    def info(self, fmt, *args):
-        self._add("info", fmt, *args)
-
-    def warn(self, fmt, *args):
-        self._add("warn", fmt, *args)
-
-    def error(self, fmt, *args):
-        self._add("error", fmt, *args)
 
 
 class Clock:

@@ -19,30 +19,11 @@ from bim_map_merge.log_odds import LogOddsParams
 from bim_map_merge.merged_map import MergedMap
 from bim_map_merge.merger_core import MergerCore
 from bim_map_merge.storeys import KeptStoreys, ScanGate, storey_file
+from merge_log import Log
 
 ANGLES = np.linspace(-math.pi, math.pi, 360, endpoint=False)
 T0 = dt.datetime(2026, 12, 1, 9, 0, tzinfo=dt.timezone.utc)
 BOX = (3.0, 5.5)  # a pallet on the ground floor only, in room A0
-
-
-class Log:
-    def __init__(self):
-        self.lines = []
-
-    def _add(self, level, fmt, *args):
-        self.lines.append((level, fmt % args))
-
-    def info(self, fmt, *args):
-        self._add("info", fmt, *args)
-
-    def warn(self, fmt, *args):
-        self._add("warn", fmt, *args)
-
-    def error(self, fmt, *args):
-        self._add("error", fmt, *args)
-
-    def texts(self, level):
-        return [t for lv, t in self.lines if lv == level]
 
 
 class Clock:

@@ -10,30 +10,11 @@ import pytest
 from uwb_equipment.anchors import AnchorInfo, AnchorTable, parse_anchor_list
 from uwb_equipment.collector import CollectorParams, RangeCollector
 from uwb_equipment.locating import Locating, anchor_table
+from locator_log import Log
 
 ANCHORS = [{"id": "A1", "name": "Fire extinguisher W", "x": 2.0, "y": 25.0, "z": 1.5},  # no storey: the start one
            {"id": "B1", "name": "Pump upstairs", "x": 3.0, "y": 2.0, "z": 1.8, "storey": "Niveau 1"},
            {"id": "C0", "x": 3.0, "y": 2.0, "z": 1.8, "storey": "Niveau 0"}]
-
-
-class Log:
-    def __init__(self):
-        self.lines = []
-
-    def info(self, text):
-        self.lines.append(("info", text))
-
-    def warn(self, text):
-        self.lines.append(("warn", text))
-
-    def error(self, text):
-        self.lines.append(("error", text))
-
-    def warn_throttle(self, period, text):
-        self.lines.append(("warn", text))
-
-    def texts(self, level):
-        return [t for lv, t in self.lines if lv == level]
 
 
 def make_locating(anchors=ANCHORS, default_z=1.75):

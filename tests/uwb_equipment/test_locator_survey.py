@@ -12,26 +12,7 @@ from uwb_equipment.collector import CollectorParams, RangeCollector
 from uwb_equipment.locating import Locating, anchor_table, checked_loss, positive_number, range_collector
 from uwb_equipment.survey_run import (GOAL_TIMED_OUT, SurveyRunner, drive_waypoints,
                                       interrupted_survey, survey_positions, survey_robot, waypoint_poses)
-
-
-class Log:
-    def __init__(self):
-        self.lines = []
-
-    def info(self, text):
-        self.lines.append(("info", text))
-
-    def warn(self, text):
-        self.lines.append(("warn", text))
-
-    def error(self, text):
-        self.lines.append(("error", text))
-
-    def warn_throttle(self, period, text):
-        self.lines.append(("warn", text))
-
-    def texts(self, level):
-        return [t for lv, t in self.lines if lv == level]
+from locator_log import Log
 
 
 class ServiceDown(Exception):

@@ -238,17 +238,8 @@ def read_storeys(path, closed_doors=(), storey="", scan_height=None, cache_dir=N
     """``StoreyTriangles.of`` the building file ``path``, read in a child process like
     read_triangles; errors (an unknown door or start storey too) are BuildingErrors naming the
     file."""
-    return isolated.run(str(path), _read_storeys, closed_doors=tuple(closed_doors), storey=storey,
-                        scan_height=scan_height, cache_dir=cache_dir)
-
-
-def _read_storeys(path, progress=None, closed_doors=(), storey="", scan_height=None, cache_dir=None):
-    """read_storeys' child."""
-    try:
-        building = bim.read(path, progress=progress, cache_dir=cache_dir)
-        return StoreyTriangles.of(building, closed_doors, storey=storey, scan_height=scan_height)
-    except (ValueError, OSError) as exc:
-        raise bim.BuildingError(f"{path}: {exc}") from None
+    return isolated.run(str(path), _read_in_child, closed_doors=tuple(closed_doors), storey=storey,
+                        scan_height=scan_height, cache_dir=cache_dir, every_storey=True)
 
 
 def read_triangles(path, closed_doors=(), storey="", scan_height=None, cache_dir=None):
@@ -256,15 +247,17 @@ def read_triangles(path, closed_doors=(), storey="", scan_height=None, cache_dir
     (bim.isolated): the simulator then never holds the model, whose parse would leave its heap
     fragmented (about 10 MiB on Office_A). Errors (an unknown door or storey too) are
     BuildingErrors naming the file."""
-    return isolated.run(str(path), _read_triangles, closed_doors=tuple(closed_doors), storey=storey,
+    return isolated.run(str(path), _read_in_child, closed_doors=tuple(closed_doors), storey=storey,
                         scan_height=scan_height, cache_dir=cache_dir)
 
 
-def _read_triangles(path, progress=None, closed_doors=(), storey="", scan_height=None, cache_dir=None):
-    """read_triangles' child."""
+def _read_in_child(path, progress=None, closed_doors=(), storey="", scan_height=None, cache_dir=None,
+                   every_storey=False):
+    """read_triangles' and read_storeys' child."""
     try:
         building = bim.read(path, progress=progress, cache_dir=cache_dir)
-        return BuildingTriangles.of(building, closed_doors, storey=storey, scan_height=scan_height)
+        of = StoreyTriangles.of if every_storey else BuildingTriangles.of
+        return of(building, closed_doors, storey=storey, scan_height=scan_height)
     except (ValueError, OSError) as exc:
         raise bim.BuildingError(f"{path}: {exc}") from None
 
