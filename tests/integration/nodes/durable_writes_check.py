@@ -133,7 +133,7 @@ class DurableWrites(unittest.TestCase):
         for trial in range(TRIALS):
             proc = self.start_server()
             stored = bim.read(self.database)
-            rooms = [r.id for r in stored.rooms]
+            rooms = [r.id for r in stored.rooms_on(stored.storey_name())]  # the sample's ground floor: 15
             initial_scan = {r.id: r.last_scan for r in stored.rooms}
             initial_activity = {r.id: r.construction_activity for r in stored.rooms}
             stop = threading.Event()
