@@ -15,7 +15,7 @@ import math
 
 from birs_planner.common.params import read_yaml_list
 from birs_planner.model.building import BuildingError
-from birs_planner.model.transitions import SAME_LIFT_M, Transition
+from birs_planner.model.transitions import SAME_LIFT_M, Transition, storeys_bottom_up
 
 
 class SiteFileError(ValueError):
@@ -25,6 +25,7 @@ class SiteFileError(ValueError):
 def read_site_file(path, building):
     """[Transition] of the site file at ``path`` for ``building`` (validated)."""
     entries = read_yaml_list(path, "lifts", SiteFileError)
+    order = [s.name for s in storeys_bottom_up(building)]
     out, names = [], set()
     for k, entry in enumerate(entries):
         where = f"{path}: lifts[{k}]"
@@ -62,7 +63,6 @@ def read_site_file(path, building):
                 raise SiteFileError(f"{where}: ({x:.2f}, {y:.2f}) is in no room of storey {storey}: outside the "
                                     "building, or in a wall")
             served.append(storey)
-        order = [s.name for s in sorted(building.storeys, key=lambda s: s.elevation)]
         out.append(Transition(id=f"site:{name}", name=name, kind="lift", position=(x, y),
                               storeys=sorted(dict.fromkeys(served), key=order.index), source=f"site file {path}"))
     return out

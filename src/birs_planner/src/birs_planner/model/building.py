@@ -144,6 +144,17 @@ class Building:
         hits = [r for r in self.rooms if r.storey == storey and r.contains(x, y)]
         return min(hits, key=lambda r: r.area_m2) if hits else None
 
+    def room_or_nearest(self, x, y, storey, within):
+        """room_at, else the room of ``storey`` whose footprint is nearest to (x, y) within
+        ``within`` m (ties: the smaller name), else None: where a point lies just outside every
+        room (a missing wall between rooms, a lift shaft that is no room of the storey)."""
+        room = self.room_at(x, y, storey)
+        if room is not None:
+            return room
+        near = [(r.distance_to(x, y), r.name, r) for r in self.rooms_on(storey) if len(r.footprint) >= 3]
+        near = [n for n in near if n[0] <= within]
+        return min(near, key=lambda n: n[:2])[2] if near else None
+
     def links(self):
         """Every way between two rooms: the doors, then the door-less passages."""
         return list(self.doors) + list(self.passages)

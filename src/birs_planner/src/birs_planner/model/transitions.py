@@ -64,13 +64,7 @@ class Transition:
 def landing_room(building, transition, storey):
     """The room of ``storey`` the transition opens on: the one at its spot, else the nearest one
     whose footprint is within LANDING_M of it (None when there is none)."""
-    x, y = transition.position
-    room = building.room_at(x, y, storey)
-    if room is not None:
-        return room
-    near = [(r.distance_to(x, y), r.id, r) for r in building.rooms_on(storey)]
-    near = [n for n in near if n[0] <= LANDING_M]
-    return min(near)[2] if near else None
+    return building.room_or_nearest(transition.position[0], transition.position[1], storey, LANDING_M)
 
 
 def is_lift_name(text):
@@ -87,13 +81,14 @@ def find_transitions(building, max_ramp_slope=DEFAULT_MAX_RAMP_SLOPE):
     return _lifts(building) + _climbs(building, max_ramp_slope)
 
 
-def _storeys_in_order(building):
-    return [s.name for s in sorted(building.storeys, key=lambda s: s.elevation)]
+def storeys_bottom_up(building):
+    """The building's storeys (model Storey), lowest first."""
+    return sorted(building.storeys, key=lambda s: s.elevation)
 
 
 def _lifts(building):
     candidates = []  # (storey, x, y, name, source, half size)
-    levels = sorted(building.storeys, key=lambda s: s.elevation)
+    levels = storeys_bottom_up(building)
     for e in building.elements:
         if e.mesh is None or not (e.category == "lift" or is_lift_name(e.name)):
             continue
@@ -117,7 +112,7 @@ def _lifts(building):
                                     half_size=(min(half[0], SAME_LIFT_M), min(half[1], SAME_LIFT_M))))
         elif storey and storey not in same.storeys:
             same.storeys.append(storey)
-    order = _storeys_in_order(building)
+    order = [s.name for s in levels]
     with_rooms = {r.storey for r in building.rooms}
     for t in lifts:
         for name in order:
@@ -132,7 +127,7 @@ def _lifts(building):
 
 def _climbs(building, max_ramp_slope):
     """Stairs and ramps: IfcStair/IfcRamp with their flights' geometry when they have none."""
-    order = sorted(building.storeys, key=lambda s: s.elevation)
+    order = storeys_bottom_up(building)
     by_parent = {}
     for e in building.elements:
         if e.ifc_class in ("IfcStairFlight", "IfcRampFlight") and e.parent_id and e.mesh is not None:

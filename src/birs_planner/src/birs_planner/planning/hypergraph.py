@@ -185,7 +185,7 @@ class Hypergraph:
         """(transition index, (room node on one storey, room node on another)) for each ordered pair
         of storeys a passable lift or ramp serves, between the rooms it opens on (its landings)."""
         for k, t in enumerate(self.transitions):
-            if not t.passable or t.kind == "stair":
+            if not t.passable:  # a stair never is
                 continue
             at = {}
             for storey in t.storeys:

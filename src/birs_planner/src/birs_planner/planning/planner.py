@@ -87,10 +87,7 @@ class Route:
     @property
     def storeys(self):
         """Every storey the route is on, in order."""
-        out = [self.storey]
-        for s in self.lift_steps:
-            out.append(s.storey)
-        return out
+        return [self.storey] + [s.storey for s in self.lift_steps]
 
     @property
     def waypoints(self):

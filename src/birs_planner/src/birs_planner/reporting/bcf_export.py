@@ -80,25 +80,11 @@ class Finding:
 NEAREST_ROOM = 1.0
 
 
-def _distance_to_outline(x, y, footprint):
-    p = np.asarray(footprint, dtype=float)
-    a, b = p, np.roll(p, -1, axis=0)
-    d = b - a
-    t = np.clip(((x - a[:, 0]) * d[:, 0] + (y - a[:, 1]) * d[:, 1]) / np.maximum((d * d).sum(axis=1), 1e-12), 0, 1)
-    return float(np.hypot(a[:, 0] + t * d[:, 0] - x, a[:, 1] + t * d[:, 1] - y).min())
-
-
 def _room_of(building, room_id, x, y, storey):
     """The finding's room: the one the merger or the locator gave, else the one at (x, y), else
     the nearest within NEAREST_ROOM (a missing wall lies between rooms)."""
     room = building.room_by_id(room_id) if room_id else None
-    room = room if room is not None else building.room_at(x, y, storey)
-    if room is None:
-        near = [(_distance_to_outline(x, y, r.footprint), r.name, r) for r in building.rooms_on(storey)
-                if len(r.footprint) >= 3]
-        near = [n for n in near if n[0] <= NEAREST_ROOM]
-        room = min(near, key=lambda n: n[:2])[2] if near else None
-    return room
+    return room if room is not None else building.room_or_nearest(x, y, storey, NEAREST_ROOM)
 
 
 def _where(room, x, y, storey):
